@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(hab VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(OpenEXR 3 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Catch2 2 REQUIRED)
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# hw_model: the golden model, samplers, lattice and the renderer interface. No Vulkan, no I/O.
+file(GLOB HAB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/hw_model/*.cpp)
+add_library(hab_core STATIC ${HAB_CORE_SOURCES})
+target_include_directories(hab_core PUBLIC ${CMAKE_SOURCE_DIR})
+
+# raster: renderers behind the renderer interface (the analytic CPU scenes for now).
+file(GLOB HAB_RASTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/raster/*.cpp)
+add_library(hab_raster STATIC ${HAB_RASTER_SOURCES})
+target_link_libraries(hab_raster PUBLIC hab_core)
+
+# cli: the `hab` command and its image I/O.
+file(GLOB HAB_CLI_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.cpp)
+list(FILTER HAB_CLI_LIB_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
+add_library(hab_cli STATIC ${HAB_CLI_LIB_SOURCES})
+target_link_libraries(hab_cli PUBLIC hab_raster OpenEXR::OpenEXR nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt)
+add_executable(hab ${CMAKE_SOURCE_DIR}/cli/main.cpp)
+target_link_libraries(hab PRIVATE hab_cli)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,331 @@
+// `hab render`: one image of an analytic scene by the hierarchical method or a baseline.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "cli/exr_io.hpp"
+#include "cli/progress.hpp"
+#include "hw_model/baselines.hpp"
+#include "hw_model/golden_model.hpp"
+
+namespace hab::cli {
+namespace {
+
+enum class Method { hierarchical, accum, independent, adaptive };
+
+Method parse_method(const std::string& name) {
+    if (name == "hierarchical") return Method::hierarchical;
+    if (name == "accum") return Method::accum;
+    if (name == "independent") return Method::independent;
+    if (name == "adaptive") return Method::adaptive;
+    throw UsageError("--method: unknown method '" + name + "' (known: hierarchical, accum, independent, adaptive)");
+}
+
+enum class Precision { fp64, fp32 };
+
+Precision parse_precision(const std::string& name) {
+    if (name == "fp64") return Precision::fp64;
+    if (name == "fp32") return Precision::fp32;
+    throw UsageError("--precision: unknown precision '" + name + "' (known: fp64, fp32)");
+}
+
+// Indexed by PointFlag.
+constexpr const char* kFlagNames[kPointFlagCount] = {"BASE", "HIERARCHICAL", "LOCAL", "FAILSAFE", "INTERPOLATED"};
+
+struct ReasonName {
+    LocalizationReason bit;
+    const char* name;
+};
+constexpr ReasonName kReasonNames[] = {
+    {reason_range, "range"},
+    {reason_candidate_contrast, "candidate contrast"},
+    {reason_inherent_contrast, "inherent contrast"},
+    {reason_neighbour_localized, "neighbour localized"},
+};
+
+// Everything run_render needs, checked before anything is rendered.
+struct RenderPlan {
+    Method method = Method::hierarchical;
+    Precision precision = Precision::fp64;
+    const AnalyticSceneEntry* scene = nullptr;
+    SamplerKind sampler = SamplerKind::sobol;
+    int width = 0;
+    int height = 0;
+    HierarchicalParams params;      // hierarchical (thresholds: adaptive too)
+    std::optional<Lattice> lattice;  // hierarchical
+    uint32_t whole_spp = 0;         // baselines
+    std::optional<Image> master;
+};
+
+void check_non_negative(const char* option_name, double value) {
+    if (!std::isfinite(value) || value < 0.0) {
+        throw UsageError(fmt::format("{}: must be a finite non-negative number, got {}", option_name, value));
+    }
+}
+
+const char* method_name(Method method) {
+    switch (method) {
+        case Method::hierarchical: return "hierarchical";
+        case Method::accum: return "accum";
+        case Method::independent: return "independent";
+        case Method::adaptive: return "adaptive";
+    }
+    return "?";
+}
+
+RenderPlan plan_render(const RenderOptions& options) {
+    RenderPlan plan;
+    check_spp(options.spp);
+    plan.method = parse_method(options.method);
+    plan.precision = parse_precision(options.precision);
+    check_non_negative("--alpha", options.alpha);
+    check_non_negative("--t1-scale", options.t1_scale);
+    check_non_negative("--t2-scale", options.t2_scale);
+    if (options.levels < 0 || options.levels > Lattice::kMaxLevels) {
+        throw UsageError(fmt::format("--levels: must be in [0, {}], got {}", Lattice::kMaxLevels, options.levels));
+    }
+    const bool n_fail_given = options.n_fail_option != nullptr && options.n_fail_option->count() > 0;
+    if (n_fail_given && options.n_fail < 0) {
+        throw UsageError(fmt::format("--nfail: must be a non-negative number of samples, got {}", options.n_fail));
+    }
+    const RgbT<double> thresholds = parse_thresholds(options.thresholds);
+    plan.scene = &scene_option(options.scene);
+    plan.sampler = sampler_option(options.sampler);
+    const SceneInfo& info = plan.scene->info;
+    plan.width = extent_option("--width", options.width_option, options.width, info.default_width);
+    plan.height = extent_option("--height", options.height_option, options.height, info.default_height);
+
+    HierarchicalParams& params = plan.params;
+    params.spp = options.spp;
+    params.alpha = options.alpha;
+    params.levels = options.levels;
+    // The paper's measurements fix N_fail = N.
+    params.n_fail = n_fail_given ? options.n_fail
+                                 : static_cast<int>(std::max(1.0, std::round(std::min(options.spp, 2.0e9))));
+    params.thresholds = thresholds;
+    params.t1_scale = options.t1_scale;
+    params.t2_scale = options.t2_scale;
+    const bool lmax_given = options.lmax_option != nullptr && options.lmax_option->count() > 0;
+    if (lmax_given && !(options.lmax > 0.0)) {
+        throw UsageError("--lmax: must be a positive radiance bound ('inf' allowed), got " + format_number(options.lmax));
+    }
+    params.radiance_bound = lmax_given ? options.lmax : static_cast<double>(info.radiance_bound);
+    params.propagate_localization = options.propagate_localization;
+
+    if (plan.method == Method::hierarchical) {
+        try {
+            validate(params);
+            plan.lattice.emplace(plan.width, plan.height, params.levels);
+        } catch (const std::invalid_argument& error) {
+            throw UsageError(error.what());
+        }
+    } else {
+        plan.whole_spp = whole_spp(options.spp, std::string("method ") + method_name(plan.method));
+    }
+
+    check_out_option(options.out);
+    if (!options.master.empty()) {
+        try {
+            plan.master = read_exr(options.master);
+        } catch (const std::runtime_error& error) {
+            throw std::runtime_error(std::string("--master: ") + error.what());
+        }
+        if (plan.master->width != plan.width || plan.master->height != plan.height) {
+            throw std::runtime_error(fmt::format("--master '{}' is {}x{} but the render is {}x{}", options.master,
+                                                 plan.master->width, plan.master->height, plan.width, plan.height));
+        }
+    }
+    return plan;
+}
+
+// Samples the estimation passes draw (the failsafe's extra samples come on top).
+uint64_t expected_hierarchical_samples(const Lattice& lattice, const HierarchicalParams& params) {
+    const std::vector<uint32_t> drawn = samples_drawn_per_level(samples_per_level(lattice, params.spp, params.alpha));
+    uint64_t total = 0;
+    int64_t coarser_points = 0;
+    for (int level = 0; level <= lattice.levels(); ++level) {
+        const int64_t points = lattice.points(level);
+        total += static_cast<uint64_t>(points - coarser_points) * drawn[static_cast<size_t>(level)];
+        coarser_points = points;
+    }
+    return total;
+}
+
+struct Outcome {
+    Image image;
+    uint64_t shaded_samples = 0;
+    double spp_shaded = 0.0;
+    std::vector<std::string> report;  // method-specific lines
+};
+
+Outcome run_hierarchical(Renderer& renderer, const RenderPlan& plan) {
+    const Lattice& lattice = *plan.lattice;
+    const Reconstruction reconstruction = plan.precision == Precision::fp64
+                                              ? reconstruct_hierarchical<double>(renderer, lattice, plan.params)
+                                              : reconstruct_hierarchical<float>(renderer, lattice, plan.params);
+    Outcome outcome{reconstruction.cropped(), reconstruction.shaded_samples, reconstruction.spp(), {}};
+
+    std::string n_per_level;
+    for (uint32_t n : reconstruction.n_per_level) n_per_level += fmt::format(" {}", n);
+    outcome.report.push_back(fmt::format("N_l (levels 0..{}):{}", lattice.levels(), n_per_level));
+    outcome.report.push_back(fmt::format("failsafe extra samples: {}", reconstruction.failsafe_extra_samples));
+
+    const auto counts = reconstruction.flag_counts();
+    const double padded = static_cast<double>(lattice.padded_pixels());
+    std::string shares;
+    for (int flag = 0; flag < kPointFlagCount; ++flag) {
+        const uint64_t count = counts[static_cast<size_t>(flag)];
+        shares += fmt::format("{}{} {:.2f}% ({})", flag == 0 ? "" : ", ", kFlagNames[flag],
+                              100.0 * static_cast<double>(count) / padded, count);
+    }
+    outcome.report.push_back(fmt::format("points ({} padded): {}", lattice.padded_pixels(), shares));
+
+    std::string reasons;
+    for (const ReasonName& reason : kReasonNames) {
+        const auto count = std::count_if(reconstruction.reasons.begin(), reconstruction.reasons.end(),
+                                         [&](uint8_t bits) { return (bits & reason.bit) != 0; });
+        reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", reason.name, count);
+    }
+    outcome.report.push_back("localization reasons (points): " + reasons);
+    return outcome;
+}
+
+Outcome run_baseline(Renderer& renderer, const RenderPlan& plan) {
+    BaselineResult result;
+    switch (plan.method) {
+        case Method::accum:
+            result = render_accumulation_buffer(renderer, plan.width, plan.height, plan.whole_spp);
+            break;
+        case Method::independent:
+            result = render_independent(renderer, plan.width, plan.height, plan.whole_spp);
+            break;
+        case Method::adaptive:
+            result = render_adaptive(renderer, plan.width, plan.height, plan.whole_spp, plan.params.thresholds);
+            break;
+        case Method::hierarchical:
+            throw std::logic_error("run_baseline called for the hierarchical method");
+    }
+    Outcome outcome{std::move(result.image), result.shaded_samples, result.spp(), {}};
+    if (plan.method == Method::adaptive) {
+        outcome.report.push_back(fmt::format("refined pixels: {} of {}", result.refined_pixels,
+                                             static_cast<int64_t>(plan.width) * plan.height));
+    }
+    return outcome;
+}
+
+ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& plan, const Outcome& outcome) {
+    ExrAttributes attributes = {
+        {"scene", plan.scene->info.name},
+        {"method", method_name(plan.method)},
+        {"spp_requested", format_number(options.spp)},
+        {"spp_shaded", format_number(outcome.spp_shaded)},
+        {"sampler", std::string(to_string(plan.sampler))},
+        {"seed", std::to_string(options.seed)},
+    };
+    // Only the parameters the method used, so that a file never claims a setting that did nothing.
+    const HierarchicalParams& params = plan.params;
+    if (plan.method == Method::hierarchical) {
+        attributes.emplace_back("alpha", format_number(params.alpha));
+        attributes.emplace_back("levels", std::to_string(params.levels));
+        attributes.emplace_back("nfail", std::to_string(params.n_fail));
+        attributes.emplace_back("thresholds", format_thresholds(params.thresholds));
+        attributes.emplace_back("t1_scale", format_number(params.t1_scale));
+        attributes.emplace_back("t2_scale", format_number(params.t2_scale));
+        attributes.emplace_back("lmax", format_number(params.radiance_bound));
+        attributes.emplace_back("propagate_localization", params.propagate_localization ? "on" : "off");
+        attributes.emplace_back("precision", options.precision);
+    } else if (plan.method == Method::adaptive) {
+        attributes.emplace_back("thresholds", format_thresholds(params.thresholds));
+    }
+    attributes.emplace_back("width", std::to_string(plan.width));
+    attributes.emplace_back("height", std::to_string(plan.height));
+    attributes.emplace_back("version", kHabVersion);
+    return attributes;
+}
+
+}  // namespace
+
+CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
+    CLI::App* command = app.add_subcommand("render", "Render an analytic scene by the hierarchical method or a baseline");
+    command->add_option("--scene", o.scene, "Analytic scene (see `hab scenes`)")->capture_default_str();
+    command->add_option("--method", o.method, "hierarchical | accum | independent | adaptive")->capture_default_str();
+    command->add_option("--spp", o.spp, "Average samples per pixel N (whole for the baselines)")->capture_default_str();
+    command->add_option("--alpha", o.alpha, "Level weight exponent: w_l = 2^(alpha l) (hierarchical)")
+        ->capture_default_str();
+    command->add_option("--levels", o.levels, "Hierarchy depth m: tiles of 2^m pixels (hierarchical)")
+        ->capture_default_str();
+    o.n_fail_option = command->add_option("--nfail", o.n_fail,
+                                          "Failsafe samples N_fail of a localized point [default: max(1, round(spp))]");
+    command->add_option("--thresholds", o.thresholds, "Per-channel contrast thresholds T as r,g,b ('inf' allowed)")
+        ->capture_default_str();
+    command->add_option("--t1-scale", o.t1_scale, "T1 = t1-scale * T (hierarchical)")->capture_default_str();
+    command->add_option("--t2-scale", o.t2_scale, "T2 = t2-scale * T (hierarchical)")->capture_default_str();
+    command->add_flag("--propagate-localization", o.propagate_localization,
+                      "Levels with N_l = 0: a localized neighbour localizes the point (hierarchical)");
+    o.lmax_option = command->add_option("--lmax", o.lmax,
+                                        "Valid radiance range [0, L_max] (hierarchical) [default: the scene's bound]");
+    command->add_option("--sampler", o.sampler, "random | halton | sobol")->capture_default_str();
+    command->add_option("--seed", o.seed, "Sampler seed")->check(no_minus_sign())->capture_default_str();
+    o.width_option = command->add_option("--width", o.width, "Image width [default: the scene's]");
+    o.height_option = command->add_option("--height", o.height, "Image height [default: the scene's]");
+    command->add_option("--master", o.master, "Master EXR of the same size: print the RMSE against it");
+    command->add_option("--precision", o.precision, "Golden model arithmetic: fp64 | fp32 (hierarchical)")
+        ->capture_default_str();
+    command->add_option("--out", o.out, "Output EXR (float32 RGB)")->capture_default_str();
+    return command;
+}
+
+int run_render(const RenderOptions& options) {
+    const RenderPlan plan = plan_render(options);
+    const SceneInfo& info = plan.scene->info;
+    const auto sampler = scene_sampler(plan.sampler, options.seed, info);
+    const std::unique_ptr<Renderer> scene_renderer = make_analytic_scene(info.name, sampler);
+
+    const uint64_t expected_samples =
+        plan.method == Method::hierarchical
+            ? expected_hierarchical_samples(*plan.lattice, plan.params)
+            : static_cast<uint64_t>(plan.whole_spp) * static_cast<uint64_t>(plan.width) * static_cast<uint64_t>(plan.height);
+    ProgressRenderer renderer(*scene_renderer, expected_samples, "hab render", progress_terminal());
+
+    const auto start = std::chrono::steady_clock::now();
+    const Outcome outcome =
+        plan.method == Method::hierarchical ? run_hierarchical(renderer, plan) : run_baseline(renderer, plan);
+    const std::chrono::duration<double> wall_time = std::chrono::steady_clock::now() - start;
+    renderer.finish();
+
+    fmt::print("scene: {}\n", info.name);
+    if (plan.lattice) {
+        fmt::print("size: {}x{} (padded {}x{}, levels {})\n", plan.width, plan.height, plan.lattice->padded_width(),
+                   plan.lattice->padded_height(), plan.lattice->levels());
+    } else {
+        fmt::print("size: {}x{}\n", plan.width, plan.height);
+    }
+    if (plan.method == Method::hierarchical) {
+        const HierarchicalParams& p = plan.params;
+        fmt::print("method: hierarchical ({}, alpha {}, nfail {}, thresholds {}, t1-scale {}, t2-scale {}, lmax {}, "
+                   "propagate-localization {})\n",
+                   options.precision, p.alpha, p.n_fail, format_thresholds(p.thresholds), p.t1_scale, p.t2_scale,
+                   p.radiance_bound, p.propagate_localization ? "on" : "off");
+    } else if (plan.method == Method::adaptive) {
+        fmt::print("method: adaptive (thresholds {})\n", format_thresholds(plan.params.thresholds));
+    } else {
+        fmt::print("method: {}\n", method_name(plan.method));
+    }
+    fmt::print("sampler: {}, seed {}, {} dimensions\n", to_string(plan.sampler), options.seed, info.sample_dimensions);
+    fmt::print("spp requested: {}\n", format_number(options.spp));
+    fmt::print("spp shaded: {} ({} samples)\n", format_number(outcome.spp_shaded), outcome.shaded_samples);
+    for (const std::string& line : outcome.report) fmt::print("{}\n", line);
+    fmt::print("wall time: {:.3g} s\n", wall_time.count());
+    if (plan.master) fmt::print("RMSE vs MASTER: {}\n", format_number(rmse(outcome.image, *plan.master)));
+
+    write_exr(options.out, outcome.image, render_attributes(options, plan, outcome));
+    fmt::print("wrote: {}\n", options.out);
+    return kExitSuccess;
+}
+
+}  // namespace hab::cli

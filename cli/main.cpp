@@ -1,0 +1,87 @@
+// `hab`: render analytic scenes by hierarchical Monte Carlo image synthesis or a baseline,
+// make master images, list the scenes. See cli/commands.hpp for the exit codes.
+#include <cstdio>
+#include <exception>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "cli/commands.hpp"
+
+namespace {
+
+void report_error(const std::string& command, const std::string& message) {
+    std::fflush(stdout);  // keep what the command printed before its error
+    fmt::print(stderr, "{}: error: {}\n", command, message);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    using namespace hab::cli;
+    std::string command = "hab";
+    try {
+        CLI::App app{"hab: hierarchical Monte Carlo image synthesis on a 2D pyramid (Keller) and its baselines"};
+        app.require_subcommand(1);
+        app.set_version_flag("--version", kHabVersion);
+        // Subcommands copy these when added: a repeated option takes its last value, as scripts
+        // that append overrides expect.
+        app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+        RenderOptions render_options;
+        MasterOptions master_options;
+        CLI::App* render = add_render_command(app, render_options);
+        CLI::App* master = add_master_command(app, master_options);
+        CLI::App* scenes = add_scenes_command(app);
+
+        try {
+            app.parse(argc, argv);
+        } catch (const CLI::ParseError& error) {
+            if (error.get_exit_code() == 0) return app.exit(error);  // --help, --version
+            for (const CLI::App* selected : app.get_subcommands()) command = "hab " + selected->get_name();
+            if (command == "hab" && argc > 1 && argv[1][0] != '-') {
+                std::vector<std::string> known;
+                for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+                    known.push_back(sub->get_name());
+                }
+                report_error(command, fmt::format("unknown command '{}' (known: {})", argv[1], fmt::join(known, ", ")));
+            } else {
+                report_error(command, std::string(error.what()) + " (see `" + command + " --help`)");
+            }
+            return kExitUsage;
+        }
+
+        try {
+            if (render->parsed()) {
+                command = "hab render";
+                return run_render(render_options);
+            }
+            if (master->parsed()) {
+                command = "hab master";
+                return run_master(master_options);
+            }
+            if (scenes->parsed()) {
+                command = "hab scenes";
+                return run_scenes();
+            }
+        } catch (const UsageError& error) {
+            report_error(command, error.what());
+            return kExitUsage;
+        }
+        report_error(command, "no command given");
+        return kExitUsage;
+    } catch (const std::bad_alloc&) {
+        report_error(command, "out of memory: the image (padded to a multiple of 2^levels plus 1 per side for "
+                              "hierarchical) is too large");
+        return kExitFailure;
+    } catch (const std::exception& error) {
+        report_error(command, error.what());
+        return kExitFailure;
+    } catch (...) {
+        report_error(command, "unknown exception");
+        return kExitFailure;
+    }
+}

@@ -1,0 +1,115 @@
+// The baselines of ALGORITHM.md §6.
+#include "hw_model/baselines.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hw_model/lattice.hpp"
+#include "hw_model/sample_statistics.hpp"
+
+namespace hab {
+
+namespace {
+
+using PixelAccumulator = SampleStatistics<double>;
+
+Rgb mean_of(const PixelAccumulator& a) { return Rgb::from(a.mean()); }
+
+void require_samples(uint32_t spp, const char* method) {
+    if (spp < 1) throw std::invalid_argument(std::string(method) + " needs at least 1 sample per pixel");
+}
+
+// Shades samples [first, end) of `pixels` into their accumulators (pixel k of `pixels` owns
+// accumulators[k]), in requests small enough to keep one result bounded.
+void accumulate(Renderer& renderer, const Lattice& lattice, const std::vector<Pixel>& pixels, uint32_t first,
+                uint32_t end, SampleStream stream, std::vector<PixelAccumulator>& accumulators) {
+    constexpr size_t kMaxEntries = size_t{1} << 22;
+    if (pixels.empty() || first >= end) return;
+    const size_t pixels_per_batch = std::max<size_t>(1, kMaxEntries / (end - first));
+    ShadeResult result;
+    for (size_t begin = 0; begin < pixels.size(); begin += pixels_per_batch) {
+        const size_t stop = std::min(pixels.size(), begin + pixels_per_batch);
+        const uint32_t samples_per_batch = static_cast<uint32_t>(std::max<size_t>(1, kMaxEntries / (stop - begin)));
+        std::vector<Pixel> chunk(pixels.begin() + static_cast<std::ptrdiff_t>(begin),
+                                 pixels.begin() + static_cast<std::ptrdiff_t>(stop));
+        for (uint32_t a = first; a < end; a += std::min(samples_per_batch, end - a)) {
+            const uint32_t b = a + std::min(samples_per_batch, end - a);
+            renderer.shade(lattice, ShadeRequest{a, b, PixelSet::list(chunk), stream}, result);
+            for (size_t k = 0; k < result.pixels.size(); ++k) {
+                for (uint32_t i = a; i < b; ++i) accumulators[begin + k].add(result.radiance[result.index(k, i)]);
+            }
+        }
+    }
+}
+
+BaselineResult uniform_per_pixel(Renderer& renderer, int width, int height, uint32_t spp, SampleStream stream) {
+    const Lattice lattice(width, height, 0);
+    const std::vector<Pixel> pixels = lattice.lattice_points(0);
+    std::vector<PixelAccumulator> acc(pixels.size());
+    accumulate(renderer, lattice, pixels, 0, spp, stream, acc);
+    BaselineResult out{Image(width, height), 0, 0};
+    for (size_t k = 0; k < pixels.size(); ++k) {
+        out.image.at(pixels[k].x, pixels[k].y) = mean_of(acc[k]);
+        out.shaded_samples += acc[k].count;
+    }
+    return out;
+}
+
+double contrast(double a, double b) { return a + b > 0 ? std::abs(a - b) / (a + b) : 0.0; }
+
+}  // namespace
+
+BaselineResult render_accumulation_buffer(Renderer& renderer, int width, int height, uint32_t spp) {
+    require_samples(spp, "the accumulation buffer");
+    return uniform_per_pixel(renderer, width, height, spp, SampleStream::shared);
+}
+
+BaselineResult render_independent(Renderer& renderer, int width, int height, uint32_t spp) {
+    require_samples(spp, "independent sampling");
+    return uniform_per_pixel(renderer, width, height, spp, SampleStream::per_pixel);
+}
+
+BaselineResult render_adaptive(Renderer& renderer, int width, int height, uint32_t spp,
+                               const RgbT<double>& thresholds) {
+    require_samples(spp, "adaptive sampling");
+    const Lattice lattice(width, height, 0);
+    const std::vector<Pixel> pixels = lattice.lattice_points(0);
+    const uint32_t initial = std::clamp<uint32_t>(spp / 2, 2, spp);
+    std::vector<PixelAccumulator> acc(pixels.size());
+    accumulate(renderer, lattice, pixels, 0, initial, SampleStream::per_pixel, acc);
+
+    std::vector<Pixel> refine;
+    std::vector<size_t> refine_index;
+    for (size_t k = 0; k < pixels.size(); ++k) {
+        bool high_contrast = false;
+        for (int c = 0; c < kChannels; ++c) high_contrast |= contrast(acc[k].min[c], acc[k].max[c]) > thresholds[c];
+        if (high_contrast) {
+            refine.push_back(pixels[k]);
+            refine_index.push_back(k);
+        }
+    }
+    const uint64_t budget = static_cast<uint64_t>(spp) * pixels.size();
+    const uint64_t spent = static_cast<uint64_t>(initial) * pixels.size();
+    if (!refine.empty() && budget > spent) {
+        const uint64_t extra = (budget - spent) / refine.size();
+        if (extra > 0) {
+            std::vector<PixelAccumulator> refined(refine.size());
+            for (size_t r = 0; r < refine.size(); ++r) refined[r] = acc[refine_index[r]];
+            const uint64_t end = std::min<uint64_t>(initial + extra, uint64_t{1} << 31);
+            accumulate(renderer, lattice, refine, initial, static_cast<uint32_t>(end), SampleStream::per_pixel,
+                       refined);
+            for (size_t r = 0; r < refine.size(); ++r) acc[refine_index[r]] = refined[r];
+        }
+    }
+    BaselineResult out{Image(width, height), 0, refine.size()};
+    for (size_t k = 0; k < pixels.size(); ++k) {
+        out.image.at(pixels[k].x, pixels[k].y) = mean_of(acc[k]);
+        out.shaded_samples += acc[k].count;
+    }
+    return out;
+}
+
+}  // namespace hab

@@ -1,0 +1,33 @@
+#pragma once
+// The baselines of ALGORITHM.md §6, at equal samples per pixel.
+#include <cstdint>
+
+#include "hw_model/color.hpp"
+#include "hw_model/image.hpp"
+#include "hw_model/renderer.hpp"
+
+namespace hab {
+
+struct BaselineResult {
+    Image image;  // W x H
+    uint64_t shaded_samples = 0;
+    uint64_t refined_pixels = 0;  // adaptive only: pixels that got the extra samples
+    double spp() const {
+        return static_cast<double>(shaded_samples) / (static_cast<double>(image.width) * image.height);
+    }
+};
+
+// (a) The accumulation buffer: N passes over every pixel with the same t_i for all pixels.
+BaselineResult render_accumulation_buffer(Renderer& renderer, int width, int height, uint32_t spp);
+
+// (b) Independent per-pixel sampling: N samples of a decorrelated sequence per pixel. Also
+// how masters are made (with many samples).
+BaselineResult render_independent(Renderer& renderer, int width, int height, uint32_t spp);
+
+// (c) Mitchell-style contrast-adaptive sampling: `initial` samples per pixel, then the pixels
+// whose per-channel contrast C(min, max) exceeds T share the rest of the budget spp * W * H
+// equally. initial = clamp(floor(spp / 2), 2, spp).
+BaselineResult render_adaptive(Renderer& renderer, int width, int height, uint32_t spp,
+                               const RgbT<double>& thresholds);
+
+}  // namespace hab

@@ -1,0 +1,407 @@
+// The golden model (ALGORITHM.md), one function per equation. No timing, no Vulkan.
+#include "hw_model/golden_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "hw_model/sample_statistics.hpp"
+
+namespace hab {
+
+const char* to_string(PointFlag flag) {
+    switch (flag) {
+        case PointFlag::base: return "BASE";
+        case PointFlag::hierarchical: return "HIERARCHICAL";
+        case PointFlag::local: return "LOCAL";
+        case PointFlag::failsafe: return "FAILSAFE";
+        case PointFlag::interpolated: return "INTERPOLATED";
+    }
+    return "?";
+}
+
+namespace {
+
+void require(bool ok, const std::string& message) {
+    if (!ok) throw std::invalid_argument(message);
+}
+
+}  // namespace
+
+void validate(const HierarchicalParams& p) {
+    require(std::isfinite(p.spp) && p.spp > 0.0, "spp = " + std::to_string(p.spp) + ": must be a positive number");
+    require(std::isfinite(p.alpha) && p.alpha >= 0.0,
+            "alpha = " + std::to_string(p.alpha) + ": must be a non-negative number");
+    require(p.levels >= 0 && p.levels <= Lattice::kMaxLevels,
+            "levels = " + std::to_string(p.levels) + ": must be in [0, " + std::to_string(Lattice::kMaxLevels) + "]");
+    require(p.n_fail >= 0, "n_fail = " + std::to_string(p.n_fail) + ": must be >= 0");
+    require(!p.propagate_localization || p.n_fail >= 1,
+            "propagate_localization needs n_fail >= 1: a propagated point must draw samples");
+    for (int c = 0; c < kChannels; ++c) {
+        require(!std::isnan(p.thresholds[c]) && p.thresholds[c] >= 0.0,
+                "threshold of channel " + std::to_string(c) + " = " + std::to_string(p.thresholds[c]) +
+                    ": must be >= 0 (inf allowed)");
+    }
+    require(std::isfinite(p.t1_scale) && p.t1_scale >= 0.0, "t1_scale must be a non-negative number");
+    require(std::isfinite(p.t2_scale) && p.t2_scale >= 0.0, "t2_scale must be a non-negative number");
+    require(!std::isnan(p.radiance_bound) && p.radiance_bound > 0.0,
+            "radiance bound L_max = " + std::to_string(p.radiance_bound) + ": must be > 0 (inf allowed)");
+}
+
+// --- §3 Samples per level -------------------------------------------------------------
+
+// w_l = 2^(α·l)  (§3)
+double level_weight(double alpha, int level) { return std::exp2(alpha * level); }
+
+// N_l = floor(N · (P_m / P_l) · w_l / (w_0 + … + w_m))  (§3). Evaluated as one quotient of
+// products so that whole-number results stay exact.
+uint32_t samples_at_level(double spp, int64_t p_m, int64_t p_l, double w_l, double w_sum) {
+    const double n = std::floor((spp * static_cast<double>(p_m) * w_l) / (static_cast<double>(p_l) * w_sum));
+    if (!(n < static_cast<double>(std::numeric_limits<int32_t>::max()))) {
+        throw std::invalid_argument("N_l = " + std::to_string(n) + " samples at one level is beyond 2^31");
+    }
+    return static_cast<uint32_t>(n);
+}
+
+std::vector<uint32_t> samples_per_level(const Lattice& lattice, double spp, double alpha) {
+    const int m = lattice.levels();
+    double w_sum = 0.0;
+    for (int l = 0; l <= m; ++l) w_sum += level_weight(alpha, l);
+    std::vector<uint32_t> n(static_cast<size_t>(m) + 1);
+    for (int l = 0; l <= m; ++l) {
+        n[static_cast<size_t>(l)] =
+            samples_at_level(spp, lattice.points(m), lattice.points(l), level_weight(alpha, l), w_sum);
+    }
+    return n;
+}
+
+std::vector<uint32_t> samples_drawn_per_level(const std::vector<uint32_t>& n_per_level) {
+    std::vector<uint32_t> drawn(n_per_level);
+    for (size_t l = drawn.size(); l-- > 1;) drawn[l - 1] = std::max(drawn[l - 1], drawn[l]);
+    return drawn;
+}
+
+// --- §4 Estimates ----------------------------------------------------------------------
+
+namespace {
+
+template <class Real>
+using Estimate = SampleStatistics<Real>;
+
+// E_l(p) = (1/N_l) · Σ_(i < N_l) Ls(p, t_i)  (§4)
+template <class Real>
+RgbT<Real> estimate_value(const Estimate<Real>& e) {
+    return e.mean();
+}
+
+// --- §5 Reconstruction ---------------------------------------------------------------------
+
+// (1/k) Σ_j v(q_j), summed in the canonical neighbour order (§1).
+template <class Real>
+RgbT<Real> neighbour_mean(const RgbT<Real>* values, int k) {
+    RgbT<Real> mean{};
+    for (int c = 0; c < kChannels; ++c) {
+        Real s = 0;
+        for (int j = 0; j < k; ++j) s += values[j][c];
+        mean[c] = s / static_cast<Real>(k);
+    }
+    return mean;
+}
+
+// pred = (1/k) Σ_j L̂(q_j): bilinear interpolation of level l-1  (§5)
+template <class Real>
+RgbT<Real> predictor(const RgbT<Real>* reconstructed_neighbours, int k) {
+    return neighbour_mean(reconstructed_neighbours, k);
+}
+
+// λ = E_l(p) - (1/k) Σ_j E_l(q_j)  (§5, the paper's equation (4))
+template <class Real>
+RgbT<Real> corrector(const RgbT<Real>& estimate_p, const RgbT<Real>* estimate_neighbours, int k) {
+    const RgbT<Real> mean = neighbour_mean(estimate_neighbours, k);
+    RgbT<Real> lambda;
+    for (int c = 0; c < kChannels; ++c) lambda[c] = estimate_p[c] - mean[c];
+    return lambda;
+}
+
+// c = pred + λ  (§5, equation (4))
+template <class Real>
+RgbT<Real> candidate(const RgbT<Real>& pred, const RgbT<Real>& lambda) {
+    RgbT<Real> c;
+    for (int i = 0; i < kChannels; ++i) c[i] = pred[i] + lambda[i];
+    return c;
+}
+
+// C(a, b) = |a - b| / (a + b) when a + b > 0, else 0  (§5)
+template <class Real>
+Real contrast(Real a, Real b) {
+    const Real s = a + b;
+    return s > 0 ? std::abs(a - b) / s : Real(0);
+}
+
+// Criterion 1: c leaves the valid range [0, L_max] in some channel  (§5)
+template <class Real>
+bool leaves_valid_range(const RgbT<Real>& c, Real radiance_bound) {
+    for (int i = 0; i < kChannels; ++i) {
+        if (c[i] < 0 || c[i] > radiance_bound) return true;
+    }
+    return false;
+}
+
+// Criterion 2: C(c, E_l(p)) > T1 in some channel  (§5)
+template <class Real>
+bool candidate_contrasts_with_estimate(const RgbT<Real>& c, const RgbT<Real>& estimate_p, const RgbT<Real>& t1) {
+    for (int i = 0; i < kChannels; ++i) {
+        if (contrast(c[i], estimate_p[i]) > t1[i]) return true;
+    }
+    return false;
+}
+
+// Criterion 3: C(min_l(r), max_l(r)) > T2 in some channel, for r = p or a neighbour  (§5)
+template <class Real>
+bool has_inherent_contrast(const Estimate<Real>& e, const RgbT<Real>& t2) {
+    for (int i = 0; i < kChannels; ++i) {
+        if (contrast(e.min[i], e.max[i]) > t2[i]) return true;
+    }
+    return false;
+}
+
+template <class Real>
+RgbT<Real> scaled_thresholds(const RgbT<double>& t, double scale) {
+    RgbT<Real> out;
+    for (int c = 0; c < kChannels; ++c) out[c] = static_cast<Real>(scale * t[c]);
+    return out;
+}
+
+// The pyramid state of one reconstruction: running sums per point, the snapshots E_l(p) at
+// each prefix count N_l, and the localized estimate at max(N_l, N_fail).
+template <class Real>
+class Pyramid {
+public:
+    Pyramid(const Lattice& lattice, const std::vector<uint32_t>& n_per_level, uint32_t n_fail)
+        : lattice_(lattice),
+          n_(n_per_level),
+          drawn_(samples_drawn_per_level(n_per_level)),
+          running_(static_cast<size_t>(lattice.padded_pixels())),
+          localized_(static_cast<size_t>(lattice.padded_pixels())),
+          level_estimates_(n_per_level.size()) {
+        for (size_t l = 0; l < n_.size(); ++l) {
+            localized_count_.push_back(std::max(n_[l], n_fail));
+            if (n_[l] > 0) level_estimates_[l].resize(static_cast<size_t>(lattice.points(static_cast<int>(l))));
+        }
+        levels_snapshot_at_.assign(static_cast<size_t>(drawn_[0]) + 1, 0u);
+        for (size_t l = 0; l < n_.size(); ++l) levels_snapshot_at_[n_[l]] |= 1u << l;
+    }
+
+    uint32_t drawn(int level) const { return drawn_[static_cast<size_t>(level)]; }
+    uint32_t localized_count(int level) const { return localized_count_[static_cast<size_t>(level)]; }
+    uint32_t samples_of(Pixel p) const { return running_[lattice_.padded_index(p)].count; }
+
+    // Adds the next sample of p, taking the snapshots its new count completes.
+    void add(Pixel p, int level_of_p, const Rgb& radiance, uint32_t sample_index) {
+        if (!all_finite(radiance)) {
+            throw std::runtime_error("renderer returned non-finite radiance at pixel (" + std::to_string(p.x) + ", " +
+                                     std::to_string(p.y) + "), sample " + std::to_string(sample_index));
+        }
+        Estimate<Real>& e = running_[lattice_.padded_index(p)];
+        if (e.count != sample_index) throw std::logic_error("samples of a point must arrive in index order");
+        e.add(radiance);
+        if (e.count < levels_snapshot_at_.size()) {
+            const uint32_t levels = levels_snapshot_at_[e.count] & ~((1u << level_of_p) - 1u);
+            for (int l = level_of_p; l < static_cast<int>(n_.size()); ++l) {
+                if (levels & (1u << l)) level_estimates_[static_cast<size_t>(l)][lattice_.level_index(p, l)] = e;
+            }
+        }
+        if (e.count == localized_count(level_of_p)) localized_[lattice_.padded_index(p)] = e;
+    }
+
+    const Estimate<Real>& at_level(Pixel p, int level) const {
+        return level_estimates_[static_cast<size_t>(level)][lattice_.level_index(p, level)];
+    }
+    const Estimate<Real>& localized(Pixel p) const { return localized_[lattice_.padded_index(p)]; }
+
+private:
+    const Lattice& lattice_;
+    std::vector<uint32_t> n_;
+    std::vector<uint32_t> drawn_;
+    std::vector<uint32_t> localized_count_;
+    std::vector<uint32_t> levels_snapshot_at_;  // bit l set at count N_l
+    std::vector<Estimate<Real>> running_;
+    std::vector<Estimate<Real>> localized_;
+    std::vector<std::vector<Estimate<Real>>> level_estimates_;
+};
+
+// Shades samples [first, end) of `pixels` (or of a whole level) and feeds them to the
+// pyramid in index order, splitting the request so that one result stays small.
+template <class Real>
+void shade_into(Renderer& renderer, const Lattice& lattice, Pyramid<Real>& pyramid, const PixelSet& pixels,
+                size_t pixel_count, uint32_t first, uint32_t end) {
+    constexpr size_t kMaxEntries = size_t{1} << 22;
+    if (pixel_count == 0 || first >= end) return;
+    const uint32_t per_batch = static_cast<uint32_t>(std::max<size_t>(1, kMaxEntries / pixel_count));
+    ShadeResult result;
+    for (uint32_t a = first; a < end; a = a + std::min(per_batch, end - a)) {
+        const uint32_t b = a + std::min(per_batch, end - a);
+        renderer.shade(lattice, ShadeRequest{a, b, pixels, SampleStream::shared}, result);
+        for (size_t k = 0; k < result.pixels.size(); ++k) {
+            const Pixel p = result.pixels[k];
+            const int level_of_p = lattice.level_of(p);
+            for (uint32_t i = a; i < b; ++i) pyramid.add(p, level_of_p, result.radiance[result.index(k, i)], i);
+        }
+    }
+}
+
+template <class Real>
+Rgb to_rgb(const RgbT<Real>& v) {
+    return Rgb::from(v);
+}
+
+}  // namespace
+
+Image Reconstruction::cropped() const {
+    Image out(lattice.width(), lattice.height());
+    for (int y = 0; y < out.height; ++y) {
+        for (int x = 0; x < out.width; ++x) out.at(x, y) = padded.at(x, y);
+    }
+    return out;
+}
+
+double Reconstruction::spp() const {
+    return static_cast<double>(shaded_samples) / (static_cast<double>(lattice.width()) * lattice.height());
+}
+
+std::array<uint64_t, kPointFlagCount> Reconstruction::flag_counts() const {
+    std::array<uint64_t, kPointFlagCount> counts{};
+    for (PointFlag f : flags) ++counts[static_cast<size_t>(f)];
+    return counts;
+}
+
+template <class Real>
+Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& lattice, const HierarchicalParams& params) {
+    validate(params);
+    if (params.levels != lattice.levels()) {
+        throw std::invalid_argument("parameters ask for m = " + std::to_string(params.levels) +
+                                    " levels but the lattice has " + std::to_string(lattice.levels()));
+    }
+    const int m = lattice.levels();
+    Reconstruction out{lattice,
+                       samples_per_level(lattice, params.spp, params.alpha),
+                       Image(lattice.padded_width(), lattice.padded_height()),
+                       std::vector<PointFlag>(static_cast<size_t>(lattice.padded_pixels()), PointFlag::base),
+                       std::vector<uint8_t>(static_cast<size_t>(lattice.padded_pixels()), reason_none),
+                       {},
+                       0,
+                       0,
+                       Image(lattice.padded_width(), lattice.padded_height()),
+                       Image(lattice.padded_width(), lattice.padded_height())};
+    const std::vector<uint32_t>& n = out.n_per_level;
+    if (n[0] == 0) {
+        throw std::invalid_argument("a budget of " + std::to_string(params.spp) + " spp gives N_0 = 0 samples on level 0 (" +
+                                    std::to_string(lattice.points(0)) + " points of " +
+                                    std::to_string(lattice.padded_pixels()) +
+                                    "): raise the spp, lower alpha or use fewer levels");
+    }
+    Pyramid<Real> pyramid(lattice, n, static_cast<uint32_t>(params.n_fail));
+
+    // Estimation: sample i is needed by every point of the finest level that still draws it,
+    // so consecutive samples with the same finest level form one lattice-level request.
+    for (int finest = m; finest >= 0; --finest) {
+        const uint32_t first = finest == m ? 0 : pyramid.drawn(finest + 1);
+        shade_into(renderer, lattice, pyramid, PixelSet::lattice_level(finest),
+                   static_cast<size_t>(lattice.points(finest)), first, pyramid.drawn(finest));
+    }
+
+    std::vector<RgbT<Real>> reconstructed(static_cast<size_t>(lattice.padded_pixels()));
+    auto value = [&](Pixel p) -> RgbT<Real>& { return reconstructed[lattice.padded_index(p)]; };
+    auto flag = [&](Pixel p) -> PointFlag& { return out.flags[lattice.padded_index(p)]; };
+
+    // Δ_0: L̂ = E_0  (§5)
+    for (const Pixel& p : lattice.new_points(0)) {
+        value(p) = estimate_value(pyramid.at_level(p, 0));
+        out.estimate.at(p.x, p.y) = to_rgb(value(p));
+    }
+
+    const RgbT<Real> t1 = scaled_thresholds<Real>(params.thresholds, params.t1_scale);
+    const RgbT<Real> t2 = scaled_thresholds<Real>(params.thresholds, params.t2_scale);
+    const Real radiance_bound = static_cast<Real>(params.radiance_bound);
+
+    for (int l = 1; l <= m; ++l) {
+        const uint32_t n_l = n[static_cast<size_t>(l)];
+        std::vector<Pixel> localized;
+        for (const Pixel& p : lattice.new_points(l)) {
+            const Neighbours nb = lattice.neighbours(p);
+            RgbT<Real> neighbour_values[4];
+            for (int j = 0; j < nb.count; ++j) neighbour_values[j] = value(nb.q[j]);
+            const RgbT<Real> pred = predictor(neighbour_values, nb.count);
+
+            uint8_t reasons = reason_none;
+            if (n_l == 0) {
+                bool neighbour_localized = false;
+                for (int j = 0; j < nb.count; ++j) {
+                    const PointFlag f = flag(nb.q[j]);
+                    neighbour_localized |= f == PointFlag::local || f == PointFlag::failsafe;
+                }
+                if (params.propagate_localization && neighbour_localized) {
+                    reasons = reason_neighbour_localized;
+                } else {
+                    value(p) = pred;
+                    flag(p) = PointFlag::interpolated;
+                    continue;
+                }
+            } else {
+                const Estimate<Real>& e_p = pyramid.at_level(p, l);
+                RgbT<Real> neighbour_estimates[4];
+                for (int j = 0; j < nb.count; ++j) neighbour_estimates[j] = estimate_value(pyramid.at_level(nb.q[j], l));
+                const RgbT<Real> estimate_p = estimate_value(e_p);
+                const RgbT<Real> lambda = corrector(estimate_p, neighbour_estimates, nb.count);
+                const RgbT<Real> c = candidate(pred, lambda);
+                out.estimate.at(p.x, p.y) = to_rgb(estimate_p);
+                out.corrector.at(p.x, p.y) = to_rgb(lambda);
+
+                if (leaves_valid_range(c, radiance_bound)) reasons |= reason_range;
+                if (candidate_contrasts_with_estimate(c, estimate_p, t1)) reasons |= reason_candidate_contrast;
+                bool inherent = has_inherent_contrast(e_p, t2);
+                for (int j = 0; j < nb.count && !inherent; ++j) inherent = has_inherent_contrast(pyramid.at_level(nb.q[j], l), t2);
+                if (inherent) reasons |= reason_inherent_contrast;
+                if (reasons == reason_none) {
+                    value(p) = c;
+                    flag(p) = PointFlag::hierarchical;
+                    continue;
+                }
+            }
+            out.reasons[lattice.padded_index(p)] = reasons;
+            localized.push_back(p);
+        }
+
+        // Localized: L̂ = E over the first max(N_l, N_fail) samples, drawing the missing ones
+        // in one masked pass over the localized points of this level.
+        const uint32_t target = pyramid.localized_count(l);
+        const uint32_t drawn = pyramid.drawn(l);
+        if (target > drawn && !localized.empty()) {
+            const size_t count = localized.size();
+            shade_into(renderer, lattice, pyramid, PixelSet::list(localized), count, drawn, target);
+            out.failsafe_extra_samples += static_cast<uint64_t>(target - drawn) * count;
+        }
+        for (const Pixel& p : localized) {
+            value(p) = estimate_value(pyramid.localized(p));
+            flag(p) = n_l >= static_cast<uint32_t>(params.n_fail) ? PointFlag::local : PointFlag::failsafe;
+        }
+    }
+
+    out.samples.resize(static_cast<size_t>(lattice.padded_pixels()));
+    for (int y = 0; y < lattice.padded_height(); ++y) {
+        for (int x = 0; x < lattice.padded_width(); ++x) {
+            const Pixel p{x, y};
+            out.padded.at(x, y) = to_rgb(value(p));
+            out.samples[lattice.padded_index(p)] = pyramid.samples_of(p);
+            out.shaded_samples += pyramid.samples_of(p);
+        }
+    }
+    return out;
+}
+
+template Reconstruction reconstruct_hierarchical<double>(Renderer&, const Lattice&, const HierarchicalParams&);
+template Reconstruction reconstruct_hierarchical<float>(Renderer&, const Lattice&, const HierarchicalParams&);
+
+}  // namespace hab

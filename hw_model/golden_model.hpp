@@ -1,0 +1,80 @@
+#pragma once
+// The golden model: hierarchical Monte Carlo image synthesis on a 2D pyramid exactly as
+// ALGORITHM.md defines it, with no timing. The cycle model and the Vulkan renderer are
+// tested against it.
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "hw_model/color.hpp"
+#include "hw_model/image.hpp"
+#include "hw_model/lattice.hpp"
+#include "hw_model/renderer.hpp"
+
+namespace hab {
+
+// Per-point outcome of the reconstruction (ALGORITHM.md §5; figure 5 of the paper).
+enum class PointFlag : uint8_t {
+    base = 0,          // p ∈ Δ_0: L̂ = E_0
+    hierarchical = 1,  // predictor + corrector (green)
+    local = 2,         // localized, N_l >= N_fail (yellow)
+    failsafe = 3,      // localized, extra samples drawn up to N_fail (red)
+    interpolated = 4,  // N_l = 0: predictor only
+};
+inline constexpr int kPointFlagCount = 5;
+const char* to_string(PointFlag flag);
+
+// Why a point was localized: a bit per criterion of ALGORITHM.md §5.
+enum LocalizationReason : uint8_t {
+    reason_none = 0,
+    reason_range = 1 << 0,             // 1. c leaves [0, L_max]
+    reason_candidate_contrast = 1 << 1,  // 2. C(c, E_l(p)) > T1
+    reason_inherent_contrast = 1 << 2,   // 3. C(min_l(r), max_l(r)) > T2
+    reason_neighbour_localized = 1 << 3,  // N_l = 0 and a neighbour was localized (propagation on)
+};
+
+struct HierarchicalParams {
+    double spp = 4.0;    // N, the average budget
+    double alpha = 0.3;  // α of w_l = 2^(α l)
+    int levels = 4;      // m
+    int n_fail = 4;      // N_fail
+    RgbT<double> thresholds{{0.4, 0.3, 0.6}};  // T
+    double t1_scale = 0.8;  // T1 = t1_scale * T
+    double t2_scale = 2.0;  // T2 = t2_scale * T
+    double radiance_bound = 1.0;  // L_max
+    bool propagate_localization = false;  // N_l = 0 levels: a localized neighbour localizes p
+};
+
+// Throws std::invalid_argument naming the parameter and the problem.
+void validate(const HierarchicalParams& params);
+
+// N_l for l = 0 … m (ALGORITHM.md §3).
+std::vector<uint32_t> samples_per_level(const Lattice& lattice, double spp, double alpha);
+
+// The samples every point of level l draws in the estimation passes: max over l' >= l of
+// N_l' (equals N_l whenever N_l does not grow with l, i.e. α below the lattice dimension).
+std::vector<uint32_t> samples_drawn_per_level(const std::vector<uint32_t>& n_per_level);
+
+struct Reconstruction {
+    Lattice lattice;
+    std::vector<uint32_t> n_per_level;  // N_l
+    Image padded;                       // L̂ over the padded W' x H' image
+    std::vector<PointFlag> flags;       // per padded pixel
+    std::vector<uint8_t> reasons;       // LocalizationReason bits per padded pixel
+    std::vector<uint32_t> samples;      // samples shaded per padded pixel
+    uint64_t shaded_samples = 0;        // all of them, padding included
+    uint64_t failsafe_extra_samples = 0;  // those drawn beyond N_level(p) for localization
+    Image estimate;   // E_level(p)(p) per padded pixel (0 where N_level(p) = 0)
+    Image corrector;  // λ per padded pixel of a level >= 1 with N_l > 0 (else 0)
+
+    Image cropped() const;  // L̂ on the W x H image
+    double spp() const;     // shaded_samples / (W * H) (ALGORITHM.md §6)
+    std::array<uint64_t, kPointFlagCount> flag_counts() const;  // over the padded image
+};
+
+// Reconstruction in double (the reference) or float (bit-equal to an fp32 pyramid that adds
+// samples in index order and divides sums by counts).
+template <class Real>
+Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& lattice, const HierarchicalParams& params);
+
+}  // namespace hab
