@@ -18,8 +18,14 @@ find_package(Python3 COMPONENTS Interpreter REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
+option(HAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(HAB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # hw_model: the golden model, samplers, lattice and the renderer interface. No Vulkan, no I/O.
-file(GLOB HAB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/hw_model/*.cpp)
+file(GLOB HAB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/hw_model/*.cpp ${CMAKE_SOURCE_DIR}/hw_model/controller/*.cpp)
 add_library(hab_core STATIC ${HAB_CORE_SOURCES})
 target_include_directories(hab_core PUBLIC ${CMAKE_SOURCE_DIR})
 

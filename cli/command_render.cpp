@@ -34,9 +34,6 @@ Precision parse_precision(const std::string& name) {
     throw UsageError("--precision: unknown precision '" + name + "' (known: fp64, fp32)");
 }
 
-// Indexed by PointFlag.
-constexpr const char* kFlagNames[kPointFlagCount] = {"BASE", "HIERARCHICAL", "LOCAL", "FAILSAFE", "INTERPOLATED"};
-
 struct ReasonName {
     LocalizationReason bit;
     const char* name;
@@ -180,7 +177,7 @@ Outcome run_hierarchical(Renderer& renderer, const RenderPlan& plan) {
     std::string shares;
     for (int flag = 0; flag < kPointFlagCount; ++flag) {
         const uint64_t count = counts[static_cast<size_t>(flag)];
-        shares += fmt::format("{}{} {:.2f}% ({})", flag == 0 ? "" : ", ", kFlagNames[flag],
+        shares += fmt::format("{}{} {:.2f}% ({})", flag == 0 ? "" : ", ", to_string(static_cast<PointFlag>(flag)),
                               100.0 * static_cast<double>(count) / padded, count);
     }
     outcome.report.push_back(fmt::format("points ({} padded): {}", lattice.padded_pixels(), shares));
