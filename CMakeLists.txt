@@ -15,6 +15,8 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Catch2 2 REQUIRED)
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
@@ -38,7 +40,7 @@ target_link_libraries(hab_raster PUBLIC hab_core)
 file(GLOB HAB_CLI_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.cpp)
 list(FILTER HAB_CLI_LIB_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(hab_cli STATIC ${HAB_CLI_LIB_SOURCES})
-target_link_libraries(hab_cli PUBLIC hab_raster OpenEXR::OpenEXR nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt)
+target_link_libraries(hab_cli PUBLIC hab_raster OpenEXR::OpenEXR nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt PkgConfig::STB)
 add_executable(hab ${CMAKE_SOURCE_DIR}/cli/main.cpp)
 target_link_libraries(hab PRIVATE hab_cli)
 

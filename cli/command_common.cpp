@@ -91,11 +91,11 @@ CLI::Validator no_minus_sign() {
         "NON-NEGATIVE");
 }
 
-void check_out_option(const std::string& path) {
+void check_out_option(const std::string& path, const char* option_name) {
     try {
         check_output_path(path);
     } catch (const std::runtime_error& error) {
-        throw std::runtime_error(std::string("--out: ") + error.what());
+        throw std::runtime_error(std::string(option_name) + ": " + error.what());
     }
 }
 

@@ -9,6 +9,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/exr_io.hpp"
+#include "cli/png_io.hpp"
 #include "cli/progress.hpp"
 #include "hw_model/baselines.hpp"
 #include "hw_model/golden_model.hpp"
@@ -125,7 +126,15 @@ RenderPlan plan_render(const RenderOptions& options) {
         plan.whole_spp = whole_spp(options.spp, std::string("method ") + method_name(plan.method));
     }
 
+    if (!options.flags_png.empty() && plan.method != Method::hierarchical) {
+        throw UsageError("--flags-png: the localization map needs --method hierarchical");
+    }
+    if (!std::isfinite(options.exposure) || options.exposure <= 0.0) {
+        throw UsageError(fmt::format("--exposure: must be a positive number, got {}", options.exposure));
+    }
     check_out_option(options.out);
+    if (!options.png.empty()) check_out_option(options.png, "--png");
+    if (!options.flags_png.empty()) check_out_option(options.flags_png, "--flags-png");
     if (!options.master.empty()) {
         try {
             plan.master = read_exr(options.master);
@@ -158,6 +167,7 @@ struct Outcome {
     uint64_t shaded_samples = 0;
     double spp_shaded = 0.0;
     std::vector<std::string> report;  // method-specific lines
+    std::optional<Reconstruction> reconstruction;  // hierarchical
 };
 
 Outcome run_hierarchical(Renderer& renderer, const RenderPlan& plan) {
@@ -165,7 +175,7 @@ Outcome run_hierarchical(Renderer& renderer, const RenderPlan& plan) {
     const Reconstruction reconstruction = plan.precision == Precision::fp64
                                               ? reconstruct_hierarchical<double>(renderer, lattice, plan.params)
                                               : reconstruct_hierarchical<float>(renderer, lattice, plan.params);
-    Outcome outcome{reconstruction.cropped(), reconstruction.shaded_samples, reconstruction.spp(), {}};
+    Outcome outcome{reconstruction.cropped(), reconstruction.shaded_samples, reconstruction.spp(), {}, reconstruction};
 
     std::string n_per_level;
     for (uint32_t n : reconstruction.n_per_level) n_per_level += fmt::format(" {}", n);
@@ -207,7 +217,7 @@ Outcome run_baseline(Renderer& renderer, const RenderPlan& plan) {
         case Method::hierarchical:
             throw std::logic_error("run_baseline called for the hierarchical method");
     }
-    Outcome outcome{std::move(result.image), result.shaded_samples, result.spp(), {}};
+    Outcome outcome{std::move(result.image), result.shaded_samples, result.spp(), {}, std::nullopt};
     if (plan.method == Method::adaptive) {
         outcome.report.push_back(fmt::format("refined pixels: {} of {}", result.refined_pixels,
                                              static_cast<int64_t>(plan.width) * plan.height));
@@ -274,6 +284,11 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
     command->add_option("--precision", o.precision, "Golden model arithmetic: fp64 | fp32 (hierarchical)")
         ->capture_default_str();
     command->add_option("--out", o.out, "Output EXR (float32 RGB)")->capture_default_str();
+    command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the image");
+    command->add_option("--exposure", o.exposure, "Exposure of the PNG: linear scale before clamping to [0, 1]")
+        ->capture_default_str();
+    command->add_option("--flags-png", o.flags_png,
+                        "Write the localization map as a PNG (hierarchical; the paper's figure 5 colours)");
     return command;
 }
 
@@ -322,6 +337,14 @@ int run_render(const RenderOptions& options) {
 
     write_exr(options.out, outcome.image, render_attributes(options, plan, outcome));
     fmt::print("wrote: {}\n", options.out);
+    if (!options.png.empty()) {
+        write_png_tonemapped(options.png, outcome.image, options.exposure);
+        fmt::print("wrote: {}\n", options.png);
+    }
+    if (!options.flags_png.empty()) {
+        write_localization_png(options.flags_png, *outcome.reconstruction);
+        fmt::print("wrote: {}\n", options.flags_png);
+    }
     return kExitSuccess;
 }
 

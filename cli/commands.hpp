@@ -48,6 +48,9 @@ struct RenderOptions {
     std::string master;  // empty: no RMSE
     std::string precision = "fp64";
     std::string out = "hab-render.exr";
+    std::string png;        // empty: no tone-mapped PNG
+    std::string flags_png;  // empty: no localization map (hierarchical only)
+    double exposure = 1.0;
 
     CLI::Option* n_fail_option = nullptr;
     CLI::Option* lmax_option = nullptr;
@@ -93,7 +96,7 @@ std::shared_ptr<const Sampler> scene_sampler(SamplerKind kind, uint64_t seed, co
 // For unsigned options: CLI11 alone reads "-1" as 2^64 - 1.
 CLI::Validator no_minus_sign();
 // check_output_path, its message prefixed with "--out".
-void check_out_option(const std::string& path);
+void check_out_option(const std::string& path, const char* option_name = "--out");
 
 std::string format_number(double value);  // shortest text that reads back to the same double
 std::string format_thresholds(const RgbT<double>& thresholds);

@@ -1,0 +1,74 @@
+#include "cli/png_io.hpp"
+
+#include <stb_image_write.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+
+#include "cli/exr_io.hpp"
+
+namespace hab {
+namespace {
+
+uint8_t srgb_byte(double linear) {
+    if (!(linear > 0.0)) return 0;  // also NaN
+    const double v = std::min(linear, 1.0);
+    const double encoded = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
+    return static_cast<uint8_t>(std::lround(encoded * 255.0));
+}
+
+void write_rgb8(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {
+    const std::string temporary = temporary_path_for(path);
+    if (stbi_write_png(temporary.c_str(), width, height, 3, rgb.data(), width * 3) == 0) {
+        std::error_code ignored;
+        std::filesystem::remove(temporary, ignored);
+        throw std::runtime_error("cannot write PNG '" + path + "'");
+    }
+    std::error_code error;
+    std::filesystem::rename(temporary, path, error);
+    if (error) {
+        std::filesystem::remove(temporary, error);
+        throw std::runtime_error("cannot write PNG '" + path + "': " + error.message());
+    }
+}
+
+}  // namespace
+
+void write_png_tonemapped(const std::string& path, const Image& image, double exposure) {
+    std::vector<uint8_t> rgb(image.pixels.size() * 3);
+    for (size_t i = 0; i < image.pixels.size(); ++i) {
+        for (int c = 0; c < kChannels; ++c) rgb[3 * i + static_cast<size_t>(c)] = srgb_byte(exposure * image.pixels[i][c]);
+    }
+    write_rgb8(path, image.width, image.height, rgb);
+}
+
+Rgb localization_colour(PointFlag flag) {
+    switch (flag) {
+        case PointFlag::hierarchical: return Rgb{{0.0f, 0.8f, 0.0f}};
+        case PointFlag::local: return Rgb{{1.0f, 0.9f, 0.0f}};
+        case PointFlag::failsafe: return Rgb{{0.9f, 0.0f, 0.0f}};
+        case PointFlag::interpolated: return Rgb{{0.2f, 0.3f, 0.9f}};
+        case PointFlag::base: break;
+    }
+    return Rgb{{1.0f, 1.0f, 1.0f}};
+}
+
+void write_localization_png(const std::string& path, const Reconstruction& r) {
+    const int width = r.lattice.width(), height = r.lattice.height();
+    std::vector<uint8_t> rgb(static_cast<size_t>(width) * static_cast<size_t>(height) * 3);
+    for (int y = 0; y < height; ++y) {
+        for (int x = 0; x < width; ++x) {
+            const Rgb colour = localization_colour(r.flags[r.lattice.padded_index({x, y})]);
+            const size_t i = 3 * (static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x));
+            for (int c = 0; c < kChannels; ++c) {
+                rgb[i + static_cast<size_t>(c)] = static_cast<uint8_t>(std::lround(colour[c] * 255.0f));
+            }
+        }
+    }
+    write_rgb8(path, width, height, rgb);
+}
+
+}  // namespace hab
