@@ -16,6 +16,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "cli/interrupt.hpp"
+
 namespace hab {
 namespace {
 
@@ -62,6 +64,7 @@ void write_exr(const std::string& path, const Image& image, const ExrAttributes&
                                  std::to_string(image.pixels.size()) + " pixels)");
     }
     const std::string temporary = temporary_path_for(path);
+    const PendingTemporaryFile pending(temporary);
     try {
         Imf::Header header(image.width, image.height);
         header.compression() = Imf::ZIP_COMPRESSION;

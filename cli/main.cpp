@@ -11,6 +11,7 @@
 #include <fmt/ranges.h>
 
 #include "cli/commands.hpp"
+#include "cli/interrupt.hpp"
 
 namespace {
 
@@ -23,6 +24,7 @@ void report_error(const std::string& command, const std::string& message) {
 
 int main(int argc, char** argv) {
     using namespace hab::cli;
+    hab::install_interrupt_handlers();
     std::string command = "hab";
     try {
         CLI::App app{"hab: hierarchical Monte Carlo image synthesis on a 2D pyramid (Keller) and its baselines"};

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "cli/exr_io.hpp"
+#include "cli/interrupt.hpp"
 
 namespace hab {
 namespace {
@@ -22,6 +23,7 @@ uint8_t srgb_byte(double linear) {
 
 void write_rgb8(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {
     const std::string temporary = temporary_path_for(path);
+    const PendingTemporaryFile pending(temporary);
     if (stbi_write_png(temporary.c_str(), width, height, 3, rgb.data(), width * 3) == 0) {
         std::error_code ignored;
         std::filesystem::remove(temporary, ignored);
