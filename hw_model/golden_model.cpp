@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <unistd.h>
+
 #include "hw_model/equations.hpp"
 #include "hw_model/sample_statistics.hpp"
 
@@ -50,6 +52,25 @@ void validate(const HierarchicalParams& p) {
     require(std::isfinite(p.t2_scale) && p.t2_scale >= 0.0, "t2_scale must be a non-negative number");
     require(!std::isnan(p.radiance_bound) && p.radiance_bound > 0.0,
             "radiance bound L_max = " + std::to_string(p.radiance_bound) + ": must be > 0 (inf allowed)");
+}
+
+uint64_t physical_memory_bytes() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES);
+    const long page_size = ::sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && page_size > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(page_size) : 0;
+}
+
+uint64_t reconstruction_memory_bytes(const Lattice& lattice, size_t real_size) {
+    const uint64_t statistics = 4 + 9 * real_size;  // count, sum, min, max
+    const uint64_t per_padded_pixel = 2 * statistics   // running and localized estimates
+                                      + 3 * real_size  // L̂
+                                      + 3 * 12         // padded, estimate and corrector images
+                                      + 6;             // flag, reason, samples
+    uint64_t level_points = 0;
+    for (int l = 0; l <= lattice.levels(); ++l) level_points += static_cast<uint64_t>(lattice.points(l));
+    constexpr uint64_t kShadeResultBytes = (uint64_t{1} << 22) * 16;  // one bounded ShadeResult
+    return per_padded_pixel * static_cast<uint64_t>(lattice.padded_pixels()) + statistics * level_points +
+           kShadeResultBytes;
 }
 
 // --- §3 Samples per level -------------------------------------------------------------
@@ -208,6 +229,17 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
     if (params.levels != lattice.levels()) {
         throw std::invalid_argument("parameters ask for m = " + std::to_string(params.levels) +
                                     " levels but the lattice has " + std::to_string(lattice.levels()));
+    }
+    const uint64_t needed = reconstruction_memory_bytes(lattice, sizeof(Real));
+    const uint64_t limit = params.memory_limit_bytes != 0 ? params.memory_limit_bytes : physical_memory_bytes();
+    if (limit != 0 && needed > limit) {
+        const double gib = 1024.0 * 1024.0 * 1024.0;
+        throw std::invalid_argument("image " + std::to_string(lattice.width()) + "x" + std::to_string(lattice.height()) +
+                                    " padded to " + std::to_string(lattice.padded_width()) + "x" +
+                                    std::to_string(lattice.padded_height()) + " (m = " + std::to_string(lattice.levels()) +
+                                    ") needs " + std::to_string(static_cast<double>(needed) / gib) +
+                                    " GiB for the reconstruction, more than the " +
+                                    std::to_string(static_cast<double>(limit) / gib) + " GiB available");
     }
     const int m = lattice.levels();
     Reconstruction out{lattice,

@@ -43,10 +43,18 @@ struct HierarchicalParams {
     double t2_scale = 2.0;  // T2 = t2_scale * T
     double radiance_bound = 1.0;  // L_max
     bool propagate_localization = false;  // N_l = 0 levels: a localized neighbour localizes p
+    uint64_t memory_limit_bytes = 0;  // 0: this machine's physical memory
 };
 
 // Throws std::invalid_argument naming the parameter and the problem.
 void validate(const HierarchicalParams& params);
+
+// What reconstruct_hierarchical<Real> holds in memory for `lattice`, with sample results
+// bounded as it bounds them.
+uint64_t reconstruction_memory_bytes(const Lattice& lattice, size_t real_size);
+
+// Physical memory of this machine in bytes (0 when it cannot be told).
+uint64_t physical_memory_bytes();
 
 // N_l for l = 0 … m (ALGORITHM.md §3).
 std::vector<uint32_t> samples_per_level(const Lattice& lattice, double spp, double alpha);
