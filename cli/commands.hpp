@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -71,7 +72,18 @@ struct MasterOptions {
     CLI::Option* height_option = nullptr;
 };
 
+struct SweepOptions {
+    std::string file;
+    std::string out = "sweep-results.json";
+    std::string cache = "hab-masters";
+    std::string shard = "0/1";
+    std::string images;               // empty: run images are not kept
+    std::vector<std::string> merge;  // results files to join instead of running
+};
+
 CLI::App* add_render_command(CLI::App& app, RenderOptions& options);
+CLI::App* add_sweep_command(CLI::App& app, SweepOptions& options);
+int run_sweep(const SweepOptions& options);
 CLI::App* add_master_command(CLI::App& app, MasterOptions& options);
 CLI::App* add_scenes_command(CLI::App& app);
 

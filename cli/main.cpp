@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
         CLI::App* render = add_render_command(app, render_options);
         CLI::App* master = add_master_command(app, master_options);
         CLI::App* scenes = add_scenes_command(app);
+        SweepOptions sweep_options;
+        CLI::App* sweep = add_sweep_command(app, sweep_options);
 
         try {
             app.parse(argc, argv);
@@ -64,6 +66,10 @@ int main(int argc, char** argv) {
             if (master->parsed()) {
                 command = "hab master";
                 return run_master(master_options);
+            }
+            if (sweep->parsed()) {
+                command = "hab sweep";
+                return run_sweep(sweep_options);
             }
             if (scenes->parsed()) {
                 command = "hab scenes";

@@ -1,0 +1,342 @@
+// `hab sweep`: methods x spp x seeds x parameters from a sweep file, each run a `hab render`
+// subprocess against a cached master; results as JSON and CSV, one row per run with the exact
+// command that reproduces it. Resumable, shardable, mergeable (docs/formats.md).
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "cli/exr_io.hpp"
+#include "cli/sweep.hpp"
+
+extern char** environ;
+
+namespace hab::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using ordered_json = nlohmann::ordered_json;
+
+struct Subprocess {
+    int exit_code = 0;
+    std::string out, err;
+};
+
+std::string read_file(const fs::path& path) {
+    std::ifstream in(path);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+std::string self_executable() { return fs::canonical("/proc/self/exe").string(); }
+
+// Runs this hab binary with `args`; an interrupted child interrupts the sweep the same way.
+Subprocess run_hab(const std::vector<std::string>& args, const fs::path& scratch) {
+    const std::string exe = self_executable();
+    std::vector<std::string> full{exe};
+    full.insert(full.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : full) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const fs::path out_path = scratch / "stdout", err_path = scratch / "stderr";
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = 0;
+    const int spawned = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    if (spawned != 0) throw std::runtime_error("cannot start " + exe + ": " + std::strerror(spawned));
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0) {
+        if (errno != EINTR) throw std::runtime_error("waiting for a hab run failed");
+    }
+    if (WIFSIGNALED(status)) {
+        ::raise(WTERMSIG(status));  // Ctrl-C reached the child first: stop the sweep the same way
+        throw std::runtime_error(fmt::format("a hab run was killed by signal {}", WTERMSIG(status)));
+    }
+    return Subprocess{WEXITSTATUS(status), read_file(out_path), read_file(err_path)};
+}
+
+std::string shell_quoted(const std::string& word) {
+    if (!word.empty() && word.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_./,:=") ==
+                             std::string::npos) {
+        return word;
+    }
+    std::string q = "'";
+    for (char c : word) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+std::string command_line(const std::vector<std::string>& args) {
+    std::string text = shell_quoted(self_executable());
+    for (const std::string& a : args) text += " " + shell_quoted(a);
+    return text;
+}
+
+std::vector<std::string> render_args(const SweepRun& run) {
+    std::vector<std::string> args{"render"};
+    for (const auto& [option, value] : run.options) {
+        args.push_back(option);
+        if (!value.empty()) args.push_back(value);
+    }
+    return args;
+}
+
+// "key: value" lines of hab's report (docs/formats.md).
+std::map<std::string, std::string> report_lines(const std::string& text) {
+    std::map<std::string, std::string> lines;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+        const size_t colon = line.find(": ");
+        if (colon != std::string::npos) lines[line.substr(0, colon)] = line.substr(colon + 2);
+    }
+    return lines;
+}
+
+double leading_number(const std::string& text) {
+    try {
+        return std::stod(text);
+    } catch (const std::exception&) {
+        throw std::runtime_error("unexpected report value '" + text + "'");
+    }
+}
+
+// The master of one scene and size: two independent halves averaged; their difference
+// estimates the master's own RMSE (half the RMSE between the halves).
+struct Master {
+    std::string path;
+    double error_estimate = 0;
+};
+
+Master ensure_master(const fs::path& cache, const std::string& scene, int width, int height, const MasterSpec& spec,
+                     const fs::path& scratch) {
+    const fs::path path =
+        fs::absolute(cache) / fmt::format("master-{}-{}x{}-{}-seed{}-{}spp.exr", scene, width, height, spec.sampler, spec.seed, spec.spp);
+    if (fs::exists(path)) {
+        for (const auto& [key, value] : read_exr_attributes(path.string())) {
+            if (key == "error_estimate") return Master{path.string(), std::stod(value)};
+        }
+        throw std::runtime_error("cached master '" + path.string() + "' has no hab.error_estimate: remove it");
+    }
+    Image halves[2];
+    for (int h = 0; h < 2; ++h) {
+        const fs::path half = scratch / fmt::format("half{}.exr", h);
+        const Subprocess run = run_hab({"master", "--scene", scene, "--width", std::to_string(width), "--height",
+                                        std::to_string(height), "--sampler", spec.sampler, "--seed",
+                                        std::to_string(spec.seed + static_cast<uint64_t>(h)), "--spp",
+                                        std::to_string(spec.spp / 2), "--out", half.string()},
+                                       scratch);
+        if (run.exit_code != 0) throw std::runtime_error("making the master failed: " + run.err);
+        halves[h] = read_exr(half.string());
+        fs::remove(half);
+    }
+    Image master(width, height);
+    for (size_t i = 0; i < master.pixels.size(); ++i) {
+        for (int c = 0; c < kChannels; ++c) {
+            master.pixels[i][c] = 0.5f * (halves[0].pixels[i][c] + halves[1].pixels[i][c]);
+        }
+    }
+    const double error = 0.5 * rmse(halves[0], halves[1]);
+    write_exr(path.string(), master,
+              {{"scene", scene},
+               {"method", "master"},
+               {"spp_requested", std::to_string(spec.spp)},
+               {"sampler", spec.sampler},
+               {"seed", fmt::format("{} and {}", spec.seed, spec.seed + 1)},
+               {"width", std::to_string(width)},
+               {"height", std::to_string(height)},
+               {"error_estimate", format_number(error)},
+               {"version", kHabVersion}});
+    return Master{path.string(), error};
+}
+
+// A value as JSON: a number when the text is one, else the text.
+ordered_json typed(const std::string& text) {
+    if (text.empty()) return true;  // a flag given without a value
+    try {
+        size_t used = 0;
+        const double v = std::stod(text, &used);
+        if (used == text.size()) {
+            if (v == std::floor(v) && std::abs(v) < 9.0e15) return static_cast<int64_t>(v);
+            return v;
+        }
+    } catch (const std::exception&) {
+    }
+    return text;
+}
+
+ordered_json run_row(const SweepRun& run, const Master& master, const fs::path& scratch, const fs::path& images) {
+    std::vector<std::string> args = render_args(run);
+    const std::string image_name = fmt::format("run-{}.exr", run.index);
+    const fs::path image = (images.empty() ? scratch : images) / image_name;
+    args.insert(args.end(), {"--master", master.path, "--out", image.string()});
+    const Subprocess result = run_hab(args, scratch);
+    if (result.exit_code != 0) {
+        throw std::runtime_error(fmt::format("run {} failed ({}): {}", run.index, command_line(args), result.err));
+    }
+    if (images.empty()) fs::remove(image);
+    const auto report = report_lines(result.out);
+    ordered_json row;
+    row["index"] = run.index;
+    for (const auto& [option, value] : run.options) row[option.substr(2)] = typed(value);
+    row["spp_shaded"] = leading_number(report.at("spp shaded"));
+    row["rmse"] = leading_number(report.at("RMSE vs MASTER"));
+    row["master_rmse_estimate"] = master.error_estimate;
+    row["wall_time_s"] = leading_number(report.at("wall time"));
+    for (const auto& [key, value] : report) {
+        if (key.rfind("points (", 0) != 0) continue;  // "points (P padded): FLAG p% (n), …"
+        const double points = leading_number(key.substr(8));
+        std::istringstream shares(value);
+        for (std::string item; std::getline(shares, item, ',');) {
+            std::istringstream words(item);
+            std::string flag, percent, count;
+            words >> flag >> percent >> count;
+            if (count.size() > 2) row["share_" + flag] = leading_number(count.substr(1)) / points;
+        }
+    }
+    if (images.empty()) args.back() = image_name;  // the image was not kept: write it where you like
+    row["command"] = command_line(args);
+    return row;
+}
+
+void write_text_atomically(const std::string& path, const std::string& text) {
+    const std::string temporary = temporary_path_for(path);
+    {
+        std::ofstream out(temporary);
+        out << text;
+        if (!out.flush()) {
+            fs::remove(temporary);
+            throw std::runtime_error("cannot write '" + path + "'");
+        }
+    }
+    fs::rename(temporary, path);
+}
+
+void write_results(const std::string& json_path, const ordered_json& doc) {
+    write_text_atomically(json_path, doc.dump(2) + "\n");
+    const fs::path csv = fs::path(json_path).replace_extension(".csv");
+    write_text_atomically(csv.string(), rows_to_csv(doc.at("rows")));
+}
+
+}  // namespace
+
+CLI::App* add_sweep_command(CLI::App& app, SweepOptions& o) {
+    CLI::App* command = app.add_subcommand("sweep", "Run a grid of renders from a sweep file against cached masters");
+    command->add_option("file", o.file, "Sweep file (JSON; see docs/formats.md)");
+    command->add_option("--out", o.out, "Results (JSON; the CSV goes beside it)")->capture_default_str();
+    command->add_option("--cache", o.cache, "Directory of cached masters")->capture_default_str();
+    command->add_option("--shard", o.shard, "Run only shard i of n (i/n), for batch systems")->capture_default_str();
+    command->add_option("--keep-images", o.images, "Keep every run's EXR in this directory");
+    command->add_option("--merge", o.merge, "Join the results files of all shards into --out")->expected(1, -1);
+    return command;
+}
+
+int run_sweep(const SweepOptions& options) {
+    if (!options.merge.empty()) {
+        if (!options.file.empty()) throw UsageError("--merge joins results files: give no sweep file with it");
+        check_out_option(options.out);
+        const ordered_json merged = merge_results(options.merge);
+        write_results(options.out, merged);
+        fmt::print("merged: {} runs from {} files\nwrote: {}\n", merged.at("rows").size(), options.merge.size(), options.out);
+        return kExitSuccess;
+    }
+    if (options.file.empty()) throw UsageError("name a sweep file (or --merge results files)");
+    if (fs::path(options.out).extension() != ".json") throw UsageError("--out: the results file must end in .json");
+    const SweepPlan plan = read_sweep_plan(options.file);
+    const Shard shard = parse_shard(options.shard);
+    check_out_option(options.out);
+    std::error_code ec;
+    fs::create_directories(options.cache, ec);
+    if (ec) throw std::runtime_error("--cache '" + options.cache + "': " + ec.message());
+    if (!options.images.empty()) {
+        fs::create_directories(options.images, ec);
+        if (ec) throw std::runtime_error("--keep-images '" + options.images + "': " + ec.message());
+    }
+
+    // Finished rows survive an interruption in the progress file, one JSON line each.
+    const std::string progress_path = options.out + ".progress.jsonl";
+    std::map<size_t, ordered_json> done;
+    if (fs::exists(progress_path)) {
+        std::ifstream in(progress_path);
+        for (std::string line; std::getline(in, line);) {
+            ordered_json row;
+            try {
+                row = ordered_json::parse(line);
+            } catch (const std::exception&) {
+                continue;  // a line cut short by the interruption
+            }
+            if (row.value("sweep", "") != plan.hash) {
+                throw std::runtime_error("progress file '" + progress_path + "' belongs to another sweep: remove it");
+            }
+            row.erase("sweep");
+            done[row.at("index").get<size_t>()] = row;
+        }
+    }
+
+    const fs::path scratch = fs::temp_directory_path() / fmt::format("hab-sweep-{}", ::getpid());
+    fs::create_directories(scratch);
+    std::ofstream progress(progress_path, std::ios::app);
+    std::map<std::string, Master> masters;
+    std::vector<ordered_json> rows;
+    size_t ran = 0, reused = 0, total = 0;
+    const auto start = std::chrono::steady_clock::now();
+    try {
+        for (const SweepRun& run : plan.runs) {
+            if (run.index % shard.count != shard.index) continue;
+            ++total;
+            if (auto it = done.find(run.index); it != done.end()) {
+                rows.push_back(it->second);
+                ++reused;
+                continue;
+            }
+            const std::string scene_name = run.value("--scene").empty() ? RenderOptions{}.scene : run.value("--scene");
+            const SceneInfo& info = scene_option(scene_name).info;
+            const int width = run.value("--width").empty() ? info.default_width : std::stoi(run.value("--width"));
+            const int height = run.value("--height").empty() ? info.default_height : std::stoi(run.value("--height"));
+            const std::string master_key = fmt::format("{}/{}x{}", scene_name, width, height);
+            if (!masters.count(master_key)) {
+                masters[master_key] = ensure_master(options.cache, scene_name, width, height, plan.master, scratch);
+            }
+            ordered_json row = run_row(run, masters[master_key], scratch, options.images);
+            ordered_json line = row;
+            line["sweep"] = plan.hash;
+            progress << line.dump() << "\n" << std::flush;
+            rows.push_back(std::move(row));
+            ++ran;
+            fmt::print("run {} of {}: {} spp shaded, RMSE {}\n", ran + reused, total,
+                       format_number(rows.back().at("spp_shaded").get<double>()),
+                       format_number(rows.back().at("rmse").get<double>()));
+            std::fflush(stdout);
+        }
+    } catch (...) {
+        fs::remove_all(scratch, ec);
+        throw;
+    }
+    fs::remove_all(scratch, ec);
+    progress.close();
+    write_results(options.out, results_document(plan, shard, std::move(rows)));
+    fs::remove(progress_path, ec);
+    const std::chrono::duration<double> wall = std::chrono::steady_clock::now() - start;
+    fmt::print("sweep {}: {} runs ({} ran, {} from an earlier interrupted sweep) in {:.3g} s\nwrote: {}\n", plan.hash,
+               total, ran, reused, wall.count(), options.out);
+    return kExitSuccess;
+}
+
+}  // namespace hab::cli

@@ -1,0 +1,180 @@
+"""hab sweep: the grid, reproducible rows, shards and merge, resuming, bad sweep files, plots."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+HAB = os.environ["HAB_EXE"]
+PLOT = Path(__file__).resolve().parent.parent / "tools" / "plot_sweep.py"
+
+SWEEP = {
+    "scene": "softshadow",
+    "width": 24,
+    "height": 20,
+    "method": ["hierarchical", "accum", "adaptive"],
+    "spp": [2, 4],
+    "seed": [1, 2],
+    "alpha": [0.3, 0.7],
+    "master": {"spp": 64},
+}
+# hierarchical: 2 alphas x 2 spp x 2 seeds; accum and adaptive: 2 spp x 2 seeds each
+RUNS = 2 * 2 * 2 + 2 * (2 * 2)
+
+
+def hab(*args, cwd):
+    return subprocess.run([HAB, *args], cwd=cwd, capture_output=True, text=True)
+
+
+def write_sweep(tmp_path, doc=SWEEP, name="sweep.json"):
+    path = tmp_path / name
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def rows_of(path):
+    return json.loads(Path(path).read_text())["rows"]
+
+
+def without_time(rows):
+    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+
+def test_a_sweep_writes_one_row_per_run_and_each_command_reproduces_its_row(tmp_path):
+    write_sweep(tmp_path)
+    run = hab("sweep", "sweep.json", "--out", "results.json", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    rows = rows_of(tmp_path / "results.json")
+    assert len(rows) == RUNS
+    assert [r["index"] for r in rows] == list(range(RUNS))
+    assert {r["method"] for r in rows} == {"hierarchical", "accum", "adaptive"}
+    assert all("alpha" in r for r in rows if r["method"] == "hierarchical")
+    assert not any("alpha" in r for r in rows if r["method"] != "hierarchical")
+    for r in rows:
+        assert 0 < r["rmse"] < 1
+        assert 0 < r["master_rmse_estimate"] < r["rmse"]
+    csv = (tmp_path / "results.csv").read_text().splitlines()
+    assert len(csv) == RUNS + 1
+    assert csv[0].split(",")[:2] == ["index", "scene"]
+    for r in (rows[0], rows[-1]):
+        again = subprocess.run(r["command"], shell=True, cwd=tmp_path, capture_output=True, text=True)
+        assert again.returncode == 0, again.stderr
+        assert f"RMSE vs MASTER: {r['rmse']!r}" in again.stdout or f"RMSE vs MASTER: {r['rmse']}" in again.stdout
+    assert not (tmp_path / "results.json.progress.jsonl").exists()
+
+
+def test_shards_merge_into_the_unsharded_results(tmp_path):
+    write_sweep(tmp_path)
+    assert hab("sweep", "sweep.json", "--out", "all.json", cwd=tmp_path).returncode == 0
+    for i in range(3):
+        assert hab("sweep", "sweep.json", "--shard", f"{i}/3", "--out", f"s{i}.json", cwd=tmp_path).returncode == 0
+    partial = hab("sweep", "--merge", "s0.json", "s2.json", "--out", "m.json", cwd=tmp_path)
+    assert partial.returncode == 1
+    assert "missing" in partial.stderr
+    assert not (tmp_path / "m.json").exists()
+    merged = hab("sweep", "--merge", "s0.json", "s1.json", "s2.json", "--out", "m.json", cwd=tmp_path)
+    assert merged.returncode == 0, merged.stderr
+    assert without_time(rows_of(tmp_path / "m.json")) == without_time(rows_of(tmp_path / "all.json"))
+    twice = hab("sweep", "--merge", "s0.json", "s0.json", "s1.json", "s2.json", "--out", "m2.json", cwd=tmp_path)
+    assert twice.returncode == 1 and "twice" in twice.stderr
+
+
+def test_an_interrupted_sweep_resumes_from_the_runs_it_finished(tmp_path):
+    doc = dict(SWEEP, spp=[2, 4, 8, 16, 32], seed=list(range(1, 9)))  # 160 runs
+    write_sweep(tmp_path, doc)
+    assert hab("sweep", "sweep.json", "--out", "ref.json", cwd=tmp_path).returncode == 0  # also caches the master
+    proc = subprocess.Popen([HAB, "sweep", "sweep.json", "--out", "r.json"], cwd=tmp_path,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    progress = tmp_path / "r.json.progress.jsonl"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if progress.exists() and progress.read_text().count("\n") >= 3:
+            break
+        time.sleep(0.005)
+    os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C does: the sweep and its running child
+    proc.wait()
+    assert proc.returncode == -signal.SIGINT, "the sweep finished before it could be interrupted"
+    assert not (tmp_path / "r.json").exists()
+    finished = [json.loads(line) for line in progress.read_text().splitlines() if line.strip()]
+    # A line cut short by an interruption is skipped on resume, not misread.
+    with progress.open("a") as f:
+        f.write('{"index": 3, "rmse": 0.1')
+    resumed = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{len(finished)} from an earlier interrupted sweep" in resumed.stdout
+    assert without_time(rows_of(tmp_path / "r.json")) == without_time(rows_of(tmp_path / "ref.json"))
+    assert not progress.exists()
+
+
+def test_a_progress_file_of_another_sweep_is_refused(tmp_path):
+    write_sweep(tmp_path)
+    (tmp_path / "r.json.progress.jsonl").write_text('{"index": 0, "sweep": "0000000000000000"}\n')
+    run = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 1
+    assert "another sweep" in run.stderr
+
+
+@pytest.mark.parametrize("doc, words", [
+    ({"method": "accum", "spp": [2], "colour": 3}, ["colour", "unknown key"]),
+    ({"method": [], "spp": [2]}, ["method", "empty list"]),
+    ({"spp": [2]}, ["method", "missing"]),
+    ({"method": "accum", "spp": [2], "master": {"spp": 63}}, ["master.spp", "even"]),
+    ({"method": "accum", "spp": [{"a": 1}]}, ["spp", "values must be"]),
+    ({"method": "hierarchical", "spp": 2, "propagate-localization": "yes"}, ["propagate-localization"]),
+])
+def test_bad_sweep_files_name_the_file_and_the_key(tmp_path, doc, words):
+    write_sweep(tmp_path, doc, "bad.json")
+    run = hab("sweep", "bad.json", "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 2
+    assert "bad.json" in run.stderr
+    for w in words:
+        assert w in run.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.json"]
+
+
+def test_a_sweep_file_that_is_not_json_is_refused(tmp_path):
+    (tmp_path / "bad.json").write_text("{ not json")
+    run = hab("sweep", "bad.json", "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 2
+    assert "bad.json" in run.stderr and "not valid JSON" in run.stderr
+
+
+def test_a_failing_run_stops_the_sweep_with_its_command(tmp_path):
+    write_sweep(tmp_path, {"method": "accum", "spp": [2.5], "width": 8, "height": 8, "master": {"spp": 8}})
+    run = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 1
+    assert "run 0 failed" in run.stderr and "--spp 2.5" in run.stderr
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_masters_are_cached_with_their_error_estimate(tmp_path):
+    write_sweep(tmp_path)
+    assert hab("sweep", "sweep.json", "--out", "a.json", cwd=tmp_path).returncode == 0
+    masters = list((tmp_path / "hab-masters").iterdir())
+    assert len(masters) == 1 and "24x20" in masters[0].name and "64spp" in masters[0].name
+    stamp = masters[0].stat().st_mtime_ns
+    assert hab("sweep", "sweep.json", "--out", "b.json", cwd=tmp_path).returncode == 0
+    assert masters[0].stat().st_mtime_ns == stamp
+    import OpenEXR
+    with OpenEXR.File(str(masters[0])) as f:
+        estimate = float(f.header()["hab.error_estimate"])
+    assert 0 < estimate < 0.1
+    assert all(r["master_rmse_estimate"] == estimate for r in rows_of(tmp_path / "b.json"))
+
+
+def test_plots_and_the_work_saved_table(tmp_path):
+    write_sweep(tmp_path)
+    assert hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path).returncode == 0
+    plot = subprocess.run([sys.executable, str(PLOT), "r.json", "--out-dir", "plots"], cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert plot.returncode == 0, plot.stderr
+    for name in ("rmse_vs_spp.png", "rmse_vs_time.png", "localization.png"):
+        data = (tmp_path / "plots" / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10000
+    assert plot.stdout.startswith("| hierarchical series |")
+    bad = subprocess.run([sys.executable, str(PLOT), "sweep.json"], cwd=tmp_path, capture_output=True, text=True)
+    assert bad.returncode == 2 and "sweep.json" in bad.stderr
