@@ -9,6 +9,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/exr_io.hpp"
+#include "cli/level_dump.hpp"
 #include "cli/png_io.hpp"
 #include "cli/progress.hpp"
 #include "hw_model/baselines.hpp"
@@ -126,6 +127,9 @@ RenderPlan plan_render(const RenderOptions& options) {
         plan.whole_spp = whole_spp(options.spp, std::string("method ") + method_name(plan.method));
     }
 
+    if (!options.dump.empty() && plan.method != Method::hierarchical) {
+        throw UsageError("--dump: the per-level dump needs --method hierarchical");
+    }
     if (!options.flags_png.empty() && plan.method != Method::hierarchical) {
         throw UsageError("--flags-png: the localization map needs --method hierarchical");
     }
@@ -135,6 +139,7 @@ RenderPlan plan_render(const RenderOptions& options) {
     check_out_option(options.out);
     if (!options.png.empty()) check_out_option(options.png, "--png");
     if (!options.flags_png.empty()) check_out_option(options.flags_png, "--flags-png");
+    if (!options.dump.empty()) check_out_option(options.dump, "--dump");
     if (!options.master.empty()) {
         try {
             plan.master = read_exr(options.master);
@@ -287,6 +292,7 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
     command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the image");
     command->add_option("--exposure", o.exposure, "Exposure of the PNG: linear scale before clamping to [0, 1]")
         ->capture_default_str();
+    command->add_option("--dump", o.dump, "Write the final pyramid as a per-level dump (multipart EXR; hierarchical)");
     command->add_option("--flags-png", o.flags_png,
                         "Write the localization map as a PNG (hierarchical; the paper's figure 5 colours)");
     return command;
@@ -340,6 +346,12 @@ int run_render(const RenderOptions& options) {
     if (!options.png.empty()) {
         write_png_tonemapped(options.png, outcome.image, options.exposure);
         fmt::print("wrote: {}\n", options.png);
+    }
+    if (!options.dump.empty()) {
+        PyramidSnapshot snapshot = snapshot_of(*outcome.reconstruction);
+        snapshot.attributes = render_attributes(options, plan, outcome);
+        write_level_dump(options.dump, snapshot);
+        fmt::print("wrote: {}\n", options.dump);
     }
     if (!options.flags_png.empty()) {
         write_localization_png(options.flags_png, *outcome.reconstruction);

@@ -51,6 +51,7 @@ struct RenderOptions {
     std::string out = "hab-render.exr";
     std::string png;        // empty: no tone-mapped PNG
     std::string flags_png;  // empty: no localization map (hierarchical only)
+    std::string dump;       // empty: no per-level dump (hierarchical only)
     double exposure = 1.0;
 
     CLI::Option* n_fail_option = nullptr;
@@ -82,7 +83,18 @@ struct SweepOptions {
 };
 
 CLI::App* add_render_command(CLI::App& app, RenderOptions& options);
+struct InspectOptions {
+    std::string file;
+    int level = 0;
+    std::string png;
+    std::string channel = "L";
+    double exposure = 1.0;
+    CLI::Option* level_option = nullptr;
+};
+
 CLI::App* add_sweep_command(CLI::App& app, SweepOptions& options);
+CLI::App* add_inspect_command(CLI::App& app, InspectOptions& options);
+int run_inspect(const InspectOptions& options);
 int run_sweep(const SweepOptions& options);
 CLI::App* add_master_command(CLI::App& app, MasterOptions& options);
 CLI::App* add_scenes_command(CLI::App& app);

@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
         CLI::App* scenes = add_scenes_command(app);
         SweepOptions sweep_options;
         CLI::App* sweep = add_sweep_command(app, sweep_options);
+        InspectOptions inspect_options;
+        CLI::App* inspect = add_inspect_command(app, inspect_options);
 
         try {
             app.parse(argc, argv);
@@ -66,6 +68,10 @@ int main(int argc, char** argv) {
             if (master->parsed()) {
                 command = "hab master";
                 return run_master(master_options);
+            }
+            if (inspect->parsed()) {
+                command = "hab inspect";
+                return run_inspect(inspect_options);
             }
             if (sweep->parsed()) {
                 command = "hab sweep";

@@ -251,7 +251,8 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
                        0,
                        0,
                        Image(lattice.padded_width(), lattice.padded_height()),
-                       Image(lattice.padded_width(), lattice.padded_height())};
+                       Image(lattice.padded_width(), lattice.padded_height()),
+                       {}};
     const std::vector<uint32_t>& n = out.n_per_level;
     if (n[0] == 0) {
         throw std::invalid_argument("a budget of " + std::to_string(params.spp) + " spp gives N_0 = 0 samples on level 0 (" +
@@ -343,6 +344,18 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
         for (const Pixel& p : localized) {
             value(p) = estimate_value(pyramid.localized(p));
             flag(p) = n_l >= static_cast<uint32_t>(params.n_fail) ? PointFlag::local : PointFlag::failsafe;
+        }
+    }
+
+    out.level_estimates.resize(static_cast<size_t>(m) + 1);
+    for (int l = 0; l <= m; ++l) {
+        if (n[static_cast<size_t>(l)] == 0) continue;
+        Reconstruction::LevelEstimates& level = out.level_estimates[static_cast<size_t>(l)];
+        for (const Pixel& p : lattice.lattice_points(l)) {
+            const Estimate<Real>& e = pyramid.at_level(p, l);
+            level.mean.push_back(to_rgb(estimate_value(e)));
+            level.min.push_back(to_rgb(e.min));
+            level.max.push_back(to_rgb(e.max));
         }
     }
 

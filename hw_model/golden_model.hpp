@@ -74,6 +74,12 @@ struct Reconstruction {
     uint64_t failsafe_extra_samples = 0;  // those drawn beyond N_level(p) for localization
     Image estimate;   // E_level(p)(p) per padded pixel (0 where N_level(p) = 0)
     Image corrector;  // λ per padded pixel of a level >= 1 with N_l > 0 (else 0)
+    // E_l, min_l and max_l of every point of Λ_l (old points too), level raster order; empty
+    // for a level with N_l = 0.
+    struct LevelEstimates {
+        std::vector<Rgb> mean, min, max;
+    };
+    std::vector<LevelEstimates> level_estimates;
 
     Image cropped() const;  // L̂ on the W x H image
     double spp() const;     // shaded_samples / (W * H) (ALGORITHM.md §6)

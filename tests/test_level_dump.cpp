@@ -1,0 +1,130 @@
+// Per-level dumps: written from the golden model, read back by our reader, by OpenEXR's own
+// tools (exrinfo, exrheader) and checked against the reconstruction they came from.
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <numeric>
+
+#include "cli/exr_io.hpp"
+#include "cli/level_dump.hpp"
+#include "raster/analytic_scenes.hpp"
+
+namespace fs = std::filesystem;
+using namespace hab;
+
+namespace {
+
+fs::path scratch_dir(const std::string& name) {
+    const fs::path dir = fs::temp_directory_path() / ("hab-test-dump-" + name + "-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    return dir;
+}
+
+Reconstruction softshadow(int w, int h, int m) {
+    const auto& entry = find_analytic_scene("softshadow");
+    auto renderer = make_analytic_scene("softshadow", make_sampler(SamplerKind::sobol, 3, entry.info.sample_dimensions));
+    HierarchicalParams p;
+    p.levels = m;
+    p.spp = 4;
+    p.n_fail = 4;
+    return reconstruct_hierarchical<double>(*renderer, Lattice(w, h, m), p);
+}
+
+std::string run_tool(const std::string& command) {
+    std::unique_ptr<FILE, int (*)(FILE*)> pipe(::popen(command.c_str(), "r"), ::pclose);
+    REQUIRE(pipe != nullptr);
+    std::string out;
+    char buffer[4096];
+    while (size_t n = std::fread(buffer, 1, sizeof buffer, pipe.get())) out.append(buffer, n);
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("a snapshot holds every lattice point of every level, consistent with the reconstruction", "[dump]") {
+    const Reconstruction r = softshadow(45, 30, 3);
+    const PyramidSnapshot s = snapshot_of(r);
+    REQUIRE(s.levels.size() == 4);
+    uint64_t own_samples = 0;
+    for (const LevelSnapshot& level : s.levels) {
+        REQUIRE(level.reconstructed.size() == static_cast<size_t>(r.lattice.points(level.level)));
+        CHECK(level.n == r.n_per_level[static_cast<size_t>(level.level)]);
+        for (size_t i = 0; i < level.reconstructed.size(); ++i) {
+            const int x = static_cast<int>(i % static_cast<size_t>(level.width)) * level.stride;
+            const int y = static_cast<int>(i / static_cast<size_t>(level.width)) * level.stride;
+            CHECK(level.reconstructed[i] == r.padded.at(x, y));
+            if (r.lattice.level_of({x, y}) == level.level) own_samples += level.samples[i];
+            for (int c = 0; c < kChannels; ++c) {
+                CHECK(level.min[i][c] <= level.estimate[i][c]);
+                CHECK(level.estimate[i][c] <= level.max[i][c]);
+            }
+        }
+    }
+    CHECK(own_samples == r.shaded_samples);
+}
+
+TEST_CASE("a level dump reads back exactly", "[dump]") {
+    const fs::path dir = scratch_dir("roundtrip");
+    PyramidSnapshot s = snapshot_of(softshadow(33, 20, 2));
+    s.pass = 17;
+    s.attributes = {{"scene", "softshadow"}, {"seed", "3"}};
+    const std::string path = (dir / "d.exr").string();
+    write_level_dump(path, s);
+    const PyramidSnapshot back = read_level_dump(path);
+    CHECK(back.padded_width == s.padded_width);
+    CHECK(back.padded_height == s.padded_height);
+    CHECK(back.pass == 17);
+    CHECK(back.attributes == s.attributes);
+    REQUIRE(back.levels.size() == s.levels.size());
+    for (size_t l = 0; l < s.levels.size(); ++l) {
+        const LevelSnapshot &a = s.levels[l], &b = back.levels[l];
+        CHECK(b.level == a.level);
+        CHECK(b.stride == a.stride);
+        CHECK(b.width == a.width);
+        CHECK(b.height == a.height);
+        CHECK(b.n == a.n);
+        CHECK(b.reconstructed == a.reconstructed);
+        CHECK(b.estimate == a.estimate);
+        CHECK(b.min == a.min);
+        CHECK(b.max == a.max);
+        CHECK(b.corrector == a.corrector);
+        CHECK(b.samples == a.samples);
+        CHECK(b.flags == a.flags);
+    }
+    fs::remove_all(dir);
+}
+
+TEST_CASE("OpenEXR's own tools read a dump: one part per level, shared display window", "[dump]") {
+    const fs::path dir = scratch_dir("tools");
+    const PyramidSnapshot s = snapshot_of(softshadow(40, 24, 3));
+    const std::string path = (dir / "d.exr").string();
+    write_level_dump(path, s);
+    const std::string info = run_tool("exrinfo -v '" + path + "' 2>&1");
+    for (const LevelSnapshot& level : s.levels) {
+        INFO(info);
+        CHECK_THAT(info, Catch::Contains("level" + std::to_string(level.level)));
+        CHECK_THAT(info, Catch::Contains(std::to_string(level.width) + " x " + std::to_string(level.height)));
+    }
+    CHECK_THAT(info, Catch::Contains("displayWindow: box2i [ 0, 0 - 40 24 ] 41 x 25"));
+    const std::string header = run_tool("exrheader '" + path + "' 2>&1");
+    CHECK_THAT(header, Catch::Contains("hab.N_l"));
+    CHECK_THAT(header, Catch::Contains("\"level3\""));
+    fs::remove_all(dir);
+}
+
+TEST_CASE("reading something that is not a level dump names the file", "[dump]") {
+    const fs::path dir = scratch_dir("bad");
+    const std::string plain = (dir / "plain.exr").string();
+    write_exr(plain, Image(4, 4));
+    CHECK_THROWS_WITH(read_level_dump(plain), Catch::Contains(plain) && Catch::Contains("hab.level"));
+    CHECK_THROWS_WITH(read_level_dump((dir / "none.exr").string()), Catch::Contains("does not exist"));
+    const fs::path text = dir / "text.exr";
+    std::FILE* f = std::fopen(text.c_str(), "w");
+    std::fputs("not an image", f);
+    std::fclose(f);
+    CHECK_THROWS_WITH(read_level_dump(text.string()), Catch::Contains("not an OpenEXR file"));
+    fs::remove_all(dir);
+}
