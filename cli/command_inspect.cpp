@@ -2,10 +2,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "cli/display_views.hpp"
+#include "cli/exr_io.hpp"
 #include "cli/level_dump.hpp"
 #include "cli/png_io.hpp"
 
@@ -28,6 +31,46 @@ const std::vector<Rgb>& channel_values(const LevelSnapshot& level, const std::st
     throw UsageError("--channel: unknown channel '" + name + "' (known: L, E, min, max, corrector)");
 }
 
+// The W x H size of the image a dump belongs to (its attributes), else the padded size.
+std::pair<int, int> image_size(const PyramidSnapshot& snapshot) {
+    int width = snapshot.padded_width, height = snapshot.padded_height;
+    for (const auto& [key, value] : snapshot.attributes) {
+        if (key == "width") width = std::stoi(value);
+        if (key == "height") height = std::stoi(value);
+    }
+    return {width, height};
+}
+
+int run_inspect_view(const InspectOptions& options) {
+    if (options.png.empty()) throw UsageError("--view: give --png to write the view");
+    ViewMode mode;
+    try {
+        mode = parse_view_mode(options.view);
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--view: ") + error.what());
+    }
+    if (mode == ViewMode::error && options.master.empty()) throw UsageError("--view error: needs --master");
+    if (mode == ViewMode::level && options.level_option->count() == 0) throw UsageError("--view level: needs --level");
+    check_out_option(options.png, "--png");
+    const PyramidSnapshot snapshot = read_level_dump(options.file);
+    const auto [width, height] = image_size(snapshot);
+    std::optional<Image> master;
+    if (!options.master.empty()) master = read_exr(options.master);
+    Image image;
+    try {
+        image = view_image(snapshot, width, height, mode, options.level, master);
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--view ") + options.view + ": " + error.what());
+    }
+    if (mode == ViewMode::scanout || mode == ViewMode::level) {
+        write_png_tonemapped(options.png, image, options.exposure);
+    } else {
+        write_png_display(options.png, image);  // false colours, shown as they are
+    }
+    fmt::print("wrote: {} ({} view, {}x{})\n", options.png, to_string(mode), width, height);
+    return kExitSuccess;
+}
+
 }  // namespace
 
 CLI::App* add_inspect_command(CLI::App& app, InspectOptions& o) {
@@ -37,10 +80,15 @@ CLI::App* add_inspect_command(CLI::App& app, InspectOptions& o) {
     command->add_option("--png", o.png, "Write that level as a tone-mapped PNG (one pixel per point)");
     command->add_option("--channel", o.channel, "L | E | min | max | corrector")->capture_default_str();
     command->add_option("--exposure", o.exposure, "Exposure of the PNG")->capture_default_str();
+    command->add_option("--view", o.view,
+                        "With --png: a display view of the W x H image instead: scanout | level (with --level) | "
+                        "flags | samples | error (with --master)");
+    command->add_option("--master", o.master, "Master EXR for the error view");
     return command;
 }
 
 int run_inspect(const InspectOptions& options) {
+    if (!options.view.empty()) return run_inspect_view(options);
     if (!options.png.empty() && options.level_option->count() == 0) throw UsageError("--png: name the level with --level");
     if (options.level_option->count() > 0 && options.png.empty()) throw UsageError("--level: give --png to export it");
     if (!std::isfinite(options.exposure) || options.exposure <= 0.0) {

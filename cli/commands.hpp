@@ -89,6 +89,8 @@ struct InspectOptions {
     std::string png;
     std::string channel = "L";
     double exposure = 1.0;
+    std::string view;    // a display view (scanout, level, flags, samples, error) instead of a level
+    std::string master;  // for the error view
     CLI::Option* level_option = nullptr;
 };
 

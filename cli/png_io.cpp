@@ -58,19 +58,23 @@ Rgb localization_colour(PointFlag flag) {
     return Rgb{{1.0f, 1.0f, 1.0f}};
 }
 
-void write_localization_png(const std::string& path, const Reconstruction& r) {
-    const int width = r.lattice.width(), height = r.lattice.height();
-    std::vector<uint8_t> rgb(static_cast<size_t>(width) * static_cast<size_t>(height) * 3);
-    for (int y = 0; y < height; ++y) {
-        for (int x = 0; x < width; ++x) {
-            const Rgb colour = localization_colour(r.flags[r.lattice.padded_index({x, y})]);
-            const size_t i = 3 * (static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x));
-            for (int c = 0; c < kChannels; ++c) {
-                rgb[i + static_cast<size_t>(c)] = static_cast<uint8_t>(std::lround(colour[c] * 255.0f));
-            }
+void write_png_display(const std::string& path, const Image& image) {
+    std::vector<uint8_t> rgb(image.pixels.size() * 3);
+    for (size_t i = 0; i < image.pixels.size(); ++i) {
+        for (int c = 0; c < kChannels; ++c) {
+            const float v = image.pixels[i][c];
+            rgb[3 * i + static_cast<size_t>(c)] = static_cast<uint8_t>(v > 0.0f ? std::lround(std::min(v, 1.0f) * 255.0f) : 0);
         }
     }
-    write_rgb8(path, width, height, rgb);
+    write_rgb8(path, image.width, image.height, rgb);
+}
+
+void write_localization_png(const std::string& path, const Reconstruction& r) {
+    Image map(r.lattice.width(), r.lattice.height());
+    for (int y = 0; y < map.height; ++y) {
+        for (int x = 0; x < map.width; ++x) map.at(x, y) = localization_colour(r.flags[r.lattice.padded_index({x, y})]);
+    }
+    write_png_display(path, map);
 }
 
 }  // namespace hab

@@ -14,6 +14,10 @@ namespace hab {
 // path on failure, leaving no file.
 void write_png_tonemapped(const std::string& path, const Image& image, double exposure = 1.0);
 
+// Display-referred values (a false-colour map): each channel clamped to [0, 1] and written as
+// it is, with no transfer curve.
+void write_png_display(const std::string& path, const Image& image);
+
 // One colour per flag, as in the paper's figure 5: HIERARCHICAL green, LOCAL yellow,
 // FAILSAFE red; BASE white and INTERPOLATED blue (the paper shows neither).
 Rgb localization_colour(PointFlag flag);

@@ -58,3 +58,21 @@ def test_inspect_summarizes_and_exports_a_level(tmp_path):
     assert not (tmp_path / "x.png").exists()
     plain = hab("inspect", "r.exr", cwd=tmp_path)
     assert plain.returncode == 1 and "r.exr" in plain.stderr and "not a hab level dump" in plain.stderr
+
+
+def test_inspect_writes_the_display_views(tmp_path):
+    assert hab("master", "--width", "32", "--height", "20", "--spp", "64", "--out", "m.exr", cwd=tmp_path).returncode == 0
+    assert hab("render", "--width", "32", "--height", "20", "--dump", "d.exr", "--out", "r.exr",
+               "--flags-png", "flags.png", cwd=tmp_path).returncode == 0
+    import matplotlib.image as mpimg
+    for view in ("scanout", "flags", "samples", "error"):
+        run = hab("inspect", "d.exr", "--view", view, "--master", "m.exr", "--png", f"view-{view}.png", cwd=tmp_path)
+        assert run.returncode == 0, run.stderr
+        assert mpimg.imread(tmp_path / f"view-{view}.png").shape[:2] == (20, 32)
+    # The flags view is the localization map `hab render --flags-png` writes.
+    assert np.array_equal(mpimg.imread(tmp_path / "view-flags.png"), mpimg.imread(tmp_path / "flags.png"))
+    level = hab("inspect", "d.exr", "--view", "level", "--level", "1", "--png", "l1.png", cwd=tmp_path)
+    assert level.returncode == 0, level.stderr
+    bad = hab("inspect", "d.exr", "--view", "error", "--png", "e.png", cwd=tmp_path)
+    assert bad.returncode == 2 and "--master" in bad.stderr
+    assert not (tmp_path / "e.png").exists()

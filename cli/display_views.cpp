@@ -1,0 +1,138 @@
+#include "cli/display_views.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "cli/png_io.hpp"
+
+namespace hab {
+namespace {
+
+// Black → red → yellow → white, for t in [0, 1].
+Rgb heat(double t) {
+    t = std::clamp(t, 0.0, 1.0);
+    const auto f = [&](double lo) { return static_cast<float>(std::clamp((t - lo) * 3.0, 0.0, 1.0)); };
+    return Rgb{{f(0.0), f(1.0 / 3.0), f(2.0 / 3.0)}};
+}
+
+const LevelSnapshot& finest(const PyramidSnapshot& snapshot) {
+    if (snapshot.levels.empty()) throw std::invalid_argument("the pyramid has no levels");
+    return snapshot.levels.back();
+}
+
+}  // namespace
+
+ViewMode parse_view_mode(const std::string& name) {
+    for (ViewMode m : {ViewMode::scanout, ViewMode::level, ViewMode::flags, ViewMode::samples, ViewMode::error}) {
+        if (name == to_string(m)) return m;
+    }
+    throw std::invalid_argument("unknown view '" + name + "' (known: scanout, level, flags, samples, error)");
+}
+
+const char* to_string(ViewMode mode) {
+    switch (mode) {
+        case ViewMode::scanout: return "scanout";
+        case ViewMode::level: return "level";
+        case ViewMode::flags: return "flags";
+        case ViewMode::samples: return "samples";
+        case ViewMode::error: return "error";
+    }
+    return "?";
+}
+
+Image interpolate_level(const LevelSnapshot& level, int width, int height) {
+    Image out(width, height);
+    const int s = level.stride;
+    auto at = [&](int a, int b) -> const Rgb& {
+        return level.reconstructed[static_cast<size_t>(b) * static_cast<size_t>(level.width) + static_cast<size_t>(a)];
+    };
+    for (int y = 0; y < height; ++y) {
+        const int b = std::min(y / s, level.height - 1), b1 = std::min(b + 1, level.height - 1);
+        const float fy = static_cast<float>(y - b * s) / static_cast<float>(s);
+        for (int x = 0; x < width; ++x) {
+            const int a = std::min(x / s, level.width - 1), a1 = std::min(a + 1, level.width - 1);
+            const float fx = static_cast<float>(x - a * s) / static_cast<float>(s);
+            for (int c = 0; c < kChannels; ++c) {
+                const float top = (1 - fx) * at(a, b)[c] + fx * at(a1, b)[c];
+                const float bottom = (1 - fx) * at(a, b1)[c] + fx * at(a1, b1)[c];
+                out.at(x, y)[c] = (1 - fy) * top + fy * bottom;
+            }
+        }
+    }
+    return out;
+}
+
+int finest_complete_level(const PyramidSnapshot& snapshot) {
+    int complete = 0;
+    for (const LevelSnapshot& level : snapshot.levels) {
+        if (level.level == 0) continue;
+        for (size_t i = 0; i < level.flags.size(); ++i) {
+            const size_t a = i % static_cast<size_t>(level.width), b = i / static_cast<size_t>(level.width);
+            if ((a % 2 == 1 || b % 2 == 1) && level.flags[i] == PointFlag::base) return complete;
+        }
+        complete = level.level;
+    }
+    return complete;
+}
+
+Image view_image(const PyramidSnapshot& snapshot, int width, int height, ViewMode mode, int level,
+                 const std::optional<Image>& master) {
+    const LevelSnapshot& fine = finest(snapshot);
+    if (width > fine.width || height > fine.height) throw std::invalid_argument("the view is larger than the pyramid");
+    switch (mode) {
+        case ViewMode::scanout:
+            return interpolate_level(snapshot.levels[static_cast<size_t>(finest_complete_level(snapshot))], width, height);
+        case ViewMode::level:
+            if (level < 0 || level >= static_cast<int>(snapshot.levels.size())) {
+                throw std::invalid_argument("level " + std::to_string(level) + " is not a level of the pyramid (0 to " +
+                                            std::to_string(snapshot.levels.size() - 1) + ")");
+            }
+            return interpolate_level(snapshot.levels[static_cast<size_t>(level)], width, height);
+        case ViewMode::flags: {
+            Image out(width, height);
+            for (int y = 0; y < height; ++y) {
+                for (int x = 0; x < width; ++x) {
+                    out.at(x, y) = localization_colour(fine.flags[static_cast<size_t>(y) * static_cast<size_t>(fine.width) + static_cast<size_t>(x)]);
+                }
+            }
+            return out;
+        }
+        case ViewMode::samples: {
+            // log(1 + samples) against the most any pixel took, so that one failsafe point does
+            // not wash out the rest.
+            uint32_t most = 1;
+            for (uint32_t n : fine.samples) most = std::max(most, n);
+            Image out(width, height);
+            for (int y = 0; y < height; ++y) {
+                for (int x = 0; x < width; ++x) {
+                    const uint32_t n = fine.samples[static_cast<size_t>(y) * static_cast<size_t>(fine.width) + static_cast<size_t>(x)];
+                    out.at(x, y) = heat(std::log1p(n) / std::log1p(most));
+                }
+            }
+            return out;
+        }
+        case ViewMode::error: {
+            if (!master) throw std::invalid_argument("the error view needs a master image");
+            if (master->width != width || master->height != height) {
+                throw std::invalid_argument("the master is " + std::to_string(master->width) + "x" +
+                                            std::to_string(master->height) + " but the image is " + std::to_string(width) +
+                                            "x" + std::to_string(height));
+            }
+            // Mean absolute error over the channels; full scale is 0.1 of radiance.
+            Image out(width, height);
+            for (int y = 0; y < height; ++y) {
+                for (int x = 0; x < width; ++x) {
+                    const Rgb& v = fine.reconstructed[static_cast<size_t>(y) * static_cast<size_t>(fine.width) + static_cast<size_t>(x)];
+                    double e = 0;
+                    for (int c = 0; c < kChannels; ++c) e += std::abs(v[c] - master->at(x, y)[c]) / kChannels;
+                    out.at(x, y) = heat(e / 0.1);
+                }
+            }
+            return out;
+        }
+    }
+    throw std::invalid_argument("unknown view mode");
+}
+
+}  // namespace hab
