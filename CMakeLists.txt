@@ -30,11 +30,18 @@ endif()
 file(GLOB HAB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/hw_model/*.cpp ${CMAKE_SOURCE_DIR}/hw_model/controller/*.cpp)
 add_library(hab_core STATIC ${HAB_CORE_SOURCES})
 target_include_directories(hab_core PUBLIC ${CMAKE_SOURCE_DIR})
+# The controller model (hw_model/controller) reads its configuration and writes statistics as JSON.
+target_link_libraries(hab_core PUBLIC nlohmann_json::nlohmann_json fmt::fmt)
 
-# raster: renderers behind the renderer interface (the analytic CPU scenes for now).
+# raster: renderers behind the renderer interface: the analytic CPU scenes and the Vulkan
+# rasterizer, whose GLSL (shaders/) is compiled to SPIR-V and embedded at build time.
+find_package(Vulkan REQUIRED)
+include(${CMAKE_SOURCE_DIR}/cmake/HabShaders.cmake)
+file(GLOB HAB_SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.vert ${CMAKE_SOURCE_DIR}/shaders/*.frag)
+hab_embed_shaders(${CMAKE_BINARY_DIR}/generated/hab_shaders.cpp ${HAB_SHADER_SOURCES})
 file(GLOB HAB_RASTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/raster/*.cpp)
-add_library(hab_raster STATIC ${HAB_RASTER_SOURCES})
-target_link_libraries(hab_raster PUBLIC hab_core)
+add_library(hab_raster STATIC ${HAB_RASTER_SOURCES} ${CMAKE_BINARY_DIR}/generated/hab_shaders.cpp)
+target_link_libraries(hab_raster PUBLIC hab_core Vulkan::Vulkan)
 
 # cli: the `hab` command and its image I/O.
 file(GLOB HAB_CLI_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.cpp)

@@ -6,6 +6,9 @@
 
 #include "cli/commands.hpp"
 #include "cli/exr_io.hpp"
+#include "raster/cornell_box.hpp"
+#include "raster/vulkan_renderer.hpp"
+#include "shaders/shared_layout.h"
 
 namespace hab::cli {
 
@@ -29,11 +32,90 @@ uint32_t whole_spp(double spp, const std::string& what_needs_it) {
     return static_cast<uint32_t>(spp);
 }
 
+const AnalyticSceneEntry& cornell_entry() {
+    static const AnalyticSceneEntry entry{cornell_box_info(), nullptr};
+    return entry;
+}
+
+std::vector<const AnalyticSceneEntry*> all_scenes() {
+    std::vector<const AnalyticSceneEntry*> scenes;
+    for (const AnalyticSceneEntry& entry : analytic_scenes()) scenes.push_back(&entry);
+    scenes.push_back(&cornell_entry());
+    return scenes;
+}
+
+bool list_devices_if_asked(const std::string& device) {
+    if (device != "list") return false;
+    const std::vector<VulkanDeviceInfo> devices = VulkanContext::list_devices();
+    fmt::print("{:>6}  {:<16} {:<9} {}\n", "device", "type", "Vulkan", "name");
+    for (const VulkanDeviceInfo& d : devices) {
+        fmt::print("{:>6}  {:<16} {:<9} {}{}\n", d.index, d.type,
+                   fmt::format("{}.{}.{}", VK_API_VERSION_MAJOR(d.api_version), VK_API_VERSION_MINOR(d.api_version),
+                               VK_API_VERSION_PATCH(d.api_version)),
+                   d.name, d.suitable ? "" : " (unusable: " + d.unsuitable_because + ")");
+    }
+    if (devices.empty()) fmt::print("no Vulkan device\n");
+    return true;
+}
+
+std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
+                                              const std::string& device, int splitting) {
+    if (scene.name != cornell_box_info().name) {
+        if (!device.empty()) {
+            throw UsageError("--device: scene '" + scene.name + "' is an analytic scene rendered on the CPU");
+        }
+        if (splitting != 1) {
+            throw UsageError("--splitting: scene '" + scene.name + "' is an analytic scene; splitting is for the Vulkan scenes");
+        }
+        return make_analytic_scene(scene.name, std::move(sampler));
+    }
+    VulkanRendererOptions options;
+    if (!device.empty()) {
+        char* end = nullptr;
+        const long index = std::strtol(device.c_str(), &end, 10);
+        if (end == device.c_str() || *end != '\0' || index < 0 || index > 1000) {
+            throw UsageError("--device: expected a device index or 'list', got '" + device + "'");
+        }
+        options.context.device = static_cast<int>(index);
+    }
+    if (splitting < 1 || splitting > HAB_MAX_SPLITTING) {
+        throw UsageError(fmt::format("--splitting: must be 1 to {} light samples, got {}", HAB_MAX_SPLITTING, splitting));
+    }
+    TriangleScene cornell = make_cornell_box();
+    int rows = 1;
+    for (int a = 1; a * a <= splitting; ++a) {
+        if (splitting % a == 0) rows = a;
+    }
+    cornell.light->splitting_u = splitting / rows;
+    cornell.light->splitting_v = rows;
+    return std::make_unique<VulkanRenderer>(std::move(cornell), std::move(sampler), options);
+}
+
+std::vector<std::string> renderer_report(const Renderer& renderer) {
+    const auto* vulkan = dynamic_cast<const VulkanRenderer*>(&renderer);
+    if (vulkan == nullptr) return {};
+    const VulkanRenderStats& s = vulkan->stats();
+    const VulkanDeviceInfo& d = vulkan->context().device_info();
+    std::vector<std::string> lines = {fmt::format("vulkan device: {} ({}, device {})", d.name, d.type, d.index),
+            fmt::format("vulkan passes: {} ({} shadow cubes, {} submissions)", s.passes, s.shadow_passes,
+                        s.submissions),
+            fmt::format("non-finite samples replaced by 0: {}", s.nonfinite_samples)};
+    if (vulkan->context().validation_enabled()) {
+        const std::vector<std::string> messages = vulkan->context().validation_messages();
+        lines.push_back(fmt::format("vulkan validation messages: {}", messages.size()));
+        for (const std::string& m : messages) lines.push_back("  " + m);
+    }
+    return lines;
+}
+
 const AnalyticSceneEntry& scene_option(const std::string& name) {
+    if (name == cornell_box_info().name) return cornell_entry();
     try {
         return find_analytic_scene(name);
-    } catch (const std::invalid_argument& error) {
-        throw UsageError(std::string("--scene: ") + error.what());
+    } catch (const std::invalid_argument&) {
+        std::string known;
+        for (const AnalyticSceneEntry* entry : all_scenes()) known += (known.empty() ? "" : ", ") + entry->info.name;
+        throw UsageError("--scene: unknown scene '" + name + "' (known: " + known + ")");
     }
 }
 

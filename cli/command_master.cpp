@@ -14,7 +14,7 @@ namespace hab::cli {
 CLI::App* add_master_command(CLI::App& app, MasterOptions& o) {
     CLI::App* command =
         app.add_subcommand("master", "Render a master (reference) image pixel by pixel with many samples");
-    command->add_option("--scene", o.scene, "Analytic scene (see `hab scenes`)")->capture_default_str();
+    command->add_option("--scene", o.scene, "Scene (see `hab scenes`)")->capture_default_str();
     command->add_option("--spp", o.spp, "Samples per pixel (a whole number)")->capture_default_str();
     command->add_option("--sampler", o.sampler, "random | halton | sobol")->capture_default_str();
     command->add_option("--seed", o.seed, "Sampler seed (render's default differs, so samples are not shared)")
@@ -23,10 +23,14 @@ CLI::App* add_master_command(CLI::App& app, MasterOptions& o) {
     o.width_option = command->add_option("--width", o.width, "Image width [default: the scene's]");
     o.height_option = command->add_option("--height", o.height, "Image height [default: the scene's]");
     command->add_option("--out", o.out, "Output EXR (float32 RGB)")->capture_default_str();
+    command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list' [default: a GPU if any, else lavapipe]");
+    command->add_option("--splitting", o.splitting, "Vulkan scenes: stratified light samples per sample (splitting)")
+        ->capture_default_str();
     return command;
 }
 
 int run_master(const MasterOptions& options) {
+    if (list_devices_if_asked(options.device)) return kExitSuccess;
     const uint32_t spp = whole_spp(options.spp, "a master");
     const AnalyticSceneEntry& scene = scene_option(options.scene);
     const SamplerKind sampler_kind = sampler_option(options.sampler);
@@ -36,7 +40,8 @@ int run_master(const MasterOptions& options) {
     check_out_option(options.out);
 
     const auto sampler = scene_sampler(sampler_kind, options.seed, info);
-    const std::unique_ptr<Renderer> scene_renderer = make_analytic_scene(info.name, sampler);
+    const std::unique_ptr<Renderer> scene_renderer =
+        make_scene_renderer(info, sampler, options.device, options.splitting);
     const uint64_t expected_samples =
         static_cast<uint64_t>(spp) * static_cast<uint64_t>(width) * static_cast<uint64_t>(height);
     ProgressRenderer renderer(*scene_renderer, expected_samples, "hab master", progress_terminal());
@@ -51,6 +56,7 @@ int run_master(const MasterOptions& options) {
     fmt::print("method: independent (master)\n");
     fmt::print("sampler: {}, seed {}, {} dimensions\n", to_string(sampler_kind), options.seed, info.sample_dimensions);
     fmt::print("spp shaded: {} ({} samples)\n", format_number(result.spp()), result.shaded_samples);
+    for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);
     fmt::print("wall time: {:.3g} s\n", wall_time.count());
 
     const ExrAttributes attributes = {
@@ -60,6 +66,7 @@ int run_master(const MasterOptions& options) {
         {"spp_shaded", format_number(result.spp())},
         {"sampler", std::string(to_string(sampler_kind))},
         {"seed", std::to_string(options.seed)},
+        {"splitting", std::to_string(options.splitting)},
         {"width", std::to_string(width)},
         {"height", std::to_string(height)},
         {"version", kHabVersion},

@@ -254,6 +254,7 @@ ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& 
     } else if (plan.method == Method::adaptive) {
         attributes.emplace_back("thresholds", format_thresholds(params.thresholds));
     }
+    if (options.splitting != 1) attributes.emplace_back("splitting", std::to_string(options.splitting));
     attributes.emplace_back("width", std::to_string(plan.width));
     attributes.emplace_back("height", std::to_string(plan.height));
     attributes.emplace_back("version", kHabVersion);
@@ -264,7 +265,7 @@ ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& 
 
 CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
     CLI::App* command = app.add_subcommand("render", "Render an analytic scene by the hierarchical method or a baseline");
-    command->add_option("--scene", o.scene, "Analytic scene (see `hab scenes`)")->capture_default_str();
+    command->add_option("--scene", o.scene, "Scene (see `hab scenes`)")->capture_default_str();
     command->add_option("--method", o.method, "hierarchical | accum | independent | adaptive")->capture_default_str();
     command->add_option("--spp", o.spp, "Average samples per pixel N (whole for the baselines)")->capture_default_str();
     command->add_option("--alpha", o.alpha, "Level weight exponent: w_l = 2^(alpha l) (hierarchical)")
@@ -289,6 +290,9 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
     command->add_option("--precision", o.precision, "Golden model arithmetic: fp64 | fp32 (hierarchical)")
         ->capture_default_str();
     command->add_option("--out", o.out, "Output EXR (float32 RGB)")->capture_default_str();
+    command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list' [default: a GPU if any, else lavapipe]");
+    command->add_option("--splitting", o.splitting, "Vulkan scenes: stratified light samples per sample (splitting)")
+        ->capture_default_str();
     command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the image");
     command->add_option("--exposure", o.exposure, "Exposure of the PNG: linear scale before clamping to [0, 1]")
         ->capture_default_str();
@@ -299,10 +303,12 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
 }
 
 int run_render(const RenderOptions& options) {
+    if (list_devices_if_asked(options.device)) return kExitSuccess;
     const RenderPlan plan = plan_render(options);
     const SceneInfo& info = plan.scene->info;
     const auto sampler = scene_sampler(plan.sampler, options.seed, info);
-    const std::unique_ptr<Renderer> scene_renderer = make_analytic_scene(info.name, sampler);
+    const std::unique_ptr<Renderer> scene_renderer =
+        make_scene_renderer(info, sampler, options.device, options.splitting);
 
     const uint64_t expected_samples =
         plan.method == Method::hierarchical
@@ -338,6 +344,7 @@ int run_render(const RenderOptions& options) {
     fmt::print("spp requested: {}\n", format_number(options.spp));
     fmt::print("spp shaded: {} ({} samples)\n", format_number(outcome.spp_shaded), outcome.shaded_samples);
     for (const std::string& line : outcome.report) fmt::print("{}\n", line);
+    for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);
     fmt::print("wall time: {:.3g} s\n", wall_time.count());
     if (plan.master) fmt::print("RMSE vs MASTER: {}\n", format_number(rmse(outcome.image, *plan.master)));
 

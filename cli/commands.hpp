@@ -6,6 +6,7 @@
 // error from the model while rendering); 2 a usage error (a bad option value, an unknown name).
 #include <cstdint>
 #include <stdexcept>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,8 @@ struct RenderOptions {
     std::string master;  // empty: no RMSE
     std::string precision = "fp64";
     std::string out = "hab-render.exr";
+    std::string device;  // Vulkan scenes: empty chooses, "list" lists the devices, N picks device N
+    int splitting = 1;   // Vulkan scenes: light samples per primary sample (stratified)
     std::string png;        // empty: no tone-mapped PNG
     std::string flags_png;  // empty: no localization map (hierarchical only)
     std::string dump;       // empty: no per-level dump (hierarchical only)
@@ -68,6 +71,8 @@ struct MasterOptions {
     int width = 0;
     int height = 0;
     std::string out = "hab-master.exr";
+    std::string device;  // as RenderOptions::device
+    int splitting = 1;   // as RenderOptions::splitting
 
     CLI::Option* width_option = nullptr;
     CLI::Option* height_option = nullptr;
@@ -81,6 +86,41 @@ struct SweepOptions {
     std::string images;               // empty: run images are not kept
     std::vector<std::string> merge;  // results files to join instead of running
 };
+
+// `hab sim` (cli/command_sim.cpp): the controller's cycle-level model.
+struct SimOptions {
+    std::string scene = "softshadow";
+    std::string hw;     // empty: the built-in hardware defaults
+    std::string stats;  // empty: no statistics file
+    std::string schedule = "sample-major";
+    double spp = 4.0;
+    double alpha = 0.3;
+    int levels = 4;
+    int n_fail = 0;  // only read when given; else max(1, round(spp))
+    std::string thresholds = "0.4,0.3,0.6";
+    double t1_scale = 0.8;
+    double t2_scale = 2.0;
+    double lmax = 0.0;  // only read when given; else the scene's radiance bound
+    bool propagate_localization = false;
+    std::string sampler = "sobol";
+    uint64_t seed = 1;
+    int width = 0;
+    int height = 0;
+    std::string device;
+    std::string out = "hab-sim.exr";
+    std::string trace;         // VCD of unit states and link occupancy; empty: none
+    std::string chrome_trace;  // Chrome trace JSON (Perfetto); empty: none
+    std::string trace_window = "0:100000";
+    std::string dump;        // per-level dump (multipart EXR, docs/formats.md); empty: none
+    std::string dump_after;  // "pass:K" | "level:L"; empty: the end of the frame
+
+    CLI::Option* n_fail_option = nullptr;
+    CLI::Option* lmax_option = nullptr;
+    CLI::Option* width_option = nullptr;
+    CLI::Option* height_option = nullptr;
+};
+CLI::App* add_sim_command(CLI::App& app, SimOptions& options);
+int run_sim(const SimOptions& options);
 
 CLI::App* add_render_command(CLI::App& app, RenderOptions& options);
 struct InspectOptions {
@@ -111,7 +151,21 @@ int run_scenes();
 void check_spp(double spp);
 // The baselines and masters take whole samples per pixel: spp must be an integer.
 uint32_t whole_spp(double spp, const std::string& what_needs_it);
+// The analytic scenes and the Vulkan-rendered ones ("cornell"); the latter have no smooth region.
 const AnalyticSceneEntry& scene_option(const std::string& name);
+// Every scene `hab scenes` lists, in order.
+std::vector<const AnalyticSceneEntry*> all_scenes();
+// --device: "list" prints the Vulkan devices (index, name, type, whether usable) and returns true.
+bool list_devices_if_asked(const std::string& device);
+// The scene's renderer: the CPU integrand of an analytic scene, or the Vulkan renderer on the
+// device `device` names ("" chooses; a device for an analytic scene is a usage error), with
+// `splitting` stratified light samples per primary sample (a grid of a x b = splitting, a the
+// largest divisor <= sqrt(splitting); other than 1 only for the Vulkan scenes).
+std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
+                                              const std::string& device, int splitting = 1);
+// Lines describing the renderer's own work (the Vulkan device, passes, NaN/Inf replaced); empty
+// for the CPU scenes.
+std::vector<std::string> renderer_report(const Renderer& renderer);
 SamplerKind sampler_option(const std::string& name);
 // The value of --width / --height when given (it must be >= 1), else the scene's default.
 int extent_option(const char* option_name, const CLI::Option* option, int value, int scene_default);

@@ -42,6 +42,8 @@ int main(int argc, char** argv) {
         CLI::App* sweep = add_sweep_command(app, sweep_options);
         InspectOptions inspect_options;
         CLI::App* inspect = add_inspect_command(app, inspect_options);
+        SimOptions sim_options;
+        CLI::App* sim = add_sim_command(app, sim_options);
 
         try {
             app.parse(argc, argv);
@@ -76,6 +78,10 @@ int main(int argc, char** argv) {
             if (sweep->parsed()) {
                 command = "hab sweep";
                 return run_sweep(sweep_options);
+            }
+            if (sim->parsed()) {
+                command = "hab sim";
+                return run_sim(sim_options);
             }
             if (scenes->parsed()) {
                 command = "hab scenes";

@@ -39,12 +39,16 @@ void write_rgb8(const std::string& path, int width, int height, const std::vecto
 
 }  // namespace
 
-void write_png_tonemapped(const std::string& path, const Image& image, double exposure) {
-    std::vector<uint8_t> rgb(image.pixels.size() * 3);
+Image tonemapped(const Image& image, double exposure) {
+    Image out(image.width, image.height);
     for (size_t i = 0; i < image.pixels.size(); ++i) {
-        for (int c = 0; c < kChannels; ++c) rgb[3 * i + static_cast<size_t>(c)] = srgb_byte(exposure * image.pixels[i][c]);
+        for (int c = 0; c < kChannels; ++c) out.pixels[i][c] = static_cast<float>(srgb_byte(exposure * image.pixels[i][c])) / 255.0f;
     }
-    write_rgb8(path, image.width, image.height, rgb);
+    return out;
+}
+
+void write_png_tonemapped(const std::string& path, const Image& image, double exposure) {
+    write_png_display(path, tonemapped(image, exposure));
 }
 
 Rgb localization_colour(PointFlag flag) {

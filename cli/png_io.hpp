@@ -14,6 +14,9 @@ namespace hab {
 // path on failure, leaving no file.
 void write_png_tonemapped(const std::string& path, const Image& image, double exposure = 1.0);
 
+// The same tone mapping as a display-referred image (each value a multiple of 1/255).
+Image tonemapped(const Image& image, double exposure = 1.0);
+
 // Display-referred values (a false-colour map): each channel clamped to [0, 1] and written as
 // it is, with no transfer curve.
 void write_png_display(const std::string& path, const Image& image);

@@ -1,0 +1,314 @@
+// `hab sim`: the cycle-level model of the hierarchical accumulation buffer's controller
+// (hw_model/controller, docs/controller.md): renderer -> controller -> image and statistics.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "cli/exr_io.hpp"
+#include "cli/level_dump.hpp"
+#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/controller.hpp"
+#include "hw_model/controller/trace.hpp"
+#include "hw_model/golden_model.hpp"
+
+namespace hab::cli {
+namespace {
+
+struct SimPlan {
+    const AnalyticSceneEntry* scene = nullptr;
+    SamplerKind sampler = SamplerKind::sobol;
+    int width = 0;
+    int height = 0;
+    HierarchicalParams params;
+    std::optional<Lattice> lattice;
+    ctl::ControllerConfig hardware;
+    ctl::SchedulePolicy schedule = ctl::SchedulePolicy::sample_major;
+    ctl::TraceWindow trace_window;
+    enum class DumpAt { end, pass, level } dump_at = DumpAt::end;
+    int64_t dump_index = 0;
+};
+
+// --dump-after: "pass:K" (after the K-th pass boundary, counting from 0, in completion order)
+// or "level:L" (once level L is complete).
+void parse_dump_after(const std::string& text, SimPlan& plan) {
+    if (text.empty()) return;
+    const size_t colon = text.find(':');
+    const std::string kind = text.substr(0, colon);
+    const std::string number = colon == std::string::npos ? "" : text.substr(colon + 1);
+    if ((kind != "pass" && kind != "level") || number.empty() || number.find_first_not_of("0123456789") != std::string::npos ||
+        number.size() > 9) {
+        throw UsageError("--dump-after: expected pass:K or level:L (K, L whole numbers), got '" + text + "'");
+    }
+    plan.dump_at = kind == "pass" ? SimPlan::DumpAt::pass : SimPlan::DumpAt::level;
+    plan.dump_index = std::stoll(number);
+    if (plan.dump_at == SimPlan::DumpAt::level && plan.dump_index > plan.params.levels) {
+        throw UsageError(fmt::format("--dump-after: level {} beyond the finest level {}", plan.dump_index, plan.params.levels));
+    }
+}
+
+SimPlan plan_sim(const SimOptions& o) {
+    SimPlan plan;
+    check_spp(o.spp);
+    if (!std::isfinite(o.alpha) || o.alpha < 0.0) throw UsageError("--alpha: must be a finite non-negative number, got " + format_number(o.alpha));
+    if (o.levels < 0 || o.levels > Lattice::kMaxLevels) {
+        throw UsageError(fmt::format("--levels: must be in [0, {}], got {}", Lattice::kMaxLevels, o.levels));
+    }
+    const bool n_fail_given = o.n_fail_option != nullptr && o.n_fail_option->count() > 0;
+    if (n_fail_given && o.n_fail < 0) throw UsageError(fmt::format("--nfail: must be a non-negative number of samples, got {}", o.n_fail));
+    try {
+        plan.schedule = ctl::parse_schedule_policy(o.schedule);
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--schedule: ") + error.what());
+    }
+    plan.scene = &scene_option(o.scene);
+    plan.sampler = sampler_option(o.sampler);
+    const SceneInfo& info = plan.scene->info;
+    plan.width = extent_option("--width", o.width_option, o.width, info.default_width);
+    plan.height = extent_option("--height", o.height_option, o.height, info.default_height);
+
+    HierarchicalParams& p = plan.params;
+    p.spp = o.spp;
+    p.alpha = o.alpha;
+    p.levels = o.levels;
+    p.n_fail = n_fail_given ? o.n_fail : static_cast<int>(std::max(1.0, std::round(std::min(o.spp, 2.0e9))));
+    p.thresholds = parse_thresholds(o.thresholds);
+    for (const auto& [option, value] : {std::pair{"--t1-scale", o.t1_scale}, std::pair{"--t2-scale", o.t2_scale}}) {
+        if (!std::isfinite(value) || value < 0.0) {
+            throw UsageError(std::string(option) + ": must be a finite non-negative number, got " + format_number(value));
+        }
+    }
+    p.t1_scale = o.t1_scale;
+    p.t2_scale = o.t2_scale;
+    const bool lmax_given = o.lmax_option != nullptr && o.lmax_option->count() > 0;
+    if (lmax_given && !(o.lmax > 0.0)) {
+        throw UsageError("--lmax: must be a positive radiance bound ('inf' allowed), got " + format_number(o.lmax));
+    }
+    p.radiance_bound = lmax_given ? o.lmax : static_cast<double>(info.radiance_bound);
+    p.propagate_localization = o.propagate_localization;
+    try {
+        validate(p);
+        plan.lattice.emplace(plan.width, plan.height, p.levels);
+        if (samples_per_level(*plan.lattice, p.spp, p.alpha)[0] == 0) {
+            throw std::invalid_argument(fmt::format("--spp {} gives N_0 = 0 samples on level 0: raise the spp, lower alpha or use fewer levels",
+                                                    format_number(p.spp)));
+        }
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(error.what());
+    }
+    if (!o.hw.empty()) {
+        try {
+            plan.hardware = ctl::load_config(o.hw);
+        } catch (const std::invalid_argument& error) {
+            throw UsageError(std::string("--hw ") + error.what());
+        } catch (const std::runtime_error& error) {
+            throw std::runtime_error(std::string("--hw ") + error.what());
+        }
+    }
+    try {
+        plan.trace_window = ctl::parse_trace_window(o.trace_window);
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--trace-window: ") + error.what());
+    }
+    parse_dump_after(o.dump_after, plan);
+    if (!o.dump_after.empty() && o.dump.empty()) throw UsageError("--dump-after needs --dump FILE.exr");
+    check_out_option(o.out);
+    for (const auto& [option, path] : {std::pair{"--stats", &o.stats}, std::pair{"--dump", &o.dump}, std::pair{"--trace", &o.trace},
+                                       std::pair{"--chrome-trace", &o.chrome_trace}}) {
+        if (path->empty()) continue;
+        try {
+            check_output_path(*path);
+        } catch (const std::runtime_error& error) {
+            throw std::runtime_error(std::string(option) + ": " + error.what());
+        }
+    }
+    return plan;
+}
+
+// Writes `text` to "<path>.tmp-<pid>" and renames it over `path` once complete.
+void write_text_file(const std::string& path, const std::string& text) {
+    const std::string temporary = path + ".tmp-" + std::to_string(::getpid());
+    {
+        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+        out << text;
+        out.flush();
+        if (!out) {
+            std::error_code ignored;
+            std::filesystem::remove(temporary, ignored);
+            throw std::runtime_error("cannot write '" + path + "'");
+        }
+    }
+    std::error_code error;
+    std::filesystem::rename(temporary, path, error);
+    if (error) {
+        std::filesystem::remove(temporary, error);
+        throw std::runtime_error("cannot rename the temporary file over '" + path + "'");
+    }
+}
+
+}  // namespace
+
+CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
+    CLI::App* command = app.add_subcommand("sim", "Run the cycle-level model of the hierarchical accumulation buffer controller");
+    command->add_option("--scene", o.scene, "Scene (see `hab scenes`)")->capture_default_str();
+    command->add_option("--hw", o.hw, "Hardware configuration JSON [default: the built-in defaults, docs/controller.md]");
+    command->add_option("--stats", o.stats, "Write statistics, the resolved configuration and its hash as JSON");
+    command->add_option("--schedule", o.schedule, "sample-major | level-major")->capture_default_str();
+    command->add_option("--spp", o.spp, "Average samples per pixel N")->capture_default_str();
+    command->add_option("--alpha", o.alpha, "Level weight exponent: w_l = 2^(alpha l)")->capture_default_str();
+    command->add_option("--levels", o.levels, "Hierarchy depth m: tiles of 2^m pixels")->capture_default_str();
+    o.n_fail_option = command->add_option("--nfail", o.n_fail, "Failsafe samples N_fail [default: max(1, round(spp))]");
+    command->add_option("--thresholds", o.thresholds, "Per-channel contrast thresholds T as r,g,b ('inf' allowed)")
+        ->capture_default_str();
+    command->add_option("--t1-scale", o.t1_scale, "T1 = t1-scale * T")->capture_default_str();
+    command->add_option("--t2-scale", o.t2_scale, "T2 = t2-scale * T")->capture_default_str();
+    o.lmax_option = command->add_option("--lmax", o.lmax, "Valid radiance range [0, L_max] [default: the scene's bound]");
+    command->add_flag("--propagate-localization", o.propagate_localization,
+                      "Levels with N_l = 0: a localized neighbour localizes the point");
+    command->add_option("--sampler", o.sampler, "random | halton | sobol")->capture_default_str();
+    command->add_option("--seed", o.seed, "Sampler seed")->check(no_minus_sign())->capture_default_str();
+    o.width_option = command->add_option("--width", o.width, "Image width [default: the scene's]");
+    o.height_option = command->add_option("--height", o.height, "Image height [default: the scene's]");
+    command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list'");
+    command->add_option("--out", o.out, "Output EXR (float32 RGB): the final image")->capture_default_str();
+    command->add_option("--dump", o.dump, "Write the pyramid as a per-level dump (multipart EXR, docs/formats.md)");
+    command->add_option("--dump-after", o.dump_after, "When to dump: pass:K (K-th pass boundary, from 0) or level:L [default: the end]");
+    command->add_option("--trace", o.trace, "Write a VCD trace (GTKWave) of unit states and link occupancy");
+    command->add_option("--chrome-trace", o.chrome_trace, "Write a Chrome trace JSON (Perfetto) of unit states and link occupancy");
+    command->add_option("--trace-window", o.trace_window, "Cycles A:B the traces cover")->capture_default_str();
+    return command;
+}
+
+int run_sim(const SimOptions& options) {
+    if (list_devices_if_asked(options.device)) return kExitSuccess;
+    const SimPlan plan = plan_sim(options);
+    const SceneInfo& info = plan.scene->info;
+    const auto sampler = scene_sampler(plan.sampler, options.seed, info);
+    const std::unique_ptr<Renderer> renderer = make_scene_renderer(info, sampler, options.device);
+
+    nlohmann::json configuration = {
+        {"hardware", ctl::to_json(plan.hardware)},
+        {"algorithm", ctl::to_json(plan.params)},
+        {"run",
+         {{"scene", info.name},
+          {"width", plan.width},
+          {"height", plan.height},
+          {"schedule", ctl::to_string(plan.schedule)},
+          {"sampler", std::string(to_string(plan.sampler))},
+          {"seed", options.seed}}},
+    };
+    const std::string hash = ctl::config_hash(configuration);
+
+    ctl::Controller controller(*renderer, *plan.lattice, plan.params, plan.hardware, plan.schedule);
+    std::optional<ctl::Tracer> tracer;
+    if (!options.trace.empty() || !options.chrome_trace.empty()) {
+        tracer.emplace(controller.simulator(), plan.trace_window, options.trace, options.chrome_trace, plan.hardware.clock_mhz);
+        controller.simulator().on_cycle_end = [&](uint64_t cycle) { tracer->sample(cycle); };
+    }
+    std::optional<PyramidSnapshot> dump;
+    int64_t passes_done = 0;
+    controller.on_pass_done = [&](const ctl::PassRequest&, uint64_t, const ctl::PyramidStore& store) {
+        if (plan.dump_at == SimPlan::DumpAt::pass && passes_done == plan.dump_index) dump = store.snapshot(passes_done);
+        ++passes_done;
+    };
+    controller.on_level_done = [&](int level, uint64_t, const ctl::PyramidStore& store) {
+        if (plan.dump_at == SimPlan::DumpAt::level && level == plan.dump_index) dump = store.snapshot(passes_done - 1);
+    };
+    const ctl::ControllerResult result = controller.run();
+    if (!options.dump.empty() && plan.dump_at == SimPlan::DumpAt::end) dump = controller.store().snapshot(-1);
+    if (!options.dump.empty() && !dump) {  // nothing written yet: the traces' temporary files go too
+        throw UsageError(fmt::format("--dump-after pass:{}: the frame took only {} passes", plan.dump_index, passes_done));
+    }
+    if (tracer) tracer->finish();
+    const Reconstruction& r = result.reconstruction;
+    const double cycles_per_second = static_cast<double>(result.cycles) / std::max(result.wall_seconds, 1e-9);
+    const double model_seconds = std::max(result.wall_seconds - result.renderer_seconds, 0.0);
+    const double clock_hz = plan.hardware.clock_mhz * 1e6;
+
+    fmt::print("scene: {}\n", info.name);
+    fmt::print("size: {}x{} (padded {}x{}, levels {})\n", plan.width, plan.height, plan.lattice->padded_width(),
+               plan.lattice->padded_height(), plan.lattice->levels());
+    fmt::print("schedule: {}, word format: {}, configuration hash: {}\n", ctl::to_string(plan.schedule),
+               plan.hardware.word_format.name(), hash);
+    std::string n_per_level;
+    for (uint32_t n : r.n_per_level) n_per_level += fmt::format(" {}", n);
+    fmt::print("N_l (levels 0..{}):{}\n", plan.lattice->levels(), n_per_level);
+    fmt::print("spp shaded: {} ({} samples, {} failsafe extra)\n", format_number(r.spp()), r.shaded_samples,
+               r.failsafe_extra_samples);
+    const auto counts = r.flag_counts();
+    std::string shares;
+    for (int f = 0; f < kPointFlagCount; ++f) {
+        shares += fmt::format("{}{} {}", f == 0 ? "" : ", ", to_string(static_cast<PointFlag>(f)), counts[static_cast<size_t>(f)]);
+    }
+    fmt::print("points: {}\n", shares);
+    for (int l = 0; l <= plan.lattice->levels(); ++l) {
+        fmt::print("level {} complete at cycle {}\n", l, result.stats.at(fmt::format("level.{}.complete_cycle", l)).get<uint64_t>());
+    }
+    fmt::print("cycles: {} to the final level ({:.6g} ms at {} MHz), {} with the final scan-out frame\n",
+               result.reconstruction_cycles, 1e3 * static_cast<double>(result.reconstruction_cycles) / clock_hz,
+               plan.hardware.clock_mhz, result.cycles);
+    fmt::print("memory: {} reads, {} writes, {} bytes\n", result.stats.at("memory.reads").get<uint64_t>(),
+               result.stats.at("memory.writes").get<uint64_t>(),
+               result.stats.at("memory.read_bytes").get<uint64_t>() + result.stats.at("memory.write_bytes").get<uint64_t>());
+    fmt::print("passes: {} ({} geometry submissions)\n", result.stats.at("renderer.passes").get<uint64_t>(),
+               result.stats.at("renderer.geometry_submissions").get<uint64_t>());
+    for (const std::string& line : renderer_report(*renderer)) fmt::print("{}\n", line);
+    fmt::print("wall time: {:.3g} s ({:.3g} s in the renderer, {:.3g} s in the model)\n", result.wall_seconds,
+               result.renderer_seconds, model_seconds);
+    fmt::print("simulated cycles per second: {:.4g}\n", cycles_per_second);
+
+    if (!options.stats.empty()) {
+        const nlohmann::json report = {
+            {"configuration", configuration},
+            {"configuration_hash", hash},
+            {"stats", result.stats},
+            {"host",
+             {{"wall_seconds", result.wall_seconds},
+              {"renderer_seconds", result.renderer_seconds},
+              {"model_seconds", model_seconds},
+              {"simulated_cycles_per_second", cycles_per_second}}},
+        };
+        write_text_file(options.stats, report.dump(2) + "\n");
+        fmt::print("wrote: {}\n", options.stats);
+    }
+    const ExrAttributes attributes = {
+        {"scene", info.name},
+        {"method", "sim"},
+        {"spp_requested", format_number(options.spp)},
+        {"spp_shaded", format_number(r.spp())},
+        {"sampler", std::string(to_string(plan.sampler))},
+        {"seed", std::to_string(options.seed)},
+        {"alpha", format_number(plan.params.alpha)},
+        {"levels", std::to_string(plan.params.levels)},
+        {"nfail", std::to_string(plan.params.n_fail)},
+        {"thresholds", format_thresholds(plan.params.thresholds)},
+        {"t1_scale", format_number(plan.params.t1_scale)},
+        {"t2_scale", format_number(plan.params.t2_scale)},
+        {"lmax", format_number(plan.params.radiance_bound)},
+        {"propagate_localization", plan.params.propagate_localization ? "on" : "off"},
+        {"schedule", ctl::to_string(plan.schedule)},
+        {"word_format", plan.hardware.word_format.name()},
+        {"config_hash", hash},
+        {"cycles", std::to_string(result.reconstruction_cycles)},
+        {"width", std::to_string(plan.width)},
+        {"height", std::to_string(plan.height)},
+        {"version", kHabVersion},
+    };
+    write_exr(options.out, r.cropped(), attributes);
+    fmt::print("wrote: {}\n", options.out);
+    if (dump) {
+        dump->attributes = attributes;
+        write_level_dump(options.dump, *dump);
+        fmt::print("wrote: {}\n", options.dump);
+    }
+    if (!options.trace.empty()) fmt::print("wrote: {}\n", options.trace);
+    if (!options.chrome_trace.empty()) fmt::print("wrote: {}\n", options.chrome_trace);
+    return kExitSuccess;
+}
+
+}  // namespace hab::cli

@@ -1,0 +1,255 @@
+#include "hw_model/controller/config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace hab::ctl {
+namespace {
+
+class Reader {
+public:
+    Reader(const nlohmann::json& json, std::string source, std::string path)
+        : json_(json), source_(std::move(source)), path_(std::move(path)) {
+        if (!json_.is_object()) fail(path_.empty() ? "the configuration" : path_, "must be a JSON object");
+    }
+
+    [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
+        throw std::invalid_argument(source_ + ": " + key + ": " + problem);
+    }
+    std::string key_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+    const nlohmann::json* find(const std::string& key) {
+        known_.insert(key);
+        const auto it = json_.find(key);
+        return it == json_.end() ? nullptr : &*it;
+    }
+
+    void read(const std::string& key, uint32_t& value, uint64_t min, uint64_t max) {
+        uint64_t v = value;
+        read_u64(key, v, min, max);
+        value = static_cast<uint32_t>(v);
+    }
+    void read_u64(const std::string& key, uint64_t& value, uint64_t min, uint64_t max) {
+        const nlohmann::json* j = find(key);
+        if (j == nullptr) return;
+        if (!j->is_number_integer() && !j->is_number_unsigned()) fail(key_path(key), "must be a whole number");
+        if (j->is_number_integer() && j->get<int64_t>() < 0) {
+            fail(key_path(key), fmt::format("must be in [{}, {}], got {}", min, max, j->get<int64_t>()));
+        }
+        const uint64_t v = j->get<uint64_t>();
+        if (v < min || v > max) fail(key_path(key), fmt::format("must be in [{}, {}], got {}", min, max, v));
+        value = v;
+    }
+    void read(const std::string& key, double& value, double min, double max) {
+        const nlohmann::json* j = find(key);
+        if (j == nullptr) return;
+        if (!j->is_number()) fail(key_path(key), "must be a number");
+        const double v = j->get<double>();
+        if (!std::isfinite(v) || v < min || v > max) fail(key_path(key), fmt::format("must be in [{}, {}], got {}", min, max, v));
+        value = v;
+    }
+    void read(const std::string& key, bool& value) {
+        const nlohmann::json* j = find(key);
+        if (j == nullptr) return;
+        if (!j->is_boolean()) fail(key_path(key), "must be true or false");
+        value = j->get<bool>();
+    }
+    void read(const std::string& key, std::string& value) {
+        const nlohmann::json* j = find(key);
+        if (j == nullptr) return;
+        if (!j->is_string()) fail(key_path(key), "must be a string");
+        value = j->get<std::string>();
+    }
+    // A nested object, or nullptr when absent.
+    const nlohmann::json* object(const std::string& key) {
+        const nlohmann::json* j = find(key);
+        if (j != nullptr && !j->is_object()) fail(key_path(key), "must be a JSON object");
+        return j;
+    }
+    void finish() const {
+        for (auto it = json_.begin(); it != json_.end(); ++it) {
+            if (known_.count(it.key()) == 0) {
+                std::string known;
+                for (const std::string& k : known_) known += (known.empty() ? "" : ", ") + k;
+                fail(key_path(it.key()), "unknown key (known here: " + known + ")");
+            }
+        }
+    }
+    const std::string& source() const { return source_; }
+
+private:
+    const nlohmann::json& json_;
+    std::string source_;
+    std::string path_;
+    std::set<std::string> known_;
+};
+
+constexpr uint64_t kMaxCount = 1u << 20;
+
+void read_link(Reader& parent, const std::string& key, LinkParams& link) {
+    const nlohmann::json* j = parent.object(key);
+    if (j == nullptr) return;
+    Reader r(*j, parent.source(), parent.key_path(key));
+    r.read("latency_cycles", link.latency_cycles, 1, kMaxCount);
+    r.read("items_per_cycle", link.items_per_cycle, 1, 1024);
+    r.read("capacity", link.capacity, 1, kMaxCount);
+    r.finish();
+}
+
+nlohmann::json link_json(const LinkParams& l) {
+    return {{"latency_cycles", l.latency_cycles}, {"items_per_cycle", l.items_per_cycle}, {"capacity", l.capacity}};
+}
+
+}  // namespace
+
+ControllerConfig config_from_json(const nlohmann::json& json, const std::string& source) {
+    ControllerConfig c;
+    Reader top(json, source, "");
+    top.read("clock_mhz", c.clock_mhz, 1e-3, 1e6);
+    top.read_u64("watchdog_cycles", c.watchdog_cycles, 1, UINT64_MAX / 2);
+    if (const nlohmann::json* j = top.object("word_format")) {
+        Reader r(*j, source, "word_format");
+        std::string type = "fp32";
+        uint32_t integer_bits = 8, fraction_bits = 16;
+        r.read("type", type);
+        r.read("integer_bits", integer_bits, 0, 24);
+        r.read("fraction_bits", fraction_bits, 0, 24);
+        r.finish();
+        if (type == "fp32") {
+            c.word_format = WordFormat::fp32();
+        } else if (type == "fp16") {
+            c.word_format = WordFormat::fp16();
+        } else if (type == "bfloat16") {
+            c.word_format = WordFormat::bf16();
+        } else if (type == "fixed") {
+            if (integer_bits + fraction_bits < 1 || integer_bits + fraction_bits > 24) {
+                r.fail("word_format.integer_bits", fmt::format("integer_bits + fraction_bits must be in [1, 24], got {} + {}",
+                                                               integer_bits, fraction_bits));
+            }
+            c.word_format = WordFormat::fixed(static_cast<int>(integer_bits), static_cast<int>(fraction_bits));
+        } else {
+            r.fail("word_format.type", "unknown format '" + type + "' (known: fp32, fp16, bfloat16, fixed)");
+        }
+        if (type != "fixed" && (j->contains("integer_bits") || j->contains("fraction_bits"))) {
+            r.fail("word_format.integer_bits", "integer_bits and fraction_bits only apply to type \"fixed\"");
+        }
+    }
+    if (const nlohmann::json* j = top.object("memory")) {
+        Reader r(*j, source, "memory");
+        r.read("banks", c.memory.banks, 1, 1024);
+        r.read("latency_cycles", c.memory.latency_cycles, 1, kMaxCount);
+        r.read("bytes_per_cycle", c.memory.bytes_per_cycle, 1, kMaxCount);
+        r.read("bank_busy_cycles", c.memory.bank_busy_cycles, 1, kMaxCount);
+        r.read("bank_interleave_bytes", c.memory.bank_interleave_bytes, 1, kMaxCount);
+        r.finish();
+    }
+    if (const nlohmann::json* j = top.object("renderer_port")) {
+        Reader r(*j, source, "renderer_port");
+        r.read("fragments_per_cycle", c.renderer_port.fragments_per_cycle, 1, 1024);
+        r.read("submission_setup_cycles", c.renderer_port.submission_setup_cycles, 0, kMaxCount);
+        r.finish();
+    }
+    if (const nlohmann::json* j = top.object("accumulator")) {
+        Reader r(*j, source, "accumulator");
+        r.read("max_outstanding", c.accumulator.max_outstanding, 1, 65536);
+        r.finish();
+    }
+    if (const nlohmann::json* j = top.object("refiner")) {
+        Reader r(*j, source, "refiner");
+        r.read("max_outstanding_points", c.refiner.max_outstanding_points, 1, 65536);
+        r.read("compute_latency_cycles", c.refiner.compute_latency_cycles, 0, kMaxCount);
+        r.read("depth_criterion", c.refiner.depth_criterion);
+        r.read("depth_threshold", c.refiner.depth_threshold, 0.0, 1.0);
+        r.finish();
+    }
+    if (const nlohmann::json* j = top.object("failsafe")) {
+        Reader r(*j, source, "failsafe");
+        r.read("cycles_per_tile", c.failsafe.cycles_per_tile, 0, kMaxCount);
+        r.finish();
+    }
+    if (const nlohmann::json* j = top.object("scan_out")) {
+        Reader r(*j, source, "scan_out");
+        r.read("enabled", c.scan_out.enabled);
+        r.read("pixel_clock_mhz", c.scan_out.pixel_clock_mhz, 1e-3, 1e6);
+        r.read("max_outstanding", c.scan_out.max_outstanding, 1, 65536);
+        r.finish();
+    }
+    if (const nlohmann::json* j = top.object("links")) {
+        Reader r(*j, source, "links");
+        read_link(r, "pass_requests", c.links.pass_requests);
+        read_link(r, "fragments", c.links.fragments);
+        read_link(r, "memory_requests", c.links.memory_requests);
+        read_link(r, "memory_responses", c.links.memory_responses);
+        read_link(r, "control", c.links.control);
+        r.finish();
+    }
+    top.finish();
+    return c;
+}
+
+ControllerConfig load_config(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error(path + ": cannot open the configuration file");
+    nlohmann::json json;
+    try {
+        in >> json;
+    } catch (const nlohmann::json::exception& error) {
+        throw std::runtime_error(path + ": not valid JSON: " + error.what());
+    }
+    return config_from_json(json, path);
+}
+
+nlohmann::json to_json(const ControllerConfig& c) {
+    nlohmann::json word = {{"type", c.word_format.kind == WordKind::bf16 ? "bfloat16" : c.word_format.name()}};
+    if (c.word_format.kind == WordKind::fixed) {
+        word = {{"type", "fixed"}, {"integer_bits", c.word_format.integer_bits}, {"fraction_bits", c.word_format.fraction_bits}};
+    }
+    return {
+        {"clock_mhz", c.clock_mhz},
+        {"watchdog_cycles", c.watchdog_cycles},
+        {"word_format", word},
+        {"memory",
+         {{"banks", c.memory.banks},
+          {"latency_cycles", c.memory.latency_cycles},
+          {"bytes_per_cycle", c.memory.bytes_per_cycle},
+          {"bank_busy_cycles", c.memory.bank_busy_cycles},
+          {"bank_interleave_bytes", c.memory.bank_interleave_bytes}}},
+        {"renderer_port",
+         {{"fragments_per_cycle", c.renderer_port.fragments_per_cycle},
+          {"submission_setup_cycles", c.renderer_port.submission_setup_cycles}}},
+        {"accumulator", {{"max_outstanding", c.accumulator.max_outstanding}}},
+        {"refiner",
+         {{"max_outstanding_points", c.refiner.max_outstanding_points},
+          {"compute_latency_cycles", c.refiner.compute_latency_cycles},
+          {"depth_criterion", c.refiner.depth_criterion},
+          {"depth_threshold", c.refiner.depth_threshold}}},
+        {"failsafe", {{"cycles_per_tile", c.failsafe.cycles_per_tile}}},
+        {"scan_out",
+         {{"enabled", c.scan_out.enabled},
+          {"pixel_clock_mhz", c.scan_out.pixel_clock_mhz},
+          {"max_outstanding", c.scan_out.max_outstanding}}},
+        {"links",
+         {{"pass_requests", link_json(c.links.pass_requests)},
+          {"fragments", link_json(c.links.fragments)},
+          {"memory_requests", link_json(c.links.memory_requests)},
+          {"memory_responses", link_json(c.links.memory_responses)},
+          {"control", link_json(c.links.control)}}},
+    };
+}
+
+std::string config_hash(const nlohmann::json& json) {
+    const std::string text = json.dump();
+    uint64_t h = 0xcbf29ce484222325ull;
+    for (unsigned char ch : text) {
+        h ^= ch;
+        h *= 0x100000001b3ull;
+    }
+    return fmt::format("{:016x}", h);
+}
+
+}  // namespace hab::ctl

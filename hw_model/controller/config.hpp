@@ -1,0 +1,82 @@
+#pragma once
+// The controller's hardware configuration: read from a JSON file whose every key names its
+// unit (latency_cycles, bytes_per_cycle, clock_mhz, …). Unknown keys and values out of range
+// are errors naming the key and the file. Defaults: docs/controller.md and
+// hw_model/controller/default_config.json (which lists every key with its default).
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "hw_model/controller/link.hpp"
+#include "hw_model/controller/word_format.hpp"
+
+namespace hab::ctl {
+
+struct MemoryConfig {
+    uint32_t banks = 8;
+    uint32_t latency_cycles = 20;         // accept -> response pushed, for one beat
+    uint32_t bytes_per_cycle = 64;        // data bus width: one beat
+    uint32_t bank_busy_cycles = 2;        // a bank accepts a new access this many cycles after the last
+    uint32_t bank_interleave_bytes = 64;  // consecutive blocks of this size go to consecutive banks
+};
+
+struct RendererPortConfig {
+    uint32_t fragments_per_cycle = 4;
+    uint32_t submission_setup_cycles = 64;  // per geometry submission (one sample index of a pass)
+};
+
+struct AccumulatorConfig {
+    uint32_t max_outstanding = 64;  // read-modify-writes in flight
+};
+
+struct RefinerConfig {
+    uint32_t max_outstanding_points = 16;
+    uint32_t compute_latency_cycles = 8;  // predictor, corrector, criteria, decision
+    bool depth_criterion = false;          // the optional fourth criterion
+    double depth_threshold = 0.1;          // C(zmin, zmax) > this localizes (when enabled)
+};
+
+struct FailsafeConfig {
+    uint32_t cycles_per_tile = 1;  // per tile of the mask hierarchy that holds a pending point
+};
+
+struct ScanOutConfig {
+    bool enabled = true;
+    double pixel_clock_mhz = 148.5;
+    uint32_t max_outstanding = 16;
+};
+
+struct LinksConfig {
+    LinkParams pass_requests{1, 1, 4};
+    LinkParams fragments{1, 4, 16};
+    LinkParams memory_requests{1, 1, 8};
+    LinkParams memory_responses{1, 1, 256};
+    LinkParams control{1, 1, 8};
+};
+
+struct ControllerConfig {
+    double clock_mhz = 1000.0;
+    WordFormat word_format = WordFormat::fp32();
+    MemoryConfig memory;
+    RendererPortConfig renderer_port;
+    AccumulatorConfig accumulator;
+    RefinerConfig refiner;
+    FailsafeConfig failsafe;
+    ScanOutConfig scan_out;
+    LinksConfig links;
+    uint64_t watchdog_cycles = 1000000;
+};
+
+// Parses `json` (keys absent take their defaults). `source` names the file in messages.
+// Throws std::invalid_argument "<source>: <key.path>: <problem>".
+ControllerConfig config_from_json(const nlohmann::json& json, const std::string& source);
+// Reads and parses a file; throws std::runtime_error when it cannot be read or is not JSON,
+// std::invalid_argument for a bad key or value.
+ControllerConfig load_config(const std::string& path);
+// The full resolved configuration (every key).
+nlohmann::json to_json(const ControllerConfig& config);
+// FNV-1a 64 of the canonical dump of `json` (sorted keys, no spaces), as 16 hex digits.
+std::string config_hash(const nlohmann::json& json);
+
+}  // namespace hab::ctl

@@ -1,0 +1,213 @@
+#include "hw_model/controller/controller.hpp"
+
+#include <chrono>
+#include <stdexcept>
+
+#include "hw_model/controller/failsafe_requester.hpp"
+#include "hw_model/controller/pyramid_memory.hpp"
+#include "hw_model/controller/refiner.hpp"
+#include "hw_model/controller/renderer_port.hpp"
+#include "hw_model/controller/sample_accumulator.hpp"
+#include "hw_model/controller/scan_out.hpp"
+
+namespace hab::ctl {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Forwards to the renderer and adds up the host time spent in it.
+class TimedRenderer : public Renderer {
+public:
+    explicit TimedRenderer(Renderer& inner) : inner_(inner) {}
+    const SceneInfo& scene() const override { return inner_.scene(); }
+    void shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) override {
+        const auto start = Clock::now();
+        inner_.shade(lattice, request, out);
+        seconds += std::chrono::duration<double>(Clock::now() - start).count();
+    }
+    double seconds = 0.0;
+
+private:
+    Renderer& inner_;
+};
+
+HierarchicalParams checked(const HierarchicalParams& params, const Lattice& lattice) {
+    validate(params);
+    if (params.levels != lattice.levels()) {
+        throw std::invalid_argument("parameters ask for m = " + std::to_string(params.levels) +
+                                    " levels but the lattice has " + std::to_string(lattice.levels()));
+    }
+    return params;
+}
+
+}  // namespace
+
+struct Controller::Impl {
+    Impl(Renderer& renderer, const Lattice& lattice_in, const HierarchicalParams& params_in, const ControllerConfig& config_in,
+         SchedulePolicy policy)
+        : lattice(lattice_in),
+          params(checked(params_in, lattice_in)),
+          config(config_in),
+          n(samples_per_level(lattice, params.spp, params.alpha)),
+          drawn(samples_drawn_per_level(n)),
+          timed(renderer),
+          sim(config.watchdog_cycles),
+          store(lattice, config.word_format, n, static_cast<uint32_t>(params.n_fail)) {
+        if (n[0] == 0) {
+            throw std::invalid_argument("a budget of " + std::to_string(params.spp) + " spp gives N_0 = 0 samples on level 0 (" +
+                                        std::to_string(lattice.points(0)) + " points of " +
+                                        std::to_string(lattice.padded_pixels()) +
+                                        "): raise the spp, lower alpha or use fewer levels");
+        }
+        const LinksConfig& lc = config.links;
+        auto& pass_requests = sim.add_link<PassRequest>("pass_requests", lc.pass_requests);
+        auto& fragments = sim.add_link<Fragment>("fragments", lc.fragments);
+        auto& acc_req = sim.add_link<MemRequest>("accumulator.memory_requests", lc.memory_requests);
+        auto& acc_resp = sim.add_link<MemResponse>("accumulator.memory_responses", lc.memory_responses);
+        auto& ref_req = sim.add_link<MemRequest>("refiner.memory_requests", lc.memory_requests);
+        auto& ref_resp = sim.add_link<MemResponse>("refiner.memory_responses", lc.memory_responses);
+        auto& scan_req = sim.add_link<MemRequest>("scan_out.memory_requests", lc.memory_requests);
+        auto& scan_resp = sim.add_link<MemResponse>("scan_out.memory_responses", lc.memory_responses);
+        auto& pass_done = sim.add_link<PassDone>("pass_done", lc.control);
+        auto& refine = sim.add_link<RefineCommand>("refine_commands", lc.control);
+        auto& localized = sim.add_link<LocalizedPoint>("localized_points", lc.control);
+        auto& failsafe = sim.add_link<FailsafeRequest>("failsafe_requests", lc.control);
+        auto& level_done = sim.add_link<LevelDone>("level_done", lc.control);
+        auto& level_done_display = sim.add_link<LevelDone>("level_done_display", lc.control);
+
+        StatsRegistry& stats = sim.stats();
+        // Pipeline order (producers first); the simulator ticks them in reverse.
+        scheduler = &sim.add_unit<PassScheduler>("pass_scheduler", policy, lattice, drawn, pass_requests, refine, pass_done,
+                                                 failsafe, level_done, stats);
+        sim.add_unit<RendererPort>("renderer_port", config.renderer_port, timed, lattice, pass_requests, fragments, stats);
+        sim.add_unit<SampleAccumulator>("sample_accumulator", config.accumulator, store, fragments, acc_req, acc_resp,
+                                        pass_done, stats);
+        sim.add_unit<Refiner>("refiner", config.refiner, params, store, refine, ref_req, ref_resp, localized, level_done,
+                              level_done_display, stats);
+        std::vector<uint32_t> localized_count;
+        for (int l = 0; l <= lattice.levels(); ++l) localized_count.push_back(store.localized_count(l));
+        sim.add_unit<FailsafeRequester>("failsafe_requester", config.failsafe, lattice, drawn, localized_count, localized,
+                                        failsafe, stats);
+        scan_out = &sim.add_unit<ScanOut>("scan_out", config.scan_out, config.clock_mhz, store, level_done_display, scan_req,
+                                          scan_resp, stats);
+        sim.add_unit<PyramidMemory>("pyramid_memory", config.memory,
+                                    std::vector<PyramidMemory::Client>{{"accumulator", &acc_req, &acc_resp},
+                                                                       {"refiner", &ref_req, &ref_resp},
+                                                                       {"scan_out", &scan_req, &scan_resp}},
+                                    stats);
+        stats.add_counter("memory.footprint_bytes") = store.footprint_bytes();
+        sim.start();
+    }
+
+    Lattice lattice;
+    HierarchicalParams params;
+    ControllerConfig config;
+    std::vector<uint32_t> n;
+    std::vector<uint32_t> drawn;
+    TimedRenderer timed;
+    Simulator sim;
+    PyramidStore store;
+    PassScheduler* scheduler = nullptr;
+    ScanOut* scan_out = nullptr;
+    bool ran = false;
+};
+
+Controller::Controller(Renderer& renderer, const Lattice& lattice, const HierarchicalParams& params,
+                       const ControllerConfig& config, SchedulePolicy policy)
+    : impl_(std::make_unique<Impl>(renderer, lattice, params, config, policy)) {}
+
+Controller::~Controller() = default;
+
+Simulator& Controller::simulator() { return impl_->sim; }
+const PyramidStore& Controller::store() const { return impl_->store; }
+
+ControllerResult Controller::run() {
+    Impl& s = *impl_;
+    if (s.ran) throw std::logic_error("Controller::run() called twice");
+    s.ran = true;
+    s.scheduler->on_pass_done = [this](const PassRequest& pass, uint64_t cycle) {
+        if (on_pass_done) on_pass_done(pass, cycle, impl_->store);
+    };
+    s.scheduler->on_level_done = [this](int level, uint64_t cycle) {
+        if (on_level_done) on_level_done(level, cycle, impl_->store);
+    };
+    s.scan_out->on_frame = [this](const Image& frame, int level, uint64_t cycle) {
+        if (on_frame) on_frame(frame, level, cycle);
+    };
+    const auto start = Clock::now();
+    const uint64_t cycles = s.sim.run([&] {
+        if (!s.scheduler->finished() || !s.scan_out->done()) return false;
+        for (const auto& unit : s.sim.units()) {
+            if (!unit->done()) return false;
+        }
+        return true;
+    });
+    const double wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    const Lattice& lattice = s.lattice;
+    // Reconstruction has no default constructor (its Lattice); every other member is set below,
+    // so a member added to it later needs no change here.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+    Reconstruction r{.lattice = lattice};
+#pragma GCC diagnostic pop
+    r.n_per_level = s.n;
+    r.padded = Image(lattice.padded_width(), lattice.padded_height());
+    r.flags = s.store.flags();
+    r.reasons = s.store.all_reasons();
+    r.estimate = Image(lattice.padded_width(), lattice.padded_height());
+    r.corrector = Image(lattice.padded_width(), lattice.padded_height());
+    for (int y = 0; y < lattice.padded_height(); ++y) {
+        for (int x = 0; x < lattice.padded_width(); ++x) r.corrector.at(x, y) = s.store.corrector(Pixel{x, y});
+    }
+    // E_l, min_l, max_l of every point of Λ_l, as the pyramid's level stores hold them.
+    r.level_estimates.resize(s.n.size());
+    for (int l = 0; l <= lattice.levels(); ++l) {
+        if (!s.store.has_level_store(l)) continue;
+        Reconstruction::LevelEstimates& level = r.level_estimates[static_cast<size_t>(l)];
+        for (const Pixel& p : lattice.lattice_points(l)) {
+            const SampleStatistics<float> e = s.store.at_level(p, l).statistics();
+            level.mean.push_back(e.mean());
+            level.min.push_back(e.min);
+            level.max.push_back(e.max);
+        }
+    }
+    r.samples.resize(static_cast<size_t>(lattice.padded_pixels()));
+    for (int y = 0; y < lattice.padded_height(); ++y) {
+        for (int x = 0; x < lattice.padded_width(); ++x) {
+            const Pixel p{x, y};
+            r.padded.at(x, y) = s.store.value(p);
+            const uint32_t count = s.store.running(p).count;
+            r.samples[lattice.padded_index(p)] = count;
+            r.shaded_samples += count;
+        }
+    }
+    // Samples drawn beyond the estimation passes: those of the masked passes.
+    uint64_t estimation = 0;
+    int64_t coarser = 0;
+    for (int l = 0; l <= lattice.levels(); ++l) {
+        estimation += static_cast<uint64_t>(lattice.points(l) - coarser) * s.drawn[static_cast<size_t>(l)];
+        coarser = lattice.points(l);
+    }
+    r.failsafe_extra_samples = r.shaded_samples - estimation;
+    s.sim.stats().add_counter("samples.shaded") = r.shaded_samples;
+    s.sim.stats().add_counter("samples.failsafe_extra") = r.failsafe_extra_samples;
+    ControllerResult out{std::move(r), Image(), cycles, s.sim.stats().get("cycles.reconstruction"), wall_seconds,
+                         s.timed.seconds, s.sim.stats().to_json()};
+    if (s.config.scan_out.enabled) out.display = s.scan_out->last_frame();
+    return out;
+}
+
+nlohmann::json to_json(const HierarchicalParams& p) {
+    return {{"spp", p.spp},
+            {"alpha", p.alpha},
+            {"levels", p.levels},
+            {"n_fail", p.n_fail},
+            {"thresholds", {p.thresholds[0], p.thresholds[1], p.thresholds[2]}},
+            {"t1_scale", p.t1_scale},
+            {"t2_scale", p.t2_scale},
+            {"radiance_bound", p.radiance_bound},
+            {"propagate_localization", p.propagate_localization}};
+}
+
+}  // namespace hab::ctl

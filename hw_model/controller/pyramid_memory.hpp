@@ -1,0 +1,77 @@
+#pragma once
+// PyramidMemory: the timing of the pyramid's memory (the contents are the PyramidStore the
+// clients update when their responses arrive). Banks, an access latency, a data bus of
+// bytes_per_cycle, bank conflicts; one request link and one response link per client.
+//
+// Timing, per request of B bytes (beats = ceil(B / bytes_per_cycle)):
+// - it starts in the first cycle t at which it is visible at the head of its client's link,
+//   the bus is free and its bank (address / bank_interleave_bytes mod banks) is free; one
+//   request starts per cycle at most, clients taken round-robin;
+// - the bus is then busy for `beats` cycles and the bank for max(bank_busy_cycles, beats);
+// - its response is pushed at t + latency_cycles + beats - 1 (visible to the client after the
+//   response link's latency). An isolated one-beat access is therefore latency_cycles from
+//   the cycle the memory sees it to the cycle it pushes the response, and the peak rate is
+//   one beat, bytes_per_cycle bytes, per cycle.
+#include <cstdint>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/messages.hpp"
+#include "hw_model/controller/stats.hpp"
+#include "hw_model/controller/unit.hpp"
+
+namespace hab::ctl {
+
+class PyramidMemory : public Unit {
+public:
+    struct Client {
+        std::string name;
+        Link<MemRequest>* requests;
+        Link<MemResponse>* responses;
+    };
+
+    PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsRegistry& stats);
+
+    void tick(uint64_t cycle) override;
+    std::string waiting_on() const override;
+    bool done() const override { return in_flight_.empty(); }
+
+    uint32_t bank_of(uint64_t address) const {
+        if (power_of_two_) return static_cast<uint32_t>((address >> interleave_shift_) & (config_.banks - 1));
+        return static_cast<uint32_t>((address / config_.bank_interleave_bytes) % config_.banks);
+    }
+
+private:
+    struct InFlight {
+        uint64_t complete_cycle;
+        size_t client;
+        MemResponse response;
+    };
+    struct ClientCounters {
+        uint64_t* reads;
+        uint64_t* writes;
+        uint64_t* bank_conflict_cycles;
+    };
+
+    MemoryConfig config_;
+    bool power_of_two_ = false;  // banks and interleave powers of two: shifts instead of divisions
+    int interleave_shift_ = 0;
+    std::vector<Client> clients_;
+    std::vector<uint64_t> bank_free_;
+    uint64_t bus_free_ = 0;
+    size_t next_client_ = 0;
+    std::deque<InFlight> in_flight_;  // complete_cycle is non-decreasing (see above)
+
+    uint64_t& reads_;
+    uint64_t& writes_;
+    uint64_t& read_bytes_;
+    uint64_t& write_bytes_;
+    uint64_t& bank_conflict_cycles_;
+    uint64_t& bus_busy_cycles_;
+    uint64_t& response_stall_cycles_;
+    std::vector<ClientCounters> client_counters_;
+};
+
+}  // namespace hab::ctl

@@ -1,0 +1,276 @@
+#include "hw_model/controller/refiner.hpp"
+
+#include <stdexcept>
+
+#include "hw_model/equations.hpp"
+
+namespace hab::ctl {
+
+using namespace equations;
+
+namespace {
+
+RgbT<float> scaled(const RgbT<double>& t, double scale) {
+    RgbT<float> out;
+    for (int c = 0; c < kChannels; ++c) out[c] = static_cast<float>(scale * t[c]);
+    return out;
+}
+
+constexpr const char* kReasonNames[5] = {"range", "candidate_contrast", "inherent_contrast", "neighbour_localized",
+                                         "depth_contrast"};
+
+}  // namespace
+
+Refiner::Refiner(std::string name, const RefinerConfig& config, const HierarchicalParams& params, PyramidStore& store,
+                 Link<RefineCommand>& commands, Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses,
+                 Link<LocalizedPoint>& localized, Link<LevelDone>& level_done, Link<LevelDone>& level_done_display,
+                 StatsRegistry& stats)
+    : Unit(std::move(name)),
+      config_(config),
+      params_(params),
+      store_(store),
+      commands_(commands),
+      requests_(memory_requests),
+      responses_(memory_responses),
+      localized_out_(localized),
+      level_done_(level_done),
+      level_done_display_(level_done_display),
+      t1_(scaled(params.thresholds, params.t1_scale)),
+      t2_(scaled(params.thresholds, params.t2_scale)),
+      radiance_bound_(static_cast<float>(params.radiance_bound)),
+      contexts_(config.max_outstanding_points),
+      localized_(static_cast<size_t>(store.lattice().levels()) + 1),
+      points_decided_(stats.add_counter("refiner.points_decided")),
+      points_finalized_(stats.add_counter("refiner.points_finalized")),
+      memory_stall_cycles_(stats.add_counter("refiner.memory_stall_cycles")),
+      output_stall_cycles_(stats.add_counter("refiner.output_stall_cycles")),
+      saturations_(stats.add_counter("refiner.saturated_words")) {
+    for (uint32_t tag = config.max_outstanding_points; tag-- > 0;) free_contexts_.push_back(tag);
+    for (int f = 0; f < kPointFlagCount; ++f) {
+        flag_counts_[f] = &stats.add_counter(std::string("points.") + to_string(static_cast<PointFlag>(f)));
+    }
+    for (int r = 0; r < 5; ++r) reason_counts_[r] = &stats.add_counter(std::string("localization.reason.") + kReasonNames[r]);
+    for (int l = 0; l <= store.lattice().levels(); ++l) {
+        level_localized_.push_back(&stats.add_counter("level." + std::to_string(l) + ".localized_points"));
+    }
+    consumes(commands_);
+    produces(requests_);
+    consumes(responses_);
+    produces(localized_out_);
+    produces(level_done_);
+    produces(level_done_display_);
+}
+
+void Refiner::start_context(uint32_t tag, Pixel p) {
+    Context& ctx = contexts_[tag];
+    ctx = Context{Stage::reading, p, 0, 0};
+    const int l = command_.level;
+    auto read = [&](uint64_t address, uint32_t bytes) {
+        queue_.push_back(MemRequest{MemOp::read, address, bytes, tag});
+        ++ctx.pending;
+    };
+    if (command_.finalize) {
+        read(store_.localized_address(p), store_.record_bytes());
+    } else if (l == 0) {
+        read(store_.level_address(p, 0), store_.record_bytes());
+    } else {
+        const Neighbours nb = store_.lattice().neighbours(p);
+        const bool estimates = store_.n_per_level()[static_cast<size_t>(l)] > 0;
+        if (estimates) read(store_.level_address(p, l), store_.record_bytes());
+        for (int j = 0; j < nb.count; ++j) {
+            read(store_.value_address(nb.q[j]), store_.value_bytes());
+            if (estimates) read(store_.level_address(nb.q[j], l), store_.record_bytes());
+        }
+    }
+}
+
+void Refiner::decide(Pixel p) {
+    const int l = command_.level;
+    ++points_decided_;
+    if (l == 0) {
+        store_.value(p) = store_.quantize(estimate_value(store_.at_level(p, 0).statistics()), saturations_);
+        store_.flag(p) = PointFlag::base;
+        ++*flag_counts_[static_cast<int>(PointFlag::base)];
+        return;
+    }
+    const uint32_t n_l = store_.n_per_level()[static_cast<size_t>(l)];
+    const Neighbours nb = store_.lattice().neighbours(p);
+    RgbT<float> neighbour_values[4];
+    for (int j = 0; j < nb.count; ++j) neighbour_values[j] = store_.value(nb.q[j]);
+    const RgbT<float> pred = predictor(neighbour_values, nb.count);
+
+    uint8_t reasons = reason_none;
+    if (n_l == 0) {
+        bool neighbour_localized = false;
+        for (int j = 0; j < nb.count; ++j) {
+            const PointFlag f = store_.flag(nb.q[j]);
+            neighbour_localized |= f == PointFlag::local || f == PointFlag::failsafe;
+        }
+        if (params_.propagate_localization && neighbour_localized) {
+            reasons = reason_neighbour_localized;
+        } else {
+            store_.value(p) = store_.quantize(pred, saturations_);
+            store_.flag(p) = PointFlag::interpolated;
+            ++*flag_counts_[static_cast<int>(PointFlag::interpolated)];
+            return;
+        }
+    } else {
+        const SampleStatistics<float> e_p = store_.at_level(p, l).statistics();
+        RgbT<float> neighbour_estimates[4];
+        for (int j = 0; j < nb.count; ++j) neighbour_estimates[j] = estimate_value(store_.at_level(nb.q[j], l).statistics());
+        const RgbT<float> estimate_p = estimate_value(e_p);
+        const RgbT<float> lambda = corrector(estimate_p, neighbour_estimates, nb.count);
+        const RgbT<float> c = candidate(pred, lambda);
+        store_.corrector(p) = lambda;
+        if (leaves_valid_range(c, radiance_bound_)) reasons |= reason_range;
+        if (candidate_contrasts_with_estimate(c, estimate_p, t1_)) reasons |= reason_candidate_contrast;
+        bool inherent = has_inherent_contrast(e_p, t2_);
+        for (int j = 0; j < nb.count && !inherent; ++j) inherent = has_inherent_contrast(store_.at_level(nb.q[j], l).statistics(), t2_);
+        if (inherent) reasons |= reason_inherent_contrast;
+        if (config_.depth_criterion) {
+            const auto depth_contrast = [&](const PointRecord& r) {
+                return static_cast<double>(contrast(r.depth_min, r.depth_max)) > config_.depth_threshold;
+            };
+            bool depth = depth_contrast(store_.at_level(p, l));
+            for (int j = 0; j < nb.count && !depth; ++j) depth = depth_contrast(store_.at_level(nb.q[j], l));
+            if (depth) reasons |= reason_depth_contrast;
+        }
+        if (reasons == reason_none) {
+            store_.value(p) = store_.quantize(c, saturations_);
+            store_.flag(p) = PointFlag::hierarchical;
+            ++*flag_counts_[static_cast<int>(PointFlag::hierarchical)];
+            return;
+        }
+    }
+    store_.reasons(p) = reasons;
+    for (int r = 0; r < 5; ++r) {
+        if (reasons & (1u << r)) ++*reason_counts_[r];
+    }
+    ++*level_localized_[static_cast<size_t>(l)];
+    localized_[static_cast<size_t>(l)].push_back(p);
+    localized_queue_.push_back(LocalizedPoint{l, p, false});
+}
+
+void Refiner::finalize(Pixel p) {
+    const int l = command_.level;
+    ++points_finalized_;
+    store_.value(p) = store_.quantize(estimate_value(store_.localized(p).statistics()), saturations_);
+    const bool enough = store_.n_per_level()[static_cast<size_t>(l)] >= static_cast<uint32_t>(params_.n_fail);
+    store_.flag(p) = enough ? PointFlag::local : PointFlag::failsafe;
+    ++*flag_counts_[static_cast<int>(store_.flag(p))];
+}
+
+void Refiner::compute(Context& ctx, uint32_t tag) {
+    if (command_.finalize) {
+        finalize(ctx.pixel);
+    } else {
+        decide(ctx.pixel);
+    }
+    queue_.push_back(MemRequest{MemOp::write, store_.value_address(ctx.pixel), store_.value_bytes(), tag});
+    ctx.stage = Stage::writing;
+    ctx.pending = 1;
+}
+
+void Refiner::tick(uint64_t cycle) {
+    bool worked = false;
+    bool stalled = false;
+    if (!active_) {
+        if (!commands_.can_pop()) {
+            set_state(UnitState::idle);
+            return;
+        }
+        command_ = commands_.pop();
+        active_ = true;
+        work_ = command_.finalize ? localized_[static_cast<size_t>(command_.level)]
+                                  : store_.lattice().new_points(command_.level);
+        next_ = 0;
+        retired_ = 0;
+        end_sent_ = false;
+        done_sent_[0] = done_sent_[1] = false;
+        worked = true;
+    }
+    while (responses_.can_pop()) {
+        const MemResponse r = responses_.pop();
+        Context& ctx = contexts_[r.tag];
+        if (--ctx.pending > 0) continue;
+        if (ctx.stage == Stage::reading) {
+            ctx.stage = Stage::computing;
+            ctx.ready_cycle = cycle + config_.compute_latency_cycles;
+            ++computing_;
+        } else {
+            ctx.stage = Stage::free;
+            free_contexts_.push_back(r.tag);
+            ++retired_;
+        }
+        worked = true;
+    }
+    for (uint32_t tag = 0; computing_ > 0 && tag < contexts_.size(); ++tag) {
+        Context& ctx = contexts_[tag];
+        if (ctx.stage == Stage::computing) {
+            if (ctx.ready_cycle <= cycle) {
+                --computing_;
+                compute(ctx, tag);
+                worked = true;
+            } else {
+                note_progress();
+            }
+        }
+    }
+    while (!localized_queue_.empty() && localized_out_.can_push()) {
+        localized_out_.push(localized_queue_.front());
+        localized_queue_.pop_front();
+        worked = true;
+    }
+    if (!localized_queue_.empty()) {
+        ++output_stall_cycles_;
+        stalled = true;
+    }
+    while (!queue_.empty() && requests_.can_push()) {
+        requests_.push(queue_.front());
+        queue_.pop_front();
+        worked = true;
+    }
+    if (!queue_.empty()) {
+        ++memory_stall_cycles_;
+        stalled = true;
+    }
+    while (next_ < work_.size() && !free_contexts_.empty() && queue_.size() < 16) {
+        const uint32_t tag = free_contexts_.back();
+        free_contexts_.pop_back();
+        start_context(tag, work_[next_++]);
+        worked = true;
+    }
+    if (retired_ == work_.size() && queue_.empty() && localized_queue_.empty()) {
+        if (!command_.finalize) {
+            if (!end_sent_ && localized_out_.can_push()) {
+                localized_out_.push(LocalizedPoint{command_.level, Pixel{}, true});
+                end_sent_ = true;
+                worked = true;
+            }
+            if (end_sent_) active_ = false;
+        } else {
+            if (!done_sent_[0] && level_done_.can_push()) {
+                level_done_.push(LevelDone{command_.level});
+                done_sent_[0] = true;
+                worked = true;
+            }
+            if (!done_sent_[1] && level_done_display_.can_push()) {
+                level_done_display_.push(LevelDone{command_.level});
+                done_sent_[1] = true;
+                worked = true;
+            }
+            if (done_sent_[0] && done_sent_[1]) active_ = false;
+        }
+        if (active_) stalled = true;
+    }
+    set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : UnitState::busy);
+}
+
+std::string Refiner::waiting_on() const {
+    if (!active_) return "a refine command on '" + commands_.name() + "'";
+    return std::string(command_.finalize ? "finalizing" : "deciding") + " level " + std::to_string(command_.level) + ": " +
+           std::to_string(retired_) + " of " + std::to_string(work_.size()) + " points retired, " +
+           std::to_string(queue_.size()) + " request(s) queued for '" + requests_.name() + "'";
+}
+
+}  // namespace hab::ctl

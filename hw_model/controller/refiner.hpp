@@ -1,0 +1,89 @@
+#pragma once
+// Refiner: per new point of a level, the predictor, the corrector, the three criteria of
+// ALGORITHM.md §5 (and the optional fourth, depth contrast) and the decision, computed with
+// hw_model/equations.hpp in float on the words read from the pyramid, so that with fp32 words
+// it is the golden model's fp32 path bit for bit. Localized points go to the
+// FailsafeRequester; after their masked pass (if any) a finalize command writes their L̂.
+//
+// Each point is a context: it reads its records (level-l records of p and its neighbours,
+// L̂ of the neighbours), waits compute_latency_cycles, writes L̂ and the flag.
+#include <cstdint>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/messages.hpp"
+#include "hw_model/controller/pyramid_store.hpp"
+#include "hw_model/controller/stats.hpp"
+#include "hw_model/controller/unit.hpp"
+#include "hw_model/golden_model.hpp"
+
+namespace hab::ctl {
+
+// The fourth criterion's bit beside hab::LocalizationReason's.
+inline constexpr uint8_t reason_depth_contrast = 1 << 4;
+
+class Refiner : public Unit {
+public:
+    Refiner(std::string name, const RefinerConfig& config, const HierarchicalParams& params, PyramidStore& store,
+            Link<RefineCommand>& commands, Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses,
+            Link<LocalizedPoint>& localized, Link<LevelDone>& level_done, Link<LevelDone>& level_done_display,
+            StatsRegistry& stats);
+
+    void tick(uint64_t cycle) override;
+    std::string waiting_on() const override;
+    bool done() const override { return !active_; }
+
+private:
+    enum class Stage : uint8_t { free, reading, computing, writing };
+    struct Context {
+        Stage stage = Stage::free;
+        Pixel pixel;
+        uint32_t pending = 0;
+        uint64_t ready_cycle = 0;
+    };
+
+    void start_context(uint32_t tag, Pixel p);
+    void compute(Context& ctx, uint32_t tag);
+    void decide(Pixel p);
+    void finalize(Pixel p);
+
+    RefinerConfig config_;
+    HierarchicalParams params_;
+    PyramidStore& store_;
+    Link<RefineCommand>& commands_;
+    Link<MemRequest>& requests_;
+    Link<MemResponse>& responses_;
+    Link<LocalizedPoint>& localized_out_;
+    Link<LevelDone>& level_done_;
+    Link<LevelDone>& level_done_display_;
+
+    RgbT<float> t1_, t2_;
+    float radiance_bound_;
+
+    bool active_ = false;
+    RefineCommand command_;
+    std::vector<Pixel> work_;
+    size_t next_ = 0;
+    size_t retired_ = 0;
+    std::vector<Context> contexts_;
+    uint32_t computing_ = 0;  // contexts in Stage::computing
+    std::vector<uint32_t> free_contexts_;
+    std::deque<MemRequest> queue_;
+    std::deque<LocalizedPoint> localized_queue_;
+    std::vector<std::vector<Pixel>> localized_;  // per level
+    bool end_sent_ = false;
+    bool done_sent_[2] = {false, false};
+
+    uint64_t& points_decided_;
+    uint64_t& points_finalized_;
+    uint64_t& memory_stall_cycles_;
+    uint64_t& output_stall_cycles_;
+    uint64_t& saturations_;
+    uint64_t* flag_counts_[kPointFlagCount];
+    uint64_t* reason_counts_[5];
+    std::vector<uint64_t*> level_localized_;
+};
+
+}  // namespace hab::ctl

@@ -1,0 +1,95 @@
+#include "hw_model/controller/renderer_port.hpp"
+
+#include <algorithm>
+
+namespace hab::ctl {
+
+namespace {
+constexpr size_t kMaxChunkEntries = size_t{1} << 20;
+}
+
+RendererPort::RendererPort(std::string name, const RendererPortConfig& config, Renderer& renderer, const Lattice& lattice,
+                           Link<PassRequest>& requests, Link<Fragment>& fragments, StatsRegistry& stats)
+    : Unit(std::move(name)),
+      config_(config),
+      renderer_(renderer),
+      lattice_(lattice),
+      requests_(requests),
+      fragments_(fragments),
+      passes_(stats.add_counter("renderer.passes")),
+      estimation_passes_(stats.add_counter("renderer.estimation_passes")),
+      failsafe_passes_(stats.add_counter("renderer.failsafe_passes")),
+      submissions_(stats.add_counter("renderer.geometry_submissions")),
+      fragments_sent_(stats.add_counter("renderer.fragments")),
+      setup_cycles_(stats.add_counter("renderer.setup_cycles")),
+      stall_cycles_(stats.add_counter("renderer.output_stall_cycles")) {
+    consumes(requests_);
+    produces(fragments_);
+}
+
+void RendererPort::load_chunk() {
+    const size_t pixels = pass_->pixels.whole_level ? static_cast<size_t>(lattice_.points(pass_->pixels.level))
+                                                    : pass_->pixels.pixels.size();
+    const auto per_chunk = static_cast<uint32_t>(std::max<size_t>(1, kMaxChunkEntries / std::max<size_t>(pixels, 1)));
+    const uint32_t begin = sample_;
+    chunk_end_ = begin + std::min(per_chunk, pass_->end_sample - begin);
+    renderer_.shade(lattice_, ShadeRequest{begin, chunk_end_, pass_->pixels, SampleStream::shared}, chunk_);
+}
+
+void RendererPort::tick(uint64_t) {
+    if (!pass_) {
+        if (!requests_.can_pop()) {
+            set_state(UnitState::idle);
+            return;
+        }
+        pass_ = requests_.pop();
+        ++passes_;
+        ++(pass_->kind == PassKind::estimation ? estimation_passes_ : failsafe_passes_);
+        sample_ = pass_->first_sample;
+        pixel_ = 0;
+        chunk_end_ = sample_;
+        setup_left_ = config_.submission_setup_cycles;
+        ++submissions_;
+    }
+    if (sample_ >= chunk_end_) load_chunk();
+    if (setup_left_ > 0) {
+        --setup_left_;
+        ++setup_cycles_;
+        note_progress();
+        set_state(UnitState::busy);
+        return;
+    }
+    uint32_t sent = 0;
+    while (sent < config_.fragments_per_cycle && fragments_.can_push()) {
+        const size_t k = pixel_;
+        const bool last_pixel = k + 1 == chunk_.pixels.size();
+        const bool last = last_pixel && sample_ + 1 == pass_->end_sample;
+        const size_t e = chunk_.index(k, sample_);
+        fragments_.push(Fragment{chunk_.pixels[k], sample_, chunk_.radiance[e], chunk_.depth[e], pass_->id, last});
+        ++fragments_sent_;
+        ++sent;
+        if (last) {
+            pass_.reset();
+            break;
+        }
+        if (last_pixel) {
+            ++sample_;
+            pixel_ = 0;
+            setup_left_ = config_.submission_setup_cycles;
+            ++submissions_;
+            break;  // the next submission begins with its setup
+        }
+        ++pixel_;
+    }
+    if (sent == 0) ++stall_cycles_;
+    set_state(sent > 0 ? UnitState::busy : UnitState::stalled);
+}
+
+std::string RendererPort::waiting_on() const {
+    if (!pass_) return "a pass request";
+    if (setup_left_ > 0) return "submission setup (" + std::to_string(setup_left_) + " cycles left)";
+    return "room in link '" + fragments_.name() + "' (pass " + std::to_string(pass_->id) + ", sample " +
+           std::to_string(sample_) + ")";
+}
+
+}  // namespace hab::ctl

@@ -1,0 +1,53 @@
+#pragma once
+// RendererPort: the renderer as a source. For each pass request it calls Renderer::shade
+// (in chunks that bound the memory of one result) and streams the sample fragments in
+// sample-major order (sample i over every pixel of the pass, then i + 1: one geometry
+// submission per sample index, as an accumulation buffer renders) at fragments_per_cycle,
+// after submission_setup_cycles per submission.
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/messages.hpp"
+#include "hw_model/controller/stats.hpp"
+#include "hw_model/controller/unit.hpp"
+#include "hw_model/renderer.hpp"
+
+namespace hab::ctl {
+
+class RendererPort : public Unit {
+public:
+    RendererPort(std::string name, const RendererPortConfig& config, Renderer& renderer, const Lattice& lattice,
+                 Link<PassRequest>& requests, Link<Fragment>& fragments, StatsRegistry& stats);
+
+    void tick(uint64_t cycle) override;
+    std::string waiting_on() const override;
+    bool done() const override { return !pass_; }
+
+private:
+    void load_chunk();
+
+    RendererPortConfig config_;
+    Renderer& renderer_;
+    const Lattice& lattice_;
+    Link<PassRequest>& requests_;
+    Link<Fragment>& fragments_;
+
+    std::optional<PassRequest> pass_;
+    ShadeResult chunk_;
+    uint32_t chunk_end_ = 0;   // samples [chunk_.first_sample, chunk_end_) are in chunk_
+    uint32_t sample_ = 0;      // the submission being streamed
+    size_t pixel_ = 0;         // next pixel of it
+    uint32_t setup_left_ = 0;  // setup cycles still due before the submission streams
+
+    uint64_t& passes_;
+    uint64_t& estimation_passes_;
+    uint64_t& failsafe_passes_;
+    uint64_t& submissions_;
+    uint64_t& fragments_sent_;
+    uint64_t& setup_cycles_;
+    uint64_t& stall_cycles_;
+};
+
+}  // namespace hab::ctl

@@ -1,0 +1,72 @@
+#pragma once
+// SampleAccumulator: a read-modify-write of the pyramid record per incoming sample (count,
+// per-channel Σ in the word format, min, max, depth min/max) and, when the record's count
+// reaches a prefix count N_l of a level l >= level(p), the scatter of the record to level
+// l's store — the paper's in-place hierarchical distribution of sample values (its figure 3):
+// one stream of samples serves every level at once. At the localized count max(N_l, N_fail)
+// of p's own level the record is scattered to the localized store as well.
+//
+// A fragment whose pixel has a read-modify-write in flight waits (a hazard stall) so that the
+// samples of a point are added in index order.
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/messages.hpp"
+#include "hw_model/controller/pyramid_store.hpp"
+#include "hw_model/controller/stats.hpp"
+#include "hw_model/controller/unit.hpp"
+
+namespace hab::ctl {
+
+class SampleAccumulator : public Unit {
+public:
+    SampleAccumulator(std::string name, const AccumulatorConfig& config, PyramidStore& store, Link<Fragment>& fragments,
+                      Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses, Link<PassDone>& pass_done,
+                      StatsRegistry& stats);
+
+    void tick(uint64_t cycle) override;
+    std::string waiting_on() const override;
+    bool done() const override { return free_.size() == slots_.size() && passes_.empty() && done_queue_.empty(); }
+
+private:
+    struct Slot {
+        Fragment fragment;
+        uint32_t pending_writes = 0;
+    };
+    struct PassProgress {
+        uint64_t received = 0;
+        uint64_t retired = 0;
+        bool last_seen = false;
+    };
+
+    void on_read(uint32_t tag);
+    void on_write(uint32_t tag);
+
+    PyramidStore& store_;
+    Link<Fragment>& fragments_;
+    Link<MemRequest>& requests_;
+    Link<MemResponse>& responses_;
+    Link<PassDone>& pass_done_;
+
+    std::vector<Slot> slots_;
+    std::vector<uint32_t> free_;
+    std::vector<uint8_t> locked_;  // per padded pixel: a read-modify-write in flight
+    std::deque<MemRequest> writes_;
+    std::map<uint32_t, PassProgress> passes_;
+    std::deque<PassDone> done_queue_;
+    std::vector<uint32_t> localized_count_;
+    bool hazard_ = false;
+
+    uint64_t& samples_;
+    uint64_t& scatter_writes_;
+    uint64_t& hazard_stall_cycles_;
+    uint64_t& memory_stall_cycles_;
+    uint64_t& saturations_;
+    uint64_t& nonfinite_;
+};
+
+}  // namespace hab::ctl

@@ -1,0 +1,71 @@
+#pragma once
+// ScanOut: progressive display. Frame after frame it reads L̂ of the finest completed level
+// Λ_l from the pyramid (in raster order, sharing the memory with the other units) and
+// interpolates it bilinearly to the W x H display at the pixel clock (pixel_clock_mhz /
+// clock_mhz display pixels per core cycle). A display pixel whose lattice values have not
+// arrived when it is due is an underrun (counted; the pixel waits). The first frame it
+// completes on the finest level m is the final image.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/messages.hpp"
+#include "hw_model/controller/pyramid_store.hpp"
+#include "hw_model/controller/stats.hpp"
+#include "hw_model/controller/unit.hpp"
+#include "hw_model/image.hpp"
+
+namespace hab::ctl {
+
+class ScanOut : public Unit {
+public:
+    ScanOut(std::string name, const ScanOutConfig& config, double clock_mhz, const PyramidStore& store,
+            Link<LevelDone>& level_done, Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses,
+            StatsRegistry& stats);
+
+    void tick(uint64_t cycle) override;
+    std::string waiting_on() const override;
+    bool done() const override { return !config_.enabled || final_frame_done_; }
+    bool free_running() const override { return true; }
+
+    const Image& last_frame() const { return last_frame_; }
+    int last_frame_level() const { return last_frame_level_; }
+
+    // Called for every completed frame (level shown, cycle).
+    std::function<void(const Image& frame, int level, uint64_t cycle)> on_frame;
+
+private:
+    Rgb display_pixel(int x, int y) const;
+
+    ScanOutConfig config_;
+    double pixels_per_cycle_;
+    const PyramidStore& store_;
+    Link<LevelDone>& level_done_;
+    Link<MemRequest>& requests_;
+    Link<MemResponse>& responses_;
+
+    int finest_complete_ = -1;
+    bool frame_active_ = false;
+    int frame_level_ = 0;
+    int stride_ = 1;       // of frame_level_
+    int level_width_ = 1;  // of frame_level_
+    std::vector<Pixel> points_;  // Λ_frame_level in raster order
+    std::vector<Rgb> values_;
+    size_t issued_ = 0;
+    size_t received_ = 0;
+    size_t emitted_ = 0;
+    double budget_ = 0.0;
+    Image frame_;
+    Image last_frame_;
+    int last_frame_level_ = -1;
+    bool final_frame_done_ = false;
+
+    uint64_t& frames_;
+    uint64_t& pixels_;
+    uint64_t& underrun_cycles_;
+    uint64_t& final_frame_cycle_;
+    std::vector<uint64_t*> frames_per_level_;
+};
+
+}  // namespace hab::ctl

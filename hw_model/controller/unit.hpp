@@ -1,0 +1,66 @@
+#pragma once
+// The base of every unit of the controller: a name, a tick per cycle, a state for traces and
+// statistics, and what it waits on for the watchdog. Units talk only through Links.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hw_model/controller/link.hpp"
+
+namespace hab::ctl {
+
+enum class UnitState : uint8_t {
+    idle = 0,     // nothing to do
+    busy = 1,     // did work this cycle
+    stalled = 2,  // had work but could not do it (a full output link, a busy memory, a hazard)
+};
+const char* to_string(UnitState state);
+
+class Unit {
+public:
+    explicit Unit(std::string name) : name_(std::move(name)) {}
+    virtual ~Unit() = default;
+    Unit(const Unit&) = delete;
+    Unit& operator=(const Unit&) = delete;
+
+    const std::string& name() const { return name_; }
+    virtual void tick(uint64_t cycle) = 0;
+    // What the unit is waiting on, in words (for the watchdog's report).
+    virtual std::string waiting_on() const = 0;
+    // True when the unit holds no unfinished work.
+    virtual bool done() const = 0;
+    // A unit that keeps working on its own clock (the display refresh). The watchdog ignores
+    // its activity, and that of its links, while any other unit still has work.
+    virtual bool free_running() const { return false; }
+
+    UnitState state() const { return state_; }
+    uint64_t progress() const { return progress_; }
+    // Set by Simulator::start(): a counter bumped with every note_progress() (the watchdog's).
+    void set_progress_counter(uint64_t* counter) { progress_counter_ = counter; }
+
+protected:
+    void set_state(UnitState state) { state_ = state; }
+    void note_progress() {
+        ++progress_;
+        ++*progress_counter_;
+    }
+    void produces(LinkBase& link) { link.bind_producer(*this); }
+    void consumes(LinkBase& link) {
+        link.bind_consumer(*this, &asleep_);
+        inputs_.push_back(&link);
+    }
+
+private:
+    friend class Simulator;
+    // Set by the Simulator when the unit is done, idle and all its input links are empty:
+    // it is then not ticked (its cycles count as idle) until something is pushed to it.
+    bool asleep_ = false;
+    std::vector<LinkBase*> inputs_;
+    std::string name_;
+    UnitState state_ = UnitState::idle;
+    uint64_t progress_ = 0;
+    uint64_t scratch_progress_ = 0;
+    uint64_t* progress_counter_ = &scratch_progress_;
+};
+
+}  // namespace hab::ctl

@@ -1,0 +1,120 @@
+// Transcribed from mitsuba 3.9.1 (PyPI), `mi.set_variant('scalar_rgb'); mi.cornell_box()`:
+// every to_world matrix below is the one that dictionary prints, Mitsuba's `rectangle` is
+// z = 0, (x, y) in [-1, 1]^2 with normal +z, its `cube` is [-1, 1]^3 with outward normals.
+// Only the direct-lighting parts are used: the integrator (path, max_depth 8), the film's
+// gaussian filter and the sampler of that dictionary belong to Mitsuba's rendering, not to
+// the scene.
+#include "raster/cornell_box.hpp"
+
+#include <cmath>
+
+namespace hab {
+
+double QuadLight::area() const {
+    const Vec3f& a = edge_u;
+    const Vec3f& b = edge_v;
+    const double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2], cz = a[0] * b[1] - a[1] * b[0];
+    return std::sqrt(cx * cx + cy * cy + cz * cz);
+}
+
+namespace {
+
+using Matrix = std::array<std::array<double, 4>, 3>;  // the top three rows of to_world
+
+Vec3f transform_point(const Matrix& m, double x, double y, double z) {
+    Vec3f out{};
+    for (int r = 0; r < 3; ++r) out[r] = m[r][0] * x + m[r][1] * y + m[r][2] * z + m[r][3];
+    return out;
+}
+
+Vec3f sub(const Vec3f& a, const Vec3f& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3f cross(const Vec3f& a, const Vec3f& b) {
+    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+Vec3f normalized(const Vec3f& a) {
+    const double l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    return {a[0] / l, a[1] / l, a[2] / l};
+}
+
+// The local square z = 0, (x, y) in [-1, 1]^2 (normal +z), under `m`, or one face of the cube:
+// local point = origin + x·ex + y·ey with ex × ey the outward normal.
+void add_square(TriangleScene& scene, const Matrix& m, const Vec3f& origin, const Vec3f& ex, const Vec3f& ey,
+                const Vec3f& albedo, bool emitter) {
+    const auto local = [&](double x, double y) {
+        return transform_point(m, origin[0] + x * ex[0] + y * ey[0], origin[1] + x * ex[1] + y * ey[1],
+                               origin[2] + x * ex[2] + y * ey[2]);
+    };
+    const Vec3f a = local(-1, -1), b = local(1, -1), c = local(1, 1), d = local(-1, 1);
+    // The world normal from the transformed corners (equal to the inverse transpose's).
+    const Vec3f n = normalized(cross(sub(b, a), sub(d, a)));
+    scene.triangles.push_back(SceneTriangle{{a, b, c}, n, albedo, emitter});
+    scene.triangles.push_back(SceneTriangle{{a, c, d}, n, albedo, emitter});
+}
+
+void add_rectangle(TriangleScene& scene, const Matrix& m, const Vec3f& albedo, bool emitter = false) {
+    add_square(scene, m, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, albedo, emitter);
+}
+
+void add_cube(TriangleScene& scene, const Matrix& m, const Vec3f& albedo) {
+    add_square(scene, m, {0, 0, 1}, {1, 0, 0}, {0, 1, 0}, albedo, false);    // +z
+    add_square(scene, m, {0, 0, -1}, {0, 1, 0}, {1, 0, 0}, albedo, false);   // -z
+    add_square(scene, m, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, albedo, false);    // +x
+    add_square(scene, m, {-1, 0, 0}, {0, 0, 1}, {0, 1, 0}, albedo, false);   // -x
+    add_square(scene, m, {0, 1, 0}, {0, 0, 1}, {1, 0, 0}, albedo, false);    // +y
+    add_square(scene, m, {0, -1, 0}, {1, 0, 0}, {0, 0, 1}, albedo, false);   // -y
+}
+
+}  // namespace
+
+const SceneInfo& cornell_box_info() {
+    // L_max: nothing the camera sees is brighter than the light itself (max channel of L_e);
+    // a single light sample reflected by the box tops stays below 2.
+    static const SceneInfo info{"cornell",
+                                "Mitsuba 3's built-in Cornell box (mitsuba.cornell_box()), direct illumination from "
+                                "its ceiling area light, rasterized with Vulkan (shadow maps for soft shadows)",
+                                4, 18.387f, 256, 256};
+    return info;
+}
+
+TriangleScene make_cornell_box() {
+    TriangleScene scene;
+    scene.info = cornell_box_info();
+    const Vec3f white{0.885809, 0.698859, 0.666422};
+    const Vec3f red{0.570068, 0.0430135, 0.0443706};
+    const Vec3f green{0.105421, 0.37798, 0.076425};
+
+    add_rectangle(scene, {{{1, 0, 0, 0}, {0, -4.37114e-08, 1, -1}, {0, -1, -4.37114e-08, 0}}}, white);  // floor
+    add_rectangle(scene, {{{1, 0, 0, 0}, {0, -4.37114e-08, -1, 1}, {0, 1, -4.37114e-08, 0}}}, white);  // ceiling
+    add_rectangle(scene, {{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, -1}}}, white);                          // back
+    add_rectangle(scene, {{{-4.37114e-08, 0, -1, 1}, {0, 1, 0, 0}, {1, 0, -4.37114e-08, 0}}}, green);  // green-wall
+    add_rectangle(scene, {{{-4.37114e-08, 0, 1, -1}, {0, 1, 0, 0}, {-1, 0, -4.37114e-08, 0}}}, red);   // red-wall
+    add_cube(scene, {{{0.286891, 0, -0.0877115, 0.335}, {0, 0.3, 0, -0.7}, {0.0877115, 0, 0.286891, 0.38}}},
+             white);  // small-box
+    add_cube(scene, {{{0.28491, 0, 0.0939491, -0.33}, {0, 0.61, 0, -0.4}, {-0.0939491, 0, 0.28491, -0.28}}},
+             white);  // large-box
+
+    // light: a white rectangle with an area emitter, radiance (18.387, 13.9873, 6.75357).
+    const Matrix light{{{0.23, 0, 0, 0}, {0, -8.30516e-09, -0.19, 0.99}, {0, 0.19, -8.30516e-09, 0.01}}};
+    add_rectangle(scene, light, white, true);
+    QuadLight q;
+    q.corner = transform_point(light, -1, -1, 0);
+    q.edge_u = sub(transform_point(light, 1, -1, 0), q.corner);
+    q.edge_v = sub(transform_point(light, -1, 1, 0), q.corner);
+    q.normal = normalized(cross(q.edge_u, q.edge_v));
+    q.radiance = {18.387, 13.9873, 6.75357};
+    scene.light = q;
+
+    // sensor: perspective, fov 39.3077 (fov_axis smaller), near 0.001, far 100, to_world
+    // [[-1,0,0,0],[0,1,0,0],[0,0,-1,3.9]]: at (0, 0, 3.9) looking along local +z = world -z.
+    // Mitsuba's film x runs along local -x = world +x, film y (down) along local -y = world -y.
+    scene.camera.eye = {0, 0, 3.9};
+    scene.camera.forward = {0, 0, -1};
+    scene.camera.right = {1, 0, 0};
+    scene.camera.up = {0, 1, 0};
+    scene.camera.fov_degrees = 39.3077;
+    scene.camera.near_clip = 0.001;
+    scene.camera.far_clip = 100.0;
+    return scene;
+}
+
+}  // namespace hab

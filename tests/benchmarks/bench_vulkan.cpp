@@ -1,0 +1,117 @@
+// Throughput of the Vulkan renderer (prints figures; not a test): shaded samples per second for
+// full-resolution passes and for each lattice level at 512x512, the fixed cost of a pass, and
+// the ratio to a trivial full-screen pass of the same size (the device's fill rate for this
+// pipeline). Shared-stream raster passes, the built-in Cornell box.
+//
+//   build/tests/benchmarks/bench_vulkan [--size 512] [--levels 4] [--passes 32] [--shadow 512] [--device N]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "hw_model/lattice.hpp"
+#include "hw_model/sampler.hpp"
+#include "raster/cornell_box.hpp"
+#include "raster/vulkan_renderer.hpp"
+
+namespace {
+
+using namespace hab;
+using Clock = std::chrono::steady_clock;
+
+// Seconds per pass: `passes` samples of `set`, after one warm-up request of the same shape.
+double seconds_per_pass(VulkanRenderer& r, const Lattice& lattice, const PixelSet& set, uint32_t passes) {
+    ShadeResult out;
+    r.shade(lattice, ShadeRequest{0, 2, set, SampleStream::shared}, out);
+    const auto start = Clock::now();
+    r.shade(lattice, ShadeRequest{2, 2 + passes, set, SampleStream::shared}, out);
+    return std::chrono::duration<double>(Clock::now() - start).count() / passes;
+}
+
+// A quad filling the view at the back wall's depth, no light: the cheapest full-screen pass
+// the same raster pipeline can draw (no shadow pass, no lighting).
+TriangleScene trivial_scene() {
+    TriangleScene scene = make_cornell_box();
+    scene.triangles.clear();
+    scene.light.reset();
+    scene.info.name = "trivial";
+    scene.info.sample_dimensions = 2;
+    const double z = -1.0, h = 3.0;
+    const Vec3f a{-h, -h, z}, b{h, -h, z}, c{h, h, z}, d{-h, h, z};
+    scene.triangles.push_back(SceneTriangle{{a, b, c}, {0, 0, 1}, {0.5, 0.5, 0.5}, false});
+    scene.triangles.push_back(SceneTriangle{{a, c, d}, {0, 0, 1}, {0.5, 0.5, 0.5}, false});
+    return scene;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    int size = 512, levels = 4, device = -1;
+    uint32_t passes = 32, shadow = 512;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        const std::string key = argv[i];
+        const long value = std::strtol(argv[i + 1], nullptr, 10);
+        if (key == "--size") size = static_cast<int>(value);
+        else if (key == "--levels") levels = static_cast<int>(value);
+        else if (key == "--passes") passes = static_cast<uint32_t>(value);
+        else if (key == "--shadow") shadow = static_cast<uint32_t>(value);
+        else if (key == "--device") device = static_cast<int>(value);
+        else {
+            std::fprintf(stderr, "bench_vulkan: unknown option %s\n", argv[i]);
+            return 2;
+        }
+    }
+    try {
+        VulkanRendererOptions options;
+        options.context.device = device;
+        options.shadow_resolution = shadow;
+        const TriangleScene cornell = make_cornell_box();
+        VulkanRenderer r(cornell, make_sampler(SamplerKind::sobol, 1, 4), options);
+        TriangleScene unlit = cornell;
+        unlit.light.reset();
+        for (SceneTriangle& t : unlit.triangles) t.emitter = false;
+        unlit.info.sample_dimensions = 2;
+        VulkanRenderer r_unlit(unlit, make_sampler(SamplerKind::sobol, 1, 2), options);
+        VulkanRenderer trivial(trivial_scene(), make_sampler(SamplerKind::sobol, 1, 2), options);
+        const Lattice lattice(size, size, levels);
+        std::printf("device: %s\n", r.context().device_info().name.c_str());
+        std::printf("image %dx%d, levels %d (padded %dx%d), shadow cube faces %u^2, %u passes per figure\n\n", size,
+                    size, levels, lattice.padded_width(), lattice.padded_height(), shadow, passes);
+
+        const PixelSet one = PixelSet::list({Pixel{size / 2, size / 2}});
+        const double fixed = seconds_per_pass(r, lattice, one, passes);
+        const double fixed_unlit = seconds_per_pass(r_unlit, lattice, one, passes);
+        const double fixed_trivial = seconds_per_pass(trivial, lattice, one, passes);
+        std::printf("fixed cost per pass (a 1-pixel list): %.3f ms with the shadow cube, %.3f ms without light, "
+                    "%.3f ms trivial\n",
+                    fixed * 1e3, fixed_unlit * 1e3, fixed_trivial * 1e3);
+        const PixelSet full_set = PixelSet::lattice_level(levels);
+        const double t_trivial = seconds_per_pass(trivial, lattice, full_set, passes);
+        const double full_pixels = static_cast<double>(lattice.padded_pixels());
+        std::printf("trivial full-screen pass %dx%d: %.3f ms, %.1f Mpixel/s (the fill rate)\n\n",
+                    lattice.padded_width(), lattice.padded_height(), t_trivial * 1e3, full_pixels / t_trivial / 1e6);
+
+        std::printf("%-6s %-10s %10s %12s %14s %12s %18s %18s\n", "level", "target", "ms/pass", "Msamples/s",
+                    "ms/pass unlit", "x trivial", "x (share + fixed)", "unlit x (s + f)");
+        for (int level = 0; level <= levels; ++level) {
+            const PixelSet set = PixelSet::lattice_level(level);
+            const double t = seconds_per_pass(r, lattice, set, passes);
+            const double t_unlit = seconds_per_pass(r_unlit, lattice, set, passes);
+            const double pixels = static_cast<double>(lattice.points(level));
+            const double share = t_trivial * pixels / full_pixels;  // this level's share of the fill rate
+            std::printf("%-6d %4dx%-5d %10.3f %12.2f %14.3f %12.2f %18.2f %18.2f\n", level, lattice.level_width(level),
+                        lattice.level_height(level), t * 1e3, pixels / t / 1e6, t_unlit * 1e3, t / share,
+                        t / (share + fixed_trivial), t_unlit / (share + fixed_trivial));
+        }
+        std::printf("\n'x trivial': a pass over the level against its pixel share of the trivial full-screen pass;\n"
+                    "'x (share + fixed)': against that share plus the trivial pass's fixed cost; 'unlit': the\n"
+                    "same scene without its light (no shadow pass).\n");
+        if (!r.context().validation_messages().empty()) std::printf("validation messages!\n");
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "bench_vulkan: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}

@@ -1,0 +1,212 @@
+// `hab sim` as a user runs it: exit codes and messages, the statistics file (configuration,
+// hash, counters), no files left behind on failure, and the image equal to `hab render
+// --precision fp32` bit for bit (the equality claim, through the command line).
+#include <catch2/catch.hpp>
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/exr_io.hpp"
+#include "cli/level_dump.hpp"
+
+extern char** environ;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+    int exit_code = -1;
+    std::string out, err;
+};
+
+std::string read_text(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+struct Sandbox {
+    fs::path root, work;
+    Sandbox() {
+        std::string pattern = (fs::temp_directory_path() / "hab-sim-XXXXXX").string();
+        REQUIRE(::mkdtemp(pattern.data()) != nullptr);
+        root = pattern;
+        work = root / "work";
+        fs::create_directory(work);
+    }
+    ~Sandbox() {
+        std::error_code ignored;
+        fs::remove_all(root, ignored);
+    }
+    std::string path(const std::string& name) const { return (work / name).string(); }
+    void write(const std::string& name, const std::string& text) const { std::ofstream(work / name) << text; }
+    std::set<std::string> entries() const {
+        std::set<std::string> names;
+        for (const auto& e : fs::directory_iterator(work)) names.insert(e.path().filename().string());
+        return names;
+    }
+    Run hab(const std::vector<std::string>& args) const {
+        std::vector<std::string> strings = {HAB_EXE};
+        strings.insert(strings.end(), args.begin(), args.end());
+        std::vector<char*> argv;
+        for (std::string& s : strings) argv.push_back(s.data());
+        argv.push_back(nullptr);
+        posix_spawn_file_actions_t actions;
+        posix_spawn_file_actions_init(&actions);
+        posix_spawn_file_actions_addchdir_np(&actions, work.c_str());
+        posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+        posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, (root / "stdout").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, (root / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        pid_t pid = 0;
+        REQUIRE(posix_spawn(&pid, HAB_EXE, &actions, nullptr, argv.data(), environ) == 0);
+        posix_spawn_file_actions_destroy(&actions);
+        int status = 0;
+        REQUIRE(::waitpid(pid, &status, 0) == pid);
+        Run run;
+        run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        run.out = read_text(root / "stdout");
+        run.err = read_text(root / "stderr");
+        return run;
+    }
+};
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+const std::vector<std::string> kTiny = {"sim", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4"};
+
+std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+}
+
+}  // namespace
+
+TEST_CASE("hab sim writes the image, the statistics and prints cycles per second", "[controller][cli]") {
+    Sandbox box;
+    box.write("hw.json", R"({"memory": {"latency_cycles": 12}, "word_format": {"type": "fp32"}})");
+    const Run run = box.hab(with(kTiny, {"--hw", "hw.json", "--stats", "stats.json", "--out", "sim.exr"}));
+    INFO(run.out << run.err);
+    REQUIRE(run.exit_code == 0);
+    CHECK(contains(run.out, "simulated cycles per second: "));
+    CHECK(box.entries() == std::set<std::string>{"hw.json", "sim.exr", "stats.json"});
+    const nlohmann::json stats = nlohmann::json::parse(read_text(box.work / "stats.json"));
+    CHECK(stats.at("configuration").at("hardware").at("memory").at("latency_cycles") == 12);
+    CHECK(stats.at("configuration").at("hardware").at("memory").at("banks") == 8);  // defaults resolved
+    CHECK(stats.at("configuration").at("run").at("width") == 33);
+    CHECK(stats.at("configuration_hash").get<std::string>().size() == 16);
+    CHECK(stats.at("stats").at("cycles.total").get<uint64_t>() > 0);
+    CHECK(stats.at("stats").contains("unit.refiner.busy_cycles"));
+    CHECK(stats.at("host").at("simulated_cycles_per_second").get<double>() > 0.0);
+    const auto attributes = hab::read_exr_attributes(box.path("sim.exr"));
+    bool hash_found = false;
+    for (const auto& [key, value] : attributes) hash_found |= key == "config_hash" && value == stats.at("configuration_hash");
+    CHECK(hash_found);
+
+    // The same hardware twice: the same hash; another latency: another hash.
+    box.write("hw2.json", R"({"memory": {"latency_cycles": 13}})");
+    const Run again = box.hab(with(kTiny, {"--hw", "hw2.json", "--stats", "stats2.json", "--out", "sim2.exr"}));
+    REQUIRE(again.exit_code == 0);
+    const nlohmann::json stats2 = nlohmann::json::parse(read_text(box.work / "stats2.json"));
+    CHECK(stats2.at("configuration_hash") != stats.at("configuration_hash"));
+}
+
+TEST_CASE("hab sim's image equals hab render --precision fp32 bit for bit", "[controller][cli][equality]") {
+    Sandbox box;
+    for (const std::string schedule : {"sample-major", "level-major"}) {
+        const Run sim = box.hab(with(kTiny, {"--schedule", schedule, "--out", "sim.exr"}));
+        REQUIRE(sim.exit_code == 0);
+        const Run render = box.hab({"render", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4", "--precision",
+                                    "fp32", "--out", "render.exr"});
+        REQUIRE(render.exit_code == 0);
+        CHECK(hab::read_exr(box.path("sim.exr")) == hab::read_exr(box.path("render.exr")));
+    }
+}
+
+TEST_CASE("hab sim --dump writes the per-level layout; at the end it equals hab render --dump (fp32)", "[controller][cli][dump]") {
+    Sandbox box;
+    REQUIRE(box.hab(with(kTiny, {"--dump", "sim-dump.exr", "--out", "sim.exr"})).exit_code == 0);
+    REQUIRE(box.hab({"render", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4", "--precision", "fp32",
+                     "--dump", "render-dump.exr", "--out", "render.exr"})
+                .exit_code == 0);
+    const hab::PyramidSnapshot sim = hab::read_level_dump(box.path("sim-dump.exr"));
+    const hab::PyramidSnapshot golden = hab::read_level_dump(box.path("render-dump.exr"));
+    REQUIRE(sim.levels.size() == 4);
+    REQUIRE(golden.levels.size() == 4);
+    CHECK(sim.pass == -1);
+    for (size_t l = 0; l < 4; ++l) {
+        INFO("level " << l);
+        CHECK(sim.levels[l].reconstructed == golden.levels[l].reconstructed);
+        CHECK(sim.levels[l].estimate == golden.levels[l].estimate);
+        CHECK(sim.levels[l].min == golden.levels[l].min);
+        CHECK(sim.levels[l].max == golden.levels[l].max);
+        CHECK(sim.levels[l].samples == golden.levels[l].samples);
+        CHECK(sim.levels[l].corrector == golden.levels[l].corrector);
+        CHECK(sim.levels[l].flags == golden.levels[l].flags);
+    }
+    // After the first pass boundary: fewer samples in, nothing reconstructed yet (sample-major).
+    REQUIRE(box.hab(with(kTiny, {"--dump", "pass0.exr", "--dump-after", "pass:0", "--out", "sim.exr"})).exit_code == 0);
+    const hab::PyramidSnapshot early = hab::read_level_dump(box.path("pass0.exr"));
+    CHECK(early.pass == 0);
+    uint64_t early_samples = 0, final_samples = 0;
+    for (size_t k = 0; k < early.levels[3].samples.size(); ++k) {
+        early_samples += early.levels[3].samples[k];
+        final_samples += sim.levels[3].samples[k];
+        CHECK(early.levels[3].reconstructed[k] == hab::Rgb{});
+    }
+    CHECK(early_samples < final_samples);
+    // After level 1: levels 0 and 1 reconstructed as at the end, level 2's new points not yet.
+    REQUIRE(box.hab(with(kTiny, {"--dump", "level1.exr", "--dump-after", "level:1", "--out", "sim.exr"})).exit_code == 0);
+    const hab::PyramidSnapshot mid = hab::read_level_dump(box.path("level1.exr"));
+    CHECK(mid.levels[1].reconstructed == sim.levels[1].reconstructed);
+    CHECK(mid.levels[2].reconstructed != sim.levels[2].reconstructed);
+}
+
+TEST_CASE("hab sim: usage errors exit 2, runtime errors exit 1, and leave no file", "[controller][cli]") {
+    Sandbox box;
+    box.write("unknown.json", R"({"memory": {"latency": 3}})");
+    box.write("range.json", R"({"memory": {"banks": 0}})");
+    box.write("broken.json", R"({"memory": )");
+    const std::set<std::string> before = box.entries();
+    struct Case {
+        std::vector<std::string> args;
+        int exit_code;
+        std::string message;
+    };
+    const std::vector<Case> cases = {
+        {{"--hw", "unknown.json"}, 2, "unknown.json: memory.latency: unknown key"},
+        {{"--hw", "range.json"}, 2, "range.json: memory.banks: must be in [1, 1024], got 0"},
+        {{"--hw", "broken.json"}, 1, "broken.json: not valid JSON"},
+        {{"--hw", "missing.json"}, 1, "missing.json: cannot open"},
+        {{"--schedule", "random"}, 2, "--schedule: unknown schedule 'random'"},
+        {{"--spp", "0"}, 2, "--spp"},
+        {{"--scene", "nothing"}, 2, "--scene: unknown scene 'nothing'"},
+        {{"--stats", "no/such/dir/stats.json"}, 1, "--stats"},
+        {{"--levels", "6", "--spp", "0.01"}, 2, "N_0 = 0"},
+        {{"--dump-after", "pass:1"}, 2, "--dump-after needs --dump"},
+        {{"--dump", "d.exr", "--dump-after", "frame:1"}, 2, "--dump-after: expected pass:K or level:L"},
+        {{"--dump", "d.exr", "--dump-after", "level:9"}, 2, "beyond the finest level 3"},
+        {{"--dump", "d.exr", "--dump-after", "pass:500"}, 2, "the frame took only"},
+        {{"--trace", "t.vcd", "--dump", "d.exr", "--dump-after", "pass:500"}, 2, "the frame took only"},
+        {{"--trace-window", "5"}, 2, "--trace-window"},
+        {{"--t1-scale", "-1"}, 2, "--t1-scale"},
+        {{"--lmax", "0"}, 2, "--lmax"},
+    };
+    for (const Case& c : cases) {
+        const Run run = box.hab(with(with(kTiny, c.args), {"--out", "out.exr", "--stats", c.args[0] == "--stats" ? c.args[1] : "s.json"}));
+        INFO(c.args[0] << " " << c.args[1] << ": " << run.err);
+        CHECK(run.exit_code == c.exit_code);
+        CHECK(contains(run.err, "hab sim: error: "));
+        CHECK(contains(run.err, c.message));
+        CHECK(box.entries() == before);
+    }
+}

@@ -1,0 +1,456 @@
+// The simulation kernel and the memory's timing, against figures derived from the
+// configuration: link latency exactly as configured, back-pressure and its stall count, wiring
+// checks, the watchdog, independent simulators; an isolated memory access takes exactly the
+// configured latency, the peak rate is the configured bandwidth, bank conflicts serialize.
+#include <catch2/catch.hpp>
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/messages.hpp"
+#include "hw_model/controller/pyramid_memory.hpp"
+#include "hw_model/controller/renderer_port.hpp"
+#include "tests/support.hpp"
+#include "hw_model/controller/simulator.hpp"
+
+using namespace hab::ctl;
+
+namespace {
+
+// Pushes `count` integers, one per cycle when there is room; counts the cycles it had to wait.
+class Producer : public Unit {
+public:
+    Producer(std::string name, Link<int>& out, int count) : Unit(std::move(name)), out_(out), count_(count) { produces(out_); }
+    void tick(uint64_t cycle) override {
+        if (sent_ == count_) {
+            set_state(UnitState::idle);
+            return;
+        }
+        if (!out_.can_push()) {
+            set_state(UnitState::stalled);
+            return;
+        }
+        out_.push(sent_++);
+        push_cycles.push_back(cycle);
+        set_state(UnitState::busy);
+    }
+    std::string waiting_on() const override { return "room in link '" + out_.name() + "'"; }
+    bool done() const override { return sent_ == count_; }
+    std::vector<uint64_t> push_cycles;
+
+private:
+    Link<int>& out_;
+    int count_;
+    int sent_ = 0;
+};
+
+// Pops one integer per cycle from cycle `start` on; records when each became visible.
+class Consumer : public Unit {
+public:
+    Consumer(std::string name, Link<int>& in, int expected, uint64_t start = 0)
+        : Unit(std::move(name)), in_(in), expected_(expected), start_(start) {
+        consumes(in_);
+    }
+    void tick(uint64_t cycle) override {
+        if (cycle >= start_ && in_.can_pop()) {
+            values.push_back(in_.pop());
+            pop_cycles.push_back(cycle);
+            set_state(UnitState::busy);
+        } else {
+            set_state(UnitState::idle);
+        }
+    }
+    std::string waiting_on() const override { return "items on '" + in_.name() + "'"; }
+    bool done() const override { return static_cast<int>(values.size()) == expected_; }
+    std::vector<int> values;
+    std::vector<uint64_t> pop_cycles;
+
+private:
+    Link<int>& in_;
+    int expected_;
+    uint64_t start_;
+};
+
+// Pushes as many integers per cycle as the link takes.
+class BurstProducer : public Unit {
+public:
+    BurstProducer(std::string name, Link<int>& out, int count) : Unit(std::move(name)), out_(out), count_(count) {
+        produces(out_);
+    }
+    void tick(uint64_t) override {
+        bool pushed = false;
+        while (sent_ < count_ && out_.can_push()) {
+            out_.push(sent_++);
+            pushed = true;
+        }
+        set_state(pushed ? UnitState::busy : sent_ < count_ ? UnitState::stalled : UnitState::idle);
+    }
+    std::string waiting_on() const override { return "room"; }
+    bool done() const override { return sent_ == count_; }
+
+private:
+    Link<int>& out_;
+    int count_;
+    int sent_ = 0;
+};
+
+// Pops everything visible each cycle and records how many per cycle.
+class GreedyConsumer : public Unit {
+public:
+    GreedyConsumer(std::string name, Link<int>& in, int expected) : Unit(std::move(name)), in_(in), expected_(expected) {
+        consumes(in_);
+    }
+    void tick(uint64_t cycle) override {
+        while (in_.can_pop()) {
+            in_.pop();
+            ++per_cycle[cycle];
+            ++received;
+        }
+        set_state(UnitState::busy);
+    }
+    std::string waiting_on() const override { return "items"; }
+    bool done() const override { return received == expected_; }
+    std::map<uint64_t, int> per_cycle;
+    int received = 0;
+
+private:
+    Link<int>& in_;
+    int expected_;
+};
+
+bool all_done(const Simulator& sim) {
+    for (const auto& u : sim.units()) {
+        if (!u->done()) return false;
+    }
+    return true;
+}
+
+// A memory client: issues the given requests as fast as the link takes them and records the
+// cycle each response became visible.
+class MemoryClient : public Unit {
+public:
+    MemoryClient(std::string name, Link<MemRequest>& out, Link<MemResponse>& in, std::vector<MemRequest> requests)
+        : Unit(std::move(name)), out_(out), in_(in), requests_(std::move(requests)) {
+        produces(out_);
+        consumes(in_);
+    }
+    void tick(uint64_t cycle) override {
+        while (in_.can_pop()) {
+            in_.pop();
+            response_cycles.push_back(cycle);
+        }
+        if (next_ < requests_.size() && out_.can_push()) {
+            out_.push(requests_[next_++]);
+            issue_cycles.push_back(cycle);
+        }
+        set_state(done() ? UnitState::idle : UnitState::busy);
+    }
+    std::string waiting_on() const override { return "responses"; }
+    bool done() const override { return response_cycles.size() == requests_.size(); }
+    std::vector<uint64_t> issue_cycles;
+    std::vector<uint64_t> response_cycles;
+
+private:
+    Link<MemRequest>& out_;
+    Link<MemResponse>& in_;
+    std::vector<MemRequest> requests_;
+    size_t next_ = 0;
+};
+
+struct MemoryBench {
+    Simulator sim;
+    MemoryClient* client;
+    MemoryBench(const MemoryConfig& config, std::vector<MemRequest> requests, LinkParams request_link, LinkParams response_link) {
+        auto& req = sim.add_link<MemRequest>("requests", request_link);
+        auto& resp = sim.add_link<MemResponse>("responses", response_link);
+        client = &sim.add_unit<MemoryClient>("client", req, resp, std::move(requests));
+        sim.add_unit<PyramidMemory>("memory", config, std::vector<PyramidMemory::Client>{{"client", &req, &resp}}, sim.stats());
+    }
+    void run() {
+        sim.run([&] { return all_done(sim); }, 100000);
+    }
+};
+
+}  // namespace
+
+TEST_CASE("an item pushed at cycle c is visible exactly at c + latency", "[controller][kernel][timing]") {
+    for (uint32_t latency : {1u, 2u, 5u}) {
+        Simulator sim;
+        auto& link = sim.add_link<int>("l", LinkParams{latency, 1, 16});
+        auto& producer = sim.add_unit<Producer>("producer", link, 3);
+        auto& consumer = sim.add_unit<Consumer>("consumer", link, 3);
+        sim.run([&] { return all_done(sim); }, 1000);
+        REQUIRE(producer.push_cycles == std::vector<uint64_t>{0, 1, 2});
+        INFO("latency " << latency);
+        CHECK(consumer.pop_cycles == std::vector<uint64_t>{latency, latency + 1, latency + 2});
+        CHECK(consumer.values == std::vector<int>{0, 1, 2});
+    }
+}
+
+TEST_CASE("a full link stalls its producer and the stall cycles are counted", "[controller][kernel][timing]") {
+    // Capacity 2, the consumer starts popping at cycle 10: the producer pushes at 0 and 1,
+    // stalls in cycles 2..9 (8 cycles) and, since consumers tick first, refills the slot freed
+    // at cycle 10 in cycle 10.
+    Simulator sim;
+    auto& link = sim.add_link<int>("fifo", LinkParams{1, 1, 2});
+    auto& producer = sim.add_unit<Producer>("producer", link, 5);
+    sim.add_unit<Consumer>("consumer", link, 5, 10);
+    sim.run([&] { return all_done(sim); }, 1000);
+    CHECK(producer.push_cycles == std::vector<uint64_t>{0, 1, 10, 11, 12});
+    CHECK(sim.stats().get("unit.producer.stall_cycles") == 8);
+    CHECK(link.peak_occupancy() == 2);
+}
+
+TEST_CASE("pushing into a full link or beyond its bandwidth fails loudly, naming the link", "[controller][kernel]") {
+    Simulator sim;
+    auto& link = sim.add_link<int>("narrow", LinkParams{1, 1, 1});
+    for (const auto& l : sim.links()) l->begin_cycle(0);
+    link.push(1);
+    CHECK(!link.can_push());
+    CHECK_THROWS_WITH(link.push(2), Catch::Contains("link 'narrow'") && Catch::Contains("full"));
+    auto& wide = sim.add_link<int>("wide", LinkParams{1, 2, 8});
+    wide.begin_cycle(0);
+    wide.push(1);
+    wide.push(2);
+    CHECK_THROWS_WITH(wide.push(3), Catch::Contains("link 'wide'") && Catch::Contains("bandwidth"));
+    CHECK_THROWS_WITH(wide.pop(), Catch::Contains("link 'wide'"));  // not visible before c + latency
+}
+
+TEST_CASE("start-up checks that every link has exactly one producer and one consumer", "[controller][kernel]") {
+    {
+        Simulator sim;
+        auto& link = sim.add_link<int>("dangling", LinkParams{});
+        sim.add_unit<Producer>("producer", link, 1);
+        CHECK_THROWS_WITH(sim.start(), Catch::Contains("link 'dangling' has no consumer"));
+    }
+    {
+        Simulator sim;
+        auto& link = sim.add_link<int>("orphan", LinkParams{});
+        sim.add_unit<Consumer>("consumer", link, 1);
+        CHECK_THROWS_WITH(sim.start(), Catch::Contains("link 'orphan' has no producer"));
+    }
+    {
+        Simulator sim;
+        auto& link = sim.add_link<int>("shared", LinkParams{});
+        sim.add_unit<Producer>("a", link, 1);
+        CHECK_THROWS_WITH(sim.add_unit<Producer>("b", link, 1), Catch::Contains("link 'shared'") && Catch::Contains("second producer"));
+    }
+    {
+        Simulator sim;
+        sim.add_link<int>("unused", LinkParams{});
+        CHECK_THROWS_WITH(sim.start(), Catch::Contains("link 'unused' has neither"));
+    }
+}
+
+TEST_CASE("the watchdog reports what each unit waits on", "[controller][kernel]") {
+    Simulator sim(50);
+    auto& never = sim.add_link<int>("never_fed", LinkParams{});
+    auto& fed = sim.add_link<int>("fed", LinkParams{});
+    sim.add_unit<Producer>("idle_producer", never, 0);
+    sim.add_unit<Consumer>("starving_consumer", never, 1);
+    sim.add_unit<Producer>("busy_producer", fed, 2);
+    sim.add_unit<Consumer>("busy_consumer", fed, 2);
+    try {
+        sim.run([&] { return all_done(sim); }, 10000);
+        FAIL("the watchdog did not fire");
+    } catch (const std::runtime_error& error) {
+        const std::string what = error.what();
+        CHECK(what.find("watchdog") != std::string::npos);
+        CHECK(what.find("starving_consumer") != std::string::npos);
+        CHECK(what.find("items on 'never_fed'") != std::string::npos);
+        CHECK(sim.cycle() == 3 + 50);  // the last movement: the pop in cycle 2; cycles 3 .. 52 moved nothing
+    }
+}
+
+TEST_CASE("two simulators in one process are independent", "[controller][kernel]") {
+    auto build = [](Simulator& sim, int count, uint32_t latency) -> Consumer& {
+        auto& link = sim.add_link<int>("l", LinkParams{latency, 1, 2});
+        sim.add_unit<Producer>("producer", link, count);
+        return sim.add_unit<Consumer>("consumer", link, count, 3);
+    };
+    Simulator alone;
+    Consumer& alone_consumer = build(alone, 6, 2);
+    alone.run([&] { return all_done(alone); }, 1000);
+
+    Simulator a, b;
+    Consumer& ca = build(a, 6, 2);
+    Consumer& cb = build(b, 9, 4);
+    a.start();
+    b.start();
+    while (!all_done(a) || !all_done(b)) {  // interleaved, cycle by cycle
+        if (!all_done(a)) a.step();
+        if (!all_done(b)) b.step();
+        REQUIRE(a.cycle() < 1000);
+    }
+    CHECK(ca.pop_cycles == alone_consumer.pop_cycles);
+    CHECK(a.stats().get("unit.producer.stall_cycles") == alone.stats().get("unit.producer.stall_cycles"));
+    CHECK(cb.values.size() == 9);
+    CHECK(a.stats().get("cycles.total") == a.cycle());
+    CHECK(b.stats().get("cycles.total") == b.cycle());
+    CHECK(a.cycle() != b.cycle());
+}
+
+TEST_CASE("an isolated memory access takes exactly the configured latency", "[controller][memory][timing]") {
+    for (uint32_t latency : {1u, 4u, 20u}) {
+        for (uint32_t link_latency : {1u, 3u}) {
+            MemoryConfig config;
+            config.latency_cycles = latency;
+            config.bytes_per_cycle = 64;
+            MemoryBench bench(config, {MemRequest{MemOp::read, 0, 48, 0}}, LinkParams{link_latency, 1, 4},
+                              LinkParams{link_latency, 1, 4});
+            bench.run();
+            INFO("latency " << latency << ", link latency " << link_latency);
+            REQUIRE(bench.client->issue_cycles == std::vector<uint64_t>{0});
+            // seen by the memory at link_latency, response pushed latency cycles later, visible
+            // after the response link's latency
+            CHECK(bench.client->response_cycles == std::vector<uint64_t>{link_latency + latency + link_latency});
+            CHECK(bench.sim.stats().get("memory.reads") == 1);
+            CHECK(bench.sim.stats().get("memory.read_bytes") == 48);
+        }
+    }
+    // A request of several beats adds one cycle per further beat.
+    MemoryConfig config;
+    config.latency_cycles = 10;
+    config.bytes_per_cycle = 16;
+    MemoryBench bench(config, {MemRequest{MemOp::write, 0, 48, 0}}, LinkParams{1, 1, 4}, LinkParams{1, 1, 4});
+    bench.run();
+    CHECK(bench.client->response_cycles == std::vector<uint64_t>{1 + 10 + 2 + 1});
+}
+
+TEST_CASE("peak memory throughput equals the configured bandwidth", "[controller][memory][timing]") {
+    for (uint32_t bytes_per_cycle : {16u, 64u}) {
+        for (uint32_t beats : {1u, 2u}) {
+            MemoryConfig config;
+            config.banks = 4;
+            config.bank_busy_cycles = 2;
+            config.bank_interleave_bytes = 256;
+            config.bytes_per_cycle = bytes_per_cycle;
+            config.latency_cycles = 12;
+            const int n = 64;
+            std::vector<MemRequest> requests;
+            for (int i = 0; i < n; ++i) {
+                // consecutive banks: a bank is used again only every 4 requests
+                requests.push_back(MemRequest{MemOp::read, static_cast<uint64_t>(i) * 256, beats * bytes_per_cycle, 0});
+            }
+            MemoryBench bench(config, requests, LinkParams{1, 1, 64}, LinkParams{1, 1, 64});
+            bench.run();
+            const auto& r = bench.client->response_cycles;
+            REQUIRE(r.size() == static_cast<size_t>(n));
+            const uint64_t span = r.back() - r.front();
+            INFO(bytes_per_cycle << " bytes/cycle, " << beats << " beat(s) per request");
+            CHECK(span == static_cast<uint64_t>(n - 1) * beats);  // one beat per cycle
+            const double bytes_per_cycle_measured =
+                static_cast<double>(static_cast<uint64_t>(n - 1) * beats * bytes_per_cycle) / static_cast<double>(span);
+            CHECK(bytes_per_cycle_measured == Approx(bytes_per_cycle));
+            CHECK(bench.sim.stats().get("memory.bank_conflict_cycles") == 0);
+        }
+    }
+}
+
+TEST_CASE("accesses to one bank are spaced by bank_busy_cycles and the conflicts are counted", "[controller][memory][timing]") {
+    MemoryConfig config;
+    config.banks = 4;
+    config.bank_busy_cycles = 5;
+    config.bank_interleave_bytes = 64;
+    config.latency_cycles = 3;
+    const int n = 10;
+    std::vector<MemRequest> requests;
+    for (int i = 0; i < n; ++i) requests.push_back(MemRequest{MemOp::read, static_cast<uint64_t>(i) * 4 * 64, 32, 0});
+    MemoryBench bench(config, requests, LinkParams{1, 1, 64}, LinkParams{1, 1, 64});
+    bench.run();
+    const auto& r = bench.client->response_cycles;
+    REQUIRE(r.size() == static_cast<size_t>(n));
+    for (size_t i = 1; i < r.size(); ++i) CHECK(r[i] - r[i - 1] == 5);
+    // each of the n - 1 later requests waits 4 cycles at the head of the link
+    CHECK(bench.sim.stats().get("memory.bank_conflict_cycles") == static_cast<uint64_t>(n - 1) * 4);
+}
+
+TEST_CASE("a link's peak throughput equals its items_per_cycle", "[controller][kernel][timing]") {
+    for (uint32_t bandwidth : {1u, 3u, 4u}) {
+        Simulator sim;
+        auto& link = sim.add_link<int>("wide", LinkParams{2, bandwidth, 64});
+        sim.add_unit<BurstProducer>("producer", link, 30);
+        auto& consumer = sim.add_unit<GreedyConsumer>("consumer", link, 30);
+        sim.run([&] { return all_done(sim); }, 1000);
+        INFO("items_per_cycle " << bandwidth);
+        CHECK(consumer.per_cycle.begin()->first == 2);  // the latency
+        for (const auto& [cycle, count] : consumer.per_cycle) {
+            if (cycle < consumer.per_cycle.rbegin()->first) CHECK(count == static_cast<int>(bandwidth));
+        }
+        CHECK(consumer.per_cycle.size() == (30 + bandwidth - 1) / bandwidth);
+    }
+}
+
+namespace {
+
+// Issues one pass request at cycle 0.
+class OnePass : public Unit {
+public:
+    OnePass(Link<PassRequest>& out, PassRequest pass) : Unit("one_pass"), out_(out), pass_(std::move(pass)) { produces(out_); }
+    void tick(uint64_t) override {
+        if (!sent_ && out_.can_push()) {
+            out_.push(pass_);
+            sent_ = true;
+        }
+        set_state(UnitState::idle);
+    }
+    std::string waiting_on() const override { return "nothing"; }
+    bool done() const override { return sent_; }
+
+private:
+    Link<PassRequest>& out_;
+    PassRequest pass_;
+    bool sent_ = false;
+};
+
+class FragmentSink : public Unit {
+public:
+    FragmentSink(Link<Fragment>& in, size_t expected) : Unit("sink"), in_(in), expected_(expected) { consumes(in_); }
+    void tick(uint64_t cycle) override {
+        while (in_.can_pop()) {
+            fragments.push_back(in_.pop());
+            cycles.push_back(cycle);
+        }
+        set_state(UnitState::busy);
+    }
+    std::string waiting_on() const override { return "fragments"; }
+    bool done() const override { return fragments.size() == expected_; }
+    std::vector<Fragment> fragments;
+    std::vector<uint64_t> cycles;
+
+private:
+    Link<Fragment>& in_;
+    size_t expected_;
+};
+
+}  // namespace
+
+TEST_CASE("the renderer port streams fragments_per_cycle after submission_setup_cycles per submission",
+          "[controller][timing]") {
+    auto renderer = hab::test::integrand_renderer([](const hab::SampleContext&) { return hab::test::grey(0.5); });
+    const hab::Lattice lattice(17, 9, 2);  // Λ_2: 153 points
+    for (uint32_t rate : {1u, 4u}) {
+        for (uint32_t setup : {0u, 5u}) {
+            Simulator sim;
+            auto& passes = sim.add_link<PassRequest>("passes", LinkParams{1, 1, 2});
+            auto& fragments = sim.add_link<Fragment>("fragments", LinkParams{1, rate, 64});
+            sim.add_unit<OnePass>(passes, PassRequest{0, PassKind::estimation, 2, 0, 3, hab::PixelSet::lattice_level(2)});
+            sim.add_unit<RendererPort>("port", RendererPortConfig{rate, setup}, *renderer, lattice, passes, fragments, sim.stats());
+            auto& sink = sim.add_unit<FragmentSink>(fragments, 3 * 153);
+            sim.run([&] { return all_done(sim); }, 100000);
+            INFO("rate " << rate << ", setup " << setup);
+            // the request is seen at cycle 1; per submission: setup cycles, then ceil(153 / rate)
+            const uint64_t per_submission = setup + (153 + rate - 1) / rate;
+            CHECK(sink.cycles.back() == 1 + 3 * per_submission - 1 + 1);  // last push, plus the link's latency
+            CHECK(sim.stats().get("renderer.geometry_submissions") == 3);
+            CHECK(sim.stats().get("renderer.setup_cycles") == 3 * setup);
+            // sample-major: sample 0 over every pixel, then sample 1, …
+            CHECK(sink.fragments[152].sample == 0);
+            CHECK(sink.fragments[153].sample == 1);
+            CHECK(sink.fragments.back().last_of_pass);
+        }
+    }
+}

@@ -1,0 +1,351 @@
+// The controller's word formats, configuration, failsafe tile culling and unit-level
+// behaviour inside the full model (back-pressure, the depth criterion, statistics).
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <algorithm>
+#include <limits>
+#include <vector>
+#include <string>
+
+#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/controller.hpp"
+#include "hw_model/controller/failsafe_requester.hpp"
+#include "hw_model/controller/word_format.hpp"
+#include "hw_model/golden_model.hpp"
+#include "raster/analytic_scenes.hpp"
+#include "tests/support.hpp"
+
+using namespace hab;
+using namespace hab::ctl;
+using hab::test::grey;
+using hab::test::integrand_renderer;
+
+namespace {
+
+float q(const WordFormat& f, double v) {
+    bool saturated = false;
+    return f.quantize(v, saturated);
+}
+bool saturates(const WordFormat& f, double v) {
+    bool saturated = false;
+    f.quantize(v, saturated);
+    return saturated;
+}
+
+HierarchicalParams params(int levels, double spp, int n_fail) {
+    HierarchicalParams p;
+    p.levels = levels;
+    p.spp = spp;
+    p.n_fail = n_fail;
+    return p;
+}
+
+std::unique_ptr<Renderer> softshadow() {
+    return make_analytic_scene("softshadow", make_sampler(SamplerKind::sobol, 1, find_analytic_scene("softshadow").info.sample_dimensions));
+}
+
+}  // namespace
+
+TEST_CASE("word formats round to nearest even and saturate", "[controller][format]") {
+    const WordFormat fp16 = WordFormat::fp16(), bf16 = WordFormat::bf16(), fp32 = WordFormat::fp32();
+    CHECK(q(fp32, 1.0 / 3.0) == static_cast<float>(1.0 / 3.0));
+    CHECK(q(fp16, 1.0 / 3.0) == 0.333251953125f);  // 0x3555
+    CHECK(q(bf16, 1.0 / 3.0) == 0.333984375f);     // 0x3eab
+    CHECK(q(fp16, 1.0 + std::ldexp(1.0, -11)) == 1.0f);  // a tie: to even
+    CHECK(q(fp16, 1.0 + 3 * std::ldexp(1.0, -11)) == static_cast<float>(1.0 + std::ldexp(1.0, -9)));
+    CHECK(q(fp16, std::ldexp(1.0, -24)) == static_cast<float>(std::ldexp(1.0, -24)));  // smallest subnormal
+    CHECK(q(fp16, 65504.0) == 65504.0f);
+    CHECK(!saturates(fp16, 65504.0));
+    CHECK(saturates(fp16, 65520.0));  // rounds to 65536: beyond the largest finite
+    CHECK(q(fp16, 1e6) == 65504.0f);
+    CHECK(saturates(fp32, 1e39));
+    CHECK(q(fp32, 1e39) == std::numeric_limits<float>::max());
+    const WordFormat fixed = WordFormat::fixed(2, 4);
+    CHECK(fixed.bytes() == 1);
+    CHECK(fixed.max_value() == 3.9375);
+    CHECK(q(fixed, 1.0 / 3.0) == 0.3125f);  // 5/16
+    CHECK(q(fixed, 10.0) == 3.9375f);
+    CHECK(saturates(fixed, 10.0));
+    CHECK(q(fixed, -10.0) == -4.0f);
+    CHECK(saturates(fixed, -10.0));
+    CHECK(WordFormat::fixed(8, 16).bytes() == 4);
+    CHECK(WordFormat::fixed(7, 8).bytes() == 2);
+    CHECK_THROWS_WITH(WordFormat::fixed(20, 8), Catch::Contains("<= 24"));
+    CHECK(fp16.name() == "fp16");
+    CHECK(WordFormat::fixed(3, 5).name() == "fixed3.5");
+}
+
+TEST_CASE("sums in a narrow fixed-point word saturate and are counted", "[controller][format]") {
+    auto renderer = integrand_renderer([](const SampleContext&) { return grey(1.0); });
+    const Lattice lattice(17, 17, 2);
+    ControllerConfig config;
+    config.word_format = WordFormat::fixed(3, 4);  // at most 7.9375: sums of 16 ones saturate
+    Controller controller(*renderer, lattice, params(2, 16.0, 16), config);
+    const ControllerResult result = controller.run();
+    CHECK(result.stats.at("accumulator.saturated_words").get<uint64_t>() > 0);
+    // means of saturated sums: 7.9375 / count < 1 in every channel
+    CHECK(result.reconstruction.padded.at(0, 0)[0] < 1.0f);
+}
+
+TEST_CASE("fp16 and bfloat16 pyramids stay close to the fp32 golden model", "[controller][format]") {
+    auto renderer = softshadow();
+    const Lattice lattice(40, 23, 3);
+    const HierarchicalParams p = params(3, 4.0, 4);
+    const Reconstruction golden = reconstruct_hierarchical<float>(*renderer, lattice, p);
+    for (const WordFormat& format : {WordFormat::fp16(), WordFormat::bf16(), WordFormat::fixed(6, 12)}) {
+        ControllerConfig config;
+        config.word_format = format;
+        Controller controller(*renderer, lattice, p, config);
+        const ControllerResult result = controller.run();
+        const double error = rmse(result.reconstruction.cropped(), golden.cropped());
+        INFO(format.name() << ": RMSE vs fp32 " << error);
+        CHECK(error < (format.kind == WordKind::bf16 ? 0.05 : 0.01));
+        CHECK(result.stats.at("accumulator.saturated_words").get<uint64_t>() == 0);
+    }
+}
+
+TEST_CASE("configuration keys: defaults, unknown keys and ranges are errors naming key and file", "[controller][config]") {
+    const ControllerConfig defaults = config_from_json(nlohmann::json::object(), "empty.json");
+    CHECK(to_json(defaults) == to_json(ControllerConfig{}));
+    const nlohmann::json full = to_json(ControllerConfig{});
+    CHECK(to_json(config_from_json(full, "full.json")) == full);  // every key reads back
+    CHECK(config_hash(full) == config_hash(to_json(ControllerConfig{})));
+    nlohmann::json other = full;
+    other["memory"]["latency_cycles"] = 21;
+    CHECK(config_hash(other) != config_hash(full));
+    CHECK(config_hash(full).size() == 16);
+
+    CHECK_THROWS_WITH(config_from_json({{"memory", {{"latency", 3}}}}, "hw.json"),
+                      Catch::Contains("hw.json: memory.latency: unknown key"));
+    CHECK_THROWS_WITH(config_from_json({{"clock", 3}}, "hw.json"), Catch::Contains("hw.json: clock: unknown key"));
+    CHECK_THROWS_WITH(config_from_json({{"memory", {{"latency_cycles", 0}}}}, "hw.json"),
+                      Catch::Contains("hw.json: memory.latency_cycles: must be in [1,"));
+    CHECK_THROWS_WITH(config_from_json({{"memory", {{"banks", -2}}}}, "hw.json"), Catch::Contains("memory.banks"));
+    CHECK_THROWS_WITH(config_from_json({{"memory", {{"banks", 2.5}}}}, "hw.json"), Catch::Contains("memory.banks: must be a whole number"));
+    CHECK_THROWS_WITH(config_from_json({{"links", {{"fragments", {{"capacity", 0}}}}}}, "hw.json"),
+                      Catch::Contains("hw.json: links.fragments.capacity"));
+    CHECK_THROWS_WITH(config_from_json({{"word_format", {{"type", "fp8"}}}}, "hw.json"), Catch::Contains("word_format.type"));
+    CHECK_THROWS_WITH(config_from_json({{"word_format", {{"type", "fixed"}, {"integer_bits", 20}, {"fraction_bits", 20}}}}, "hw.json"),
+                      Catch::Contains("word_format.integer_bits"));
+    CHECK_THROWS_WITH(config_from_json({{"scan_out", {{"enabled", 1}}}}, "hw.json"), Catch::Contains("scan_out.enabled: must be true or false"));
+    CHECK_THROWS_WITH(config_from_json({{"refiner", {{"depth_threshold", 2.0}}}}, "hw.json"),
+                      Catch::Contains("refiner.depth_threshold"));
+    const ControllerConfig fixed = config_from_json({{"word_format", {{"type", "fixed"}, {"integer_bits", 6}, {"fraction_bits", 10}}}}, "f.json");
+    CHECK(fixed.word_format == WordFormat::fixed(6, 10));
+}
+
+TEST_CASE("the sample configuration file lists every key with its default", "[controller][config]") {
+    const std::string path = std::string(HAB_SOURCE_DIR) + "/hw_model/controller/default_config.json";
+    const ControllerConfig config = load_config(path);
+    CHECK(to_json(config) == to_json(ControllerConfig{}));
+    std::ifstream in(path);
+    const nlohmann::json text = nlohmann::json::parse(in);
+    CHECK(text == to_json(ControllerConfig{}));
+    CHECK_THROWS_WITH(load_config("/nonexistent/hw.json"), Catch::Contains("/nonexistent/hw.json"));
+}
+
+TEST_CASE("the failsafe mask is walked hierarchically: empty tiles are culled and cost nothing", "[controller][failsafe]") {
+    const Lattice lattice(33, 33, 4);  // 2 x 2 root tiles of 16 x 16 plus the last row and column
+    const std::vector<Pixel> pending = {{3, 5}, {20, 20}};
+    const FailsafeRequester::Walk w = FailsafeRequester::walk(lattice, pending);
+    CHECK(w.pixels.size() == 2);
+    // each pending pixel: a path of 5 tiles (16, 8, 4, 2, 1) from its root tile
+    CHECK(w.visited == 10);
+    // culled: the other 3 siblings at each of the 4 splits of both paths, plus the 7 root
+    // tiles (of 3 x 3: the 16-wide tiles and the 1-wide last row/column) without a point
+    CHECK(w.culled == 2 * 4 * 3 + 7);
+    const FailsafeRequester::Walk none = FailsafeRequester::walk(lattice, {});
+    CHECK(none.visited == 0);
+    CHECK(none.pixels.empty());
+}
+
+TEST_CASE("back-pressure inside the model: a one-slot fragment link stalls the renderer port", "[controller][timing]") {
+    auto renderer = softshadow();
+    const Lattice lattice(33, 17, 3);
+    ControllerConfig config;
+    config.links.fragments = LinkParams{1, 1, 1};
+    config.memory.latency_cycles = 30;
+    config.accumulator.max_outstanding = 2;
+    Controller controller(*renderer, lattice, params(3, 4.0, 4), config);
+    const ControllerResult result = controller.run();
+    const uint64_t stalls = result.stats.at("renderer.output_stall_cycles").get<uint64_t>();
+    CHECK(stalls > 0);
+    CHECK(result.stats.at("unit.renderer_port.stall_cycles").get<uint64_t>() == stalls);
+    // the same frame with room everywhere takes fewer cycles and stalls less
+    ControllerConfig roomy;
+    Controller fast(*renderer, lattice, params(3, 4.0, 4), roomy);
+    const ControllerResult r2 = fast.run();
+    CHECK(r2.reconstruction_cycles < result.reconstruction_cycles);
+    CHECK(r2.reconstruction.padded == result.reconstruction.padded);  // timing never changes values
+}
+
+TEST_CASE("statistics: names, accounting and consistency", "[controller][stats]") {
+    auto renderer = softshadow();
+    const Lattice lattice(40, 23, 3);
+    const HierarchicalParams p = params(3, 4.0, 4);
+    const Reconstruction golden = reconstruct_hierarchical<float>(*renderer, lattice, p);
+    Controller controller(*renderer, lattice, p, ControllerConfig{});
+    const ControllerResult r = controller.run();
+    const nlohmann::json& s = r.stats;
+    CHECK(s.at("cycles.total").get<uint64_t>() == r.cycles);
+    CHECK(s.at("accumulator.samples").get<uint64_t>() == golden.shaded_samples);
+    CHECK(s.at("renderer.fragments").get<uint64_t>() == golden.shaded_samples);
+    const auto counts = golden.flag_counts();
+    for (int f = 0; f < kPointFlagCount; ++f) {
+        CHECK(s.at(std::string("points.") + to_string(static_cast<PointFlag>(f))).get<uint64_t>() == counts[static_cast<size_t>(f)]);
+    }
+    // every sample is one read and at least one write of a record
+    CHECK(s.at("memory.accumulator.reads").get<uint64_t>() == golden.shaded_samples);
+    CHECK(s.at("memory.accumulator.writes").get<uint64_t>() == golden.shaded_samples + s.at("accumulator.scatter_writes").get<uint64_t>());
+    CHECK(s.at("memory.reads").get<uint64_t>() ==
+          s.at("memory.accumulator.reads").get<uint64_t>() + s.at("memory.refiner.reads").get<uint64_t>() +
+              s.at("memory.scan_out.reads").get<uint64_t>());
+    // sample-major: drawn_0 geometry submissions for the estimation, one per masked sample
+    const auto drawn = samples_drawn_per_level(golden.n_per_level);
+    CHECK(s.at("renderer.geometry_submissions").get<uint64_t>() >= drawn[0]);
+    CHECK(s.at("renderer.estimation_passes").get<uint64_t>() <= 4);
+    for (int l = 1; l <= 3; ++l) {
+        const std::string key = "level." + std::to_string(l) + ".complete_cycle";
+        CHECK(s.at(key).get<uint64_t>() > s.at("level." + std::to_string(l - 1) + ".complete_cycle").get<uint64_t>());
+    }
+    CHECK(s.at("scan_out.frames_at_level.3").get<uint64_t>() == 1);
+    for (const std::string unit : {"pass_scheduler", "renderer_port", "sample_accumulator", "refiner", "failsafe_requester",
+                                   "scan_out", "pyramid_memory"}) {
+        const std::string prefix = "unit." + unit + ".";
+        CHECK(s.at(prefix + "busy_cycles").get<uint64_t>() + s.at(prefix + "stall_cycles").get<uint64_t>() +
+                  s.at(prefix + "idle_cycles").get<uint64_t>() ==
+              r.cycles);
+    }
+}
+
+TEST_CASE("level-major completes the coarse levels earlier, with more geometry submissions", "[controller][schedule]") {
+    auto renderer = softshadow();
+    const Lattice lattice(65, 33, 4);
+    const HierarchicalParams p = params(4, 4.0, 4);
+    Controller sample_major(*renderer, lattice, p, ControllerConfig{}, SchedulePolicy::sample_major);
+    Controller level_major(*renderer, lattice, p, ControllerConfig{}, SchedulePolicy::level_major);
+    const ControllerResult a = sample_major.run();
+    const ControllerResult b = level_major.run();
+    CHECK(b.stats.at("level.0.complete_cycle").get<uint64_t>() < a.stats.at("level.0.complete_cycle").get<uint64_t>());
+    CHECK(b.stats.at("renderer.geometry_submissions").get<uint64_t>() > a.stats.at("renderer.geometry_submissions").get<uint64_t>());
+    CHECK(a.reconstruction.padded == b.reconstruction.padded);
+}
+
+TEST_CASE("the optional depth criterion localizes across depth edges and is off by default", "[controller][depth]") {
+    // Constant radiance, a depth step: only the fourth criterion can see the edge.
+    auto renderer = integrand_renderer([](const SampleContext& s) {
+        ShadedSample out = grey(0.5);
+        out.depth = s.film_x < 10.3 ? 1.0f : 4.0f;
+        return out;
+    });
+    const Lattice lattice(33, 9, 3);
+    const HierarchicalParams p = params(3, 8.0, 8);
+    Controller off(*renderer, lattice, p, ControllerConfig{});
+    const ControllerResult r_off = off.run();
+    CHECK(r_off.stats.at("localization.reason.depth_contrast").get<uint64_t>() == 0);
+    CHECK(r_off.stats.at("points.LOCAL").get<uint64_t>() + r_off.stats.at("points.FAILSAFE").get<uint64_t>() == 0);
+    ControllerConfig config;
+    config.refiner.depth_criterion = true;
+    config.refiner.depth_threshold = 0.2;
+    Controller on(*renderer, lattice, p, config);
+    const ControllerResult r_on = on.run();
+    CHECK(r_on.stats.at("localization.reason.depth_contrast").get<uint64_t>() > 0);
+    CHECK(r_on.stats.at("points.LOCAL").get<uint64_t>() + r_on.stats.at("points.FAILSAFE").get<uint64_t>() > 0);
+}
+
+TEST_CASE("NaN and Inf radiance are zeroed and counted, never poisoning the pyramid", "[controller][nonfinite]") {
+    auto renderer = integrand_renderer([](const SampleContext& s) {
+        ShadedSample out = grey(0.5);
+        if (s.pixel.x == 3 && s.sample_index == 1) out.radiance[0] = std::numeric_limits<float>::quiet_NaN();
+        if (s.pixel.x == 5 && s.sample_index == 0) out.radiance[2] = std::numeric_limits<float>::infinity();
+        return out;
+    });
+    const Lattice lattice(17, 1, 2);
+    Controller controller(*renderer, lattice, params(2, 4.0, 4), ControllerConfig{});
+    const ControllerResult r = controller.run();
+    CHECK(r.stats.at("accumulator.nonfinite_samples_zeroed").get<uint64_t>() >= 1);
+    for (const Rgb& v : r.reconstruction.padded.pixels) CHECK(all_finite(v));
+}
+
+TEST_CASE("two controllers in one process keep their own state and statistics", "[controller][kernel]") {
+    auto renderer = softshadow();
+    const Lattice small(17, 9, 2), large(33, 17, 3);
+    Controller a(*renderer, small, params(2, 4.0, 4), ControllerConfig{});
+    Controller b(*renderer, large, params(3, 4.0, 4), ControllerConfig{}, SchedulePolicy::level_major);
+    const ControllerResult rb = b.run();
+    const ControllerResult ra = a.run();
+    Controller a_alone(*renderer, small, params(2, 4.0, 4), ControllerConfig{});
+    const ControllerResult ra_alone = a_alone.run();
+    CHECK(ra.stats == ra_alone.stats);
+    CHECK(ra.reconstruction.padded == ra_alone.reconstruction.padded);
+    CHECK(ra.stats.at("cycles.total") != rb.stats.at("cycles.total"));
+}
+
+TEST_CASE("scan-out shows each completed level interpolated, coarse to fine, the last frame exact", "[controller][scanout]") {
+    auto renderer = softshadow();
+    const Lattice lattice(65, 33, 4);
+    const HierarchicalParams p = params(4, 4.0, 4);
+    const Reconstruction golden = reconstruct_hierarchical<float>(*renderer, lattice, p);
+    ControllerConfig config;
+    config.scan_out.pixel_clock_mhz = 4000.0;  // 4 display pixels per core cycle: many frames
+    Controller controller(*renderer, lattice, p, config, SchedulePolicy::level_major);
+    std::vector<int> levels;
+    uint64_t checked = 0, bad = 0;
+    controller.on_frame = [&](const Image& frame, int level, uint64_t) {
+        levels.push_back(level);
+        const int s = lattice.stride(level);
+        for (int y = 0; y < lattice.height(); ++y) {
+            for (int x = 0; x < lattice.width(); ++x) {
+                const int x0 = x / s * s, y0 = y / s * s;
+                const int x1 = std::min(x0 + s, lattice.padded_width() - 1), y1 = std::min(y0 + s, lattice.padded_height() - 1);
+                for (int c = 0; c < kChannels; ++c) {
+                    const float v = frame.at(x, y)[c];
+                    if (x == x0 && y == y0) {  // a lattice point: its final value, exactly
+                        bad += v != golden.padded.at(x, y)[c];
+                    } else {  // bilinear: within the corners' range
+                        const float corners[4] = {golden.padded.at(x0, y0)[c], golden.padded.at(x1, y0)[c],
+                                                  golden.padded.at(x0, y1)[c], golden.padded.at(x1, y1)[c]};
+                        const float lo = *std::min_element(corners, corners + 4), hi = *std::max_element(corners, corners + 4);
+                        bad += v < lo - 1e-6f || v > hi + 1e-6f;
+                    }
+                    ++checked;
+                }
+            }
+        }
+    };
+    const ControllerResult r = controller.run();
+    REQUIRE(levels.size() >= 3);
+    CHECK(std::is_sorted(levels.begin(), levels.end()));
+    CHECK(levels.front() < 4);
+    CHECK(levels.back() == 4);
+    CHECK(bad == 0);
+    CHECK(checked > 0);
+    CHECK(r.display == golden.cropped());
+    CHECK(r.stats.at("scan_out.frames").get<uint64_t>() == levels.size());
+}
+
+TEST_CASE("the watchdog names what each controller unit waits on", "[controller][watchdog]") {
+    // A watchdog shorter than the memory latency: the first quiet stretch trips it.
+    auto renderer = softshadow();
+    const Lattice lattice(17, 9, 2);
+    ControllerConfig config;
+    config.memory.latency_cycles = 200;
+    config.renderer_port.submission_setup_cycles = 0;
+    config.watchdog_cycles = 50;
+    Controller controller(*renderer, lattice, params(2, 4.0, 4), config);
+    try {
+        controller.run();
+        FAIL("the watchdog did not fire");
+    } catch (const std::runtime_error& error) {
+        const std::string what = error.what();
+        INFO(what);
+        CHECK(what.find("watchdog: nothing moved for 50 cycles") != std::string::npos);
+        for (const char* unit : {"pass_scheduler", "renderer_port", "sample_accumulator", "refiner", "failsafe_requester",
+                                 "scan_out", "pyramid_memory"}) {
+            CHECK(what.find(std::string("  ") + unit + " (") != std::string::npos);
+        }
+        CHECK(what.find("access(es) in flight") != std::string::npos);
+    }
+}

@@ -1,0 +1,544 @@
+// The Vulkan renderer on lavapipe (or whatever device the context picks) with the Khronos
+// validation layer on: every test ends by requiring that the layer reported nothing.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "hw_model/lattice.hpp"
+#include "hw_model/sampler.hpp"
+#include "raster/cornell_box.hpp"
+#include "raster/vulkan_renderer.hpp"
+#include "shaders/shared_layout.h"
+
+namespace {
+
+using namespace hab;
+
+VulkanRendererOptions test_options() {
+    VulkanRendererOptions o;
+    o.context.validation = true;
+    o.shadow_resolution = 256;
+    return o;
+}
+
+std::unique_ptr<VulkanRenderer> cornell(VulkanRendererOptions o = test_options(), uint64_t seed = 7,
+                                        SamplerKind kind = SamplerKind::sobol) {
+    const TriangleScene scene = make_cornell_box();
+    return std::make_unique<VulkanRenderer>(scene, make_sampler(kind, seed, scene.info.sample_dimensions), o);
+}
+
+void require_validation_clean(const VulkanRenderer& r) {
+    const std::vector<std::string> messages = r.context().validation_messages();
+    for (const std::string& m : messages) UNSCOPED_INFO(m);
+    REQUIRE(r.context().validation_enabled());
+    REQUIRE(messages.empty());
+}
+
+ShadeResult shade(VulkanRenderer& r, const Lattice& lattice, PixelSet set, uint32_t first, uint32_t end,
+                  SampleStream stream = SampleStream::shared) {
+    ShadeResult out;
+    r.shade(lattice, ShadeRequest{first, end, std::move(set), stream}, out);
+    return out;
+}
+
+// Index of every padded pixel in a full-resolution (level m) result.
+size_t full_index(const Lattice& lattice, Pixel p) { return lattice.padded_index(p); }
+
+bool same_bits(const ShadeResult& a, const ShadeResult& b) {
+    return a.pixels == b.pixels && a.radiance.size() == b.radiance.size() &&
+           std::memcmp(a.radiance.data(), b.radiance.data(), a.radiance.size() * sizeof(Rgb)) == 0 &&
+           std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0;
+}
+
+// The distance, in pixels, from film point (fx, fy) to the nearest projected triangle edge of
+// the scene (double precision, independent of the renderer's matrices).
+double edge_distance(const TriangleScene& scene, int width, int height, double fx, double fy) {
+    const PinholeCamera& c = scene.camera;
+    const double t = std::tan(c.fov_degrees * std::numbers::pi / 360.0);
+    const double tan_x = width <= height ? t : t * width / height;
+    const double tan_y = width <= height ? t * height / width : t;
+    const auto film = [&](const Vec3f& p) {
+        const double d[3] = {p[0] - c.eye[0], p[1] - c.eye[1], p[2] - c.eye[2]};
+        const double xv = d[0] * c.right[0] + d[1] * c.right[1] + d[2] * c.right[2];
+        const double yv = d[0] * c.up[0] + d[1] * c.up[1] + d[2] * c.up[2];
+        const double zv = d[0] * c.forward[0] + d[1] * c.forward[1] + d[2] * c.forward[2];
+        return std::array<double, 2>{(xv / (zv * tan_x) + 1.0) * width / 2.0, (-yv / (zv * tan_y) + 1.0) * height / 2.0};
+    };
+    double best = 1e30;
+    for (const SceneTriangle& tri : scene.triangles) {
+        for (int e = 0; e < 3; ++e) {
+            const auto a = film(tri.p[static_cast<size_t>(e)]);
+            const auto b = film(tri.p[static_cast<size_t>((e + 1) % 3)]);
+            const double ex = b[0] - a[0], ey = b[1] - a[1];
+            const double len2 = ex * ex + ey * ey;
+            const double u = len2 > 0 ? std::clamp(((fx - a[0]) * ex + (fy - a[1]) * ey) / len2, 0.0, 1.0) : 0.0;
+            best = std::min(best, std::hypot(fx - a[0] - u * ex, fy - a[1] - u * ey));
+        }
+    }
+    return best;
+}
+
+// Compares entry (k, i) of `part` with the same pixel and sample of `full`.
+struct Agreement {
+    size_t compared = 0;
+    size_t identical = 0;
+    size_t within_tolerance = 0;  // not identical, but |Δ| <= 1e-4 (1 + |v|) and depth alike
+    size_t different = 0;         // beyond that: a different surface or shadow-map texel
+    double max_edge_distance_of_different = 0.0;  // pixels
+    size_t different_far_from_edges = 0;
+};
+
+Agreement compare(const TriangleScene& scene, const Lattice& lattice, const Sampler& sampler, const ShadeResult& part,
+                  const ShadeResult& full, double edge_epsilon) {
+    Agreement a;
+    for (size_t k = 0; k < part.pixels.size(); ++k) {
+        const Pixel p = part.pixels[k];
+        for (uint32_t i = part.first_sample; i < part.first_sample + part.sample_count; ++i) {
+            const Rgb u = part.radiance[part.index(k, i)];
+            const Rgb v = full.radiance[full.index(full_index(lattice, p), i)];
+            const float du = part.depth[part.index(k, i)], dv = full.depth[full.index(full_index(lattice, p), i)];
+            ++a.compared;
+            if (u == v && du == dv) {
+                ++a.identical;
+                continue;
+            }
+            bool close = std::abs(du - dv) <= 1e-5f * (1.0f + std::abs(dv));
+            for (int c = 0; c < kChannels; ++c) close = close && std::abs(u[c] - v[c]) <= 1e-4f * (1.0f + std::abs(v[c]));
+            if (close) {
+                ++a.within_tolerance;
+                continue;
+            }
+            ++a.different;
+            const double d = edge_distance(scene, lattice.width(), lattice.height(),
+                                           static_cast<double>(p.x) + sampler.sample(i, 0),
+                                           static_cast<double>(p.y) + sampler.sample(i, 1));
+            a.max_edge_distance_of_different = std::max(a.max_edge_distance_of_different, d);
+            if (d > edge_epsilon) ++a.different_far_from_edges;
+        }
+    }
+    return a;
+}
+
+}  // namespace
+
+TEST_CASE("vulkan context: lists devices, chooses a suitable one, validation on and silent") {
+    const std::vector<VulkanDeviceInfo> devices = VulkanContext::list_devices();
+    REQUIRE_FALSE(devices.empty());
+    VulkanContextOptions options;
+    options.validation = true;
+    const VulkanContext context(options);
+    CHECK(context.validation_enabled());
+    CHECK(context.device_info().suitable);
+    CHECK(context.device_info().api_version >= VK_API_VERSION_1_3);
+    CHECK(context.validation_messages().empty());
+
+    options.device = static_cast<int>(devices.size());
+    CHECK_THROWS_WITH(VulkanContext(options), Catch::Contains("does not exist"));
+}
+
+TEST_CASE("vulkan: a lattice pass equals the same pixels of a full-resolution pass") {
+    // Different targets mean different (scaled, translated) projection matrices, so a value may
+    // differ in its last bits: radiance within 1e-4 relative, depth 1e-5. Beyond that (another
+    // surface, or the neighbouring shadow-map texel) only at samples within 1e-3 pixels of a
+    // projected edge, and at most 0.2% of the entries.
+    auto r = cornell();
+    const TriangleScene scene = make_cornell_box();
+    const auto sampler = make_sampler(SamplerKind::sobol, 7, 4);
+    const Lattice lattice(40, 24, 3);  // padded 41 x 25: the widened frustum is exercised
+    const uint32_t first = 3, end = 7;
+    const ShadeResult full = shade(*r, lattice, PixelSet::lattice_level(lattice.levels()), first, end);
+    REQUIRE(full.pixels.size() == static_cast<size_t>(lattice.padded_pixels()));
+    for (int level = 0; level < lattice.levels(); ++level) {
+        const ShadeResult part = shade(*r, lattice, PixelSet::lattice_level(level), first, end);
+        REQUIRE(part.pixels == lattice.lattice_points(level));
+        const Agreement a = compare(scene, lattice, *sampler, part, full, 1e-3);
+        INFO("level " << level << ": " << a.compared << " entries, " << a.identical << " identical, "
+                      << a.within_tolerance << " within tolerance, " << a.different << " different (max edge distance "
+                      << a.max_edge_distance_of_different << " px)");
+        CHECK(a.different_far_from_edges == 0);
+        CHECK(a.different * 500 <= a.compared);
+        CHECK(a.identical * 2 >= a.compared);
+    }
+    // Padding widens the frustum: the unpadded 40x24 image's pixels are the same view rays in
+    // the padded 41x25 pass.
+    const Lattice unpadded(40, 24, 0);
+    const ShadeResult plain = shade(*r, unpadded, PixelSet::lattice_level(0), first, end);
+    const Agreement a = compare(scene, lattice, *sampler, plain, full, 1e-3);
+    INFO("unpadded: " << a.compared << " entries, " << a.identical << " identical, " << a.different << " different");
+    CHECK(a.compared == 40 * 24 * (end - first));
+    CHECK(a.different_far_from_edges == 0);
+    CHECK(a.different * 500 <= a.compared);
+    require_validation_clean(*r);
+}
+
+TEST_CASE("vulkan: a pixel-list pass equals the same pixels of a full pass, and only they are work") {
+    auto r = cornell();
+    const TriangleScene scene = make_cornell_box();
+    const auto sampler = make_sampler(SamplerKind::sobol, 7, 4);
+    const Lattice lattice(37, 29, 2);  // padded 37 x 29
+    std::mt19937 rng(5);
+    std::vector<Pixel> pixels;
+    for (int k = 0; k < 60; ++k) {
+        pixels.push_back(Pixel{static_cast<int32_t>(rng() % static_cast<unsigned>(lattice.padded_width())),
+                               static_cast<int32_t>(rng() % static_cast<unsigned>(lattice.padded_height()))});
+    }
+    pixels.push_back(pixels[3]);  // a repeated pixel gets the same values twice
+    for (const SampleStream stream : {SampleStream::shared, SampleStream::per_pixel}) {
+        const ShadeResult full = shade(*r, lattice, PixelSet::lattice_level(lattice.levels()), 2, 6, stream);
+        const uint64_t before = r->stats().shaded_samples;
+        const ShadeResult list = shade(*r, lattice, PixelSet::list(pixels), 2, 6, stream);
+        CHECK(r->stats().shaded_samples - before == pixels.size() * 4);
+        REQUIRE(list.pixels == pixels);
+        if (stream == SampleStream::per_pixel) {
+            // Ray-cast passes: the pixel's own t_i and the same arithmetic, whatever the target.
+            for (size_t k = 0; k < pixels.size(); ++k) {
+                for (uint32_t i = 2; i < 6; ++i) {
+                    CHECK(list.radiance[list.index(k, i)] == full.radiance[full.index(full_index(lattice, pixels[k]), i)]);
+                    CHECK(list.depth[list.index(k, i)] == full.depth[full.index(full_index(lattice, pixels[k]), i)]);
+                }
+            }
+        } else {
+            const Agreement a = compare(scene, lattice, *sampler, list, full, 1e-3);
+            INFO(a.compared << " entries, " << a.identical << " identical, " << a.within_tolerance
+                            << " within tolerance, " << a.different << " different");
+            CHECK(a.different_far_from_edges == 0);
+            CHECK(a.different * 500 <= a.compared);
+        }
+    }
+    require_validation_clean(*r);
+}
+
+TEST_CASE("vulkan: results are bit-identical run to run") {
+    const Lattice lattice(33, 33, 3);
+    std::vector<ShadeResult> runs[2];
+    for (auto& results : runs) {
+        auto r = cornell();
+        results.push_back(shade(*r, lattice, PixelSet::lattice_level(2), 0, 9));
+        results.push_back(shade(*r, lattice, PixelSet::lattice_level(3), 5, 8));
+        results.push_back(shade(*r, lattice, PixelSet::list({{1, 2}, {30, 31}, {16, 16}}), 0, 40));
+        results.push_back(shade(*r, lattice, PixelSet::lattice_level(3), 0, 3, SampleStream::per_pixel));
+        require_validation_clean(*r);
+    }
+    for (size_t k = 0; k < runs[0].size(); ++k) {
+        INFO("request " << k);
+        CHECK(same_bits(runs[0][k], runs[1][k]));
+    }
+    // The ring changes nothing: one sample per submission and a ring of one give the same bits.
+    VulkanRendererOptions serial = test_options();
+    serial.ring_size = 1;
+    serial.max_samples_per_submission = 1;
+    auto r = cornell(serial);
+    CHECK(same_bits(shade(*r, lattice, PixelSet::lattice_level(2), 0, 9), runs[0][0]));
+    CHECK(r->stats().submissions == 9);
+    require_validation_clean(*r);
+}
+
+TEST_CASE("vulkan: per-pixel streams use exactly the host sampler's t_i of each pixel") {
+    VulkanRendererOptions o = test_options();
+    o.debug_flags = HAB_FLAG_DEBUG_T;
+    for (const SamplerKind kind : {SamplerKind::sobol, SamplerKind::halton, SamplerKind::random}) {
+        auto r = cornell(o, 11, kind);
+        const auto sampler = make_sampler(kind, 11, 4);
+        const Lattice lattice(20, 12, 2);  // padded 21 x 13
+        const ShadeResult level = shade(*r, lattice, PixelSet::lattice_level(1), 4, 9, SampleStream::per_pixel);
+        const ShadeResult list = shade(*r, lattice, PixelSet::list({{20, 12}, {0, 0}, {7, 3}}), 0, 3, SampleStream::per_pixel);
+        for (const ShadeResult* res : {&level, &list}) {
+            for (size_t k = 0; k < res->pixels.size(); ++k) {
+                const Pixel p = res->pixels[k];
+                const uint64_t stream = pixel_stream(p.x, p.y);
+                for (uint32_t i = res->first_sample; i < res->first_sample + res->sample_count; ++i) {
+                    const Rgb v = res->radiance[res->index(k, i)];
+                    INFO(to_string(kind) << " pixel (" << p.x << ", " << p.y << ") sample " << i);
+                    CHECK(v[0] == sampler->sample(i, 0, stream));
+                    CHECK(v[1] == sampler->sample(i, 1, stream));
+                    CHECK(v[2] == sampler->sample(i, 2, stream));
+                    CHECK(res->depth[res->index(k, i)] == sampler->sample(i, 3, stream));
+                }
+            }
+        }
+        require_validation_clean(*r);
+    }
+}
+
+TEST_CASE("vulkan: the raster pass with shadow maps agrees with the ray-cast pass") {
+    // Same shared t_i through both passes: primary visibility agrees except at samples on an
+    // edge; shadow-map visibility differs from the exact shadow ray only near shadow
+    // boundaries (texel size and bias). Measured at 64x64 with 256^2 faces over 16 samples:
+    // depth differs at 0.005% of the entries, radiance beyond 1e-3 relative at 0.085%.
+    VulkanRendererOptions o = test_options();
+    auto raster = cornell(o);
+    o.raycast_shared_stream = true;
+    auto ray = cornell(o);
+    const Lattice lattice(64, 64, 0);
+    const ShadeResult a = shade(*raster, lattice, PixelSet::lattice_level(0), 0, 16);
+    const ShadeResult b = shade(*ray, lattice, PixelSet::lattice_level(0), 0, 16);
+    CHECK(raster->stats().shadow_passes == 16);
+    CHECK(ray->stats().shadow_passes == 0);
+    size_t depth_differs = 0, radiance_differs = 0;
+    double sum_a = 0, sum_b = 0;
+    for (size_t e = 0; e < a.radiance.size(); ++e) {
+        if (std::abs(a.depth[e] - b.depth[e]) > 1e-4f * (1.0f + std::abs(b.depth[e]))) ++depth_differs;
+        bool close = true;
+        for (int c = 0; c < kChannels; ++c) {
+            close = close && std::abs(a.radiance[e][c] - b.radiance[e][c]) <= 1e-3f * (1.0f + b.radiance[e][c]);
+            sum_a += a.radiance[e][c];
+            sum_b += b.radiance[e][c];
+        }
+        if (!close) ++radiance_differs;
+    }
+    const double n = static_cast<double>(a.radiance.size());
+    const double depth_share = static_cast<double>(depth_differs) / n;
+    const double radiance_share = static_cast<double>(radiance_differs) / n;
+    INFO("depth differs " << depth_share << ", radiance differs " << radiance_share << ", mean " << sum_a / n / 3
+                          << " vs " << sum_b / n / 3);
+    CHECK(depth_share < 5e-4);     // measured 4.6e-5 (lavapipe)
+    CHECK(radiance_share < 5e-3);  // measured 8.5e-4
+    CHECK(std::abs(sum_a - sum_b) / sum_b < 0.005);
+    require_validation_clean(*raster);
+    require_validation_clean(*ray);
+}
+
+TEST_CASE("vulkan: NaN radiance from a shader is replaced by 0, counted, and never returned") {
+    VulkanRendererOptions o = test_options();
+    o.debug_flags = HAB_FLAG_DEBUG_NAN;  // NaN at target pixels with odd a + b
+    auto r = cornell(o);
+    auto clean = cornell();
+    const Lattice lattice(9, 7, 0);
+    for (const SampleStream stream : {SampleStream::shared, SampleStream::per_pixel}) {
+        const uint64_t before = r->stats().nonfinite_samples;
+        const ShadeResult got = shade(*r, lattice, PixelSet::lattice_level(0), 0, 3, stream);
+        const ShadeResult want = shade(*clean, lattice, PixelSet::lattice_level(0), 0, 3, stream);
+        size_t odd = 0;
+        for (size_t k = 0; k < got.pixels.size(); ++k) {
+            const bool odd_pixel = ((got.pixels[k].x + got.pixels[k].y) & 1) == 1;
+            for (uint32_t i = 0; i < 3; ++i) {
+                const bool poisoned = odd_pixel && want.depth[want.index(k, i)] > 0.0f;  // a surface was shaded
+                odd += poisoned ? 1 : 0;
+                const Rgb v = got.radiance[got.index(k, i)];
+                CHECK(all_finite(v));
+                if (poisoned) CHECK(v == Rgb{});
+                else CHECK(v == want.radiance[want.index(k, i)]);
+            }
+        }
+        CHECK(odd > 10);
+        CHECK(r->stats().nonfinite_samples - before == odd);
+    }
+    CHECK(clean->stats().nonfinite_samples == 0);
+    require_validation_clean(*r);
+    require_validation_clean(*clean);
+}
+
+TEST_CASE("vulkan: the penumbra under the Cornell box blocks converges as samples grow") {
+    // The accumulation buffer (shared stream) with N passes against a 512-pass estimate from
+    // another seed, over the floor pixels that the reference sees partly shadowed.
+    const Lattice lattice(48, 48, 0);
+    auto ref_renderer = cornell(test_options(), 99);
+    const ShadeResult ref = shade(*ref_renderer, lattice, PixelSet::lattice_level(0), 0, 512);
+    const size_t pixels = ref.pixels.size();
+    std::vector<double> reference(pixels, 0.0);
+    std::vector<size_t> penumbra;
+    for (size_t k = 0; k < pixels; ++k) {
+        int lit = 0, dark = 0;
+        for (uint32_t i = 0; i < 512; ++i) {
+            const Rgb v = ref.radiance[ref.index(k, i)];
+            reference[k] += (v[0] + v[1] + v[2]) / 512.0;
+            (v[0] + v[1] + v[2] > 0 ? lit : dark) += 1;
+        }
+        // Floor: the lower third of the image; partly shadowed: 5%..95% of the samples lit.
+        if (ref.pixels[k].y >= 32 && lit > 25 && dark > 25) penumbra.push_back(k);
+    }
+    REQUIRE(penumbra.size() >= 40);
+    auto r = cornell();
+    const ShadeResult run = shade(*r, lattice, PixelSet::lattice_level(0), 0, 128);
+    double previous = 1e30;
+    for (const uint32_t n : {2u, 8u, 32u, 128u}) {
+        double err = 0;
+        for (const size_t k : penumbra) {
+            double mean = 0;
+            for (uint32_t i = 0; i < n; ++i) {
+                const Rgb v = run.radiance[run.index(k, i)];
+                mean += (v[0] + v[1] + v[2]) / static_cast<double>(n);
+            }
+            err += (mean - reference[k]) * (mean - reference[k]);
+        }
+        const double rmse = std::sqrt(err / static_cast<double>(penumbra.size()));
+        INFO(n << " passes: penumbra RMSE " << rmse << " (previous " << previous << ")");
+        CHECK(rmse < previous * 0.75);
+        previous = rmse;
+    }
+    require_validation_clean(*r);
+    require_validation_clean(*ref_renderer);
+}
+
+TEST_CASE("vulkan: a scene without an area light renders no shadow pass and takes 2 dimensions") {
+    TriangleScene scene = make_cornell_box();
+    scene.light.reset();
+    for (SceneTriangle& t : scene.triangles) t.emitter = false;
+    scene.info.sample_dimensions = 2;
+    VulkanRenderer r(scene, make_sampler(SamplerKind::sobol, 1, 2), test_options());
+    const Lattice lattice(16, 16, 0);
+    const ShadeResult out = shade(r, lattice, PixelSet::lattice_level(0), 0, 4);
+    CHECK(r.stats().shadow_passes == 0);
+    CHECK(r.stats().passes == 4);
+    for (const Rgb& v : out.radiance) CHECK(v == Rgb{});  // nothing emits, nothing is lit
+    size_t hits = 0;
+    for (const float d : out.depth) hits += d > 0 ? 1 : 0;
+    CHECK(hits > out.depth.size() / 2);  // yet the surfaces are there
+    // The dimensions are the scene's: a 4-dimensional sampler is refused.
+    CHECK_THROWS_WITH(VulkanRenderer(scene, make_sampler(SamplerKind::sobol, 1, 4), test_options()),
+                      Catch::Contains("2 sample dimensions"));
+    require_validation_clean(r);
+}
+
+TEST_CASE("vulkan: bad requests are exceptions") {
+    auto r = cornell();
+    const Lattice lattice(8, 8, 1);
+    ShadeResult out;
+    CHECK_THROWS_AS(r->shade(lattice, ShadeRequest{3, 3, PixelSet::lattice_level(0), SampleStream::shared}, out),
+                    std::invalid_argument);
+    CHECK_THROWS_AS(r->shade(lattice, ShadeRequest{0, 1, PixelSet::list({{9, 0}}), SampleStream::shared}, out),
+                    std::invalid_argument);
+    CHECK_THROWS_AS(r->shade(lattice, ShadeRequest{0, 1, PixelSet::lattice_level(2), SampleStream::shared}, out),
+                    std::invalid_argument);
+    r->shade(lattice, ShadeRequest{0, 2, PixelSet::list({}), SampleStream::shared}, out);
+    CHECK(out.pixels.empty());
+    CHECK(out.radiance.empty());
+    require_validation_clean(*r);
+}
+
+namespace {
+
+// A sampler with fixed light coordinates (t_i[2], t_i[3]) = (u, v) and Sobol' pixel coordinates.
+class FixedLightSampler : public Sampler {
+public:
+    FixedLightSampler(float u, float v)
+        : Sampler(SamplerKind::sobol, 3, 4), pixel_(make_sampler(SamplerKind::sobol, 3, 4)), u_(u), v_(v) {}
+
+protected:
+    float compute(uint64_t index, int dimension, uint64_t stream) const override {
+        if (dimension == 2) return u_;
+        if (dimension == 3) return v_;
+        return pixel_->sample(index, dimension, stream);
+    }
+
+private:
+    std::unique_ptr<Sampler> pixel_;
+    float u_, v_;
+};
+
+// Pixel centres (t_i[0], t_i[1]) = (1/2, 1/2) and the light coordinates of a real sampler:
+// the only noise left is the light sample's.
+class CentredPixelSampler : public Sampler {
+public:
+    CentredPixelSampler(SamplerKind kind, uint64_t seed) : Sampler(kind, seed, 4), inner_(make_sampler(kind, seed, 4)) {}
+
+protected:
+    float compute(uint64_t index, int dimension, uint64_t stream) const override {
+        return dimension < 2 ? 0.5f : inner_->sample(index, dimension, stream);
+    }
+
+private:
+    std::unique_ptr<Sampler> inner_;
+};
+
+TriangleScene split_cornell(int ku, int kv) {
+    TriangleScene scene = make_cornell_box();
+    scene.light->splitting_u = ku;
+    scene.light->splitting_v = kv;
+    return scene;
+}
+
+}  // namespace
+
+TEST_CASE("vulkan: splitting averages k stratified light samples per primary sample") {
+    // k = 2 x 2 at offset (u, v) is the mean of four single-sample renders at the strata
+    // ((j_u + u) / 2, (j_v + v) / 2), in both the raster and the ray-cast pass.
+    const float u = 0.3f, v = 0.65f;
+    const Lattice lattice(24, 24, 0);
+    for (const SampleStream stream : {SampleStream::shared, SampleStream::per_pixel}) {
+        VulkanRenderer split(split_cornell(2, 2), std::make_shared<FixedLightSampler>(u, v), test_options());
+        const ShadeResult got = shade(split, lattice, PixelSet::lattice_level(0), 0, 2, stream);
+        std::vector<Rgb> want(got.radiance.size(), Rgb{});
+        for (int j = 0; j < 4; ++j) {
+            VulkanRenderer one(make_cornell_box(),
+                               std::make_shared<FixedLightSampler>((static_cast<float>(j % 2) + u) / 2.0f,
+                                                                   (static_cast<float>(j / 2) + v) / 2.0f),
+                               test_options());
+            const ShadeResult r = shade(one, lattice, PixelSet::lattice_level(0), 0, 2, stream);
+            for (size_t e = 0; e < want.size(); ++e) {
+                for (int c = 0; c < kChannels; ++c) want[e][c] += r.radiance[e][c] / 4.0f;
+            }
+            require_validation_clean(one);
+        }
+        size_t off = 0;
+        for (size_t e = 0; e < want.size(); ++e) {
+            for (int c = 0; c < kChannels; ++c) {
+                if (std::abs(got.radiance[e][c] - want[e][c]) > 1e-4f * (1.0f + want[e][c])) ++off;
+            }
+        }
+        INFO((stream == SampleStream::shared ? "raster" : "ray-cast") << ": " << off << " of " << want.size() * 3
+                                                                      << " values off");
+        // Raster: a stratum point computed in the shader may land on the neighbouring shadow texel.
+        CHECK(off * 1000 <= want.size() * 3);
+        if (stream == SampleStream::shared) CHECK(split.stats().shadow_passes == 2 * 4);
+        require_validation_clean(split);
+    }
+}
+
+TEST_CASE("vulkan: splitting lowers the penumbra error at equal primary samples") {
+    // Pixel centres only, so that all the noise is the light's: k = 2 x 2 stratified light
+    // samples per primary sample against one, both against a 1024-sample estimate.
+    const Lattice lattice(32, 32, 0);
+    VulkanRenderer ref_renderer(make_cornell_box(), std::make_shared<CentredPixelSampler>(SamplerKind::sobol, 99),
+                                test_options());
+    const uint32_t ref_n = 1024;
+    const ShadeResult ref = shade(ref_renderer, lattice, PixelSet::lattice_level(0), 0, ref_n);
+    std::vector<size_t> penumbra;
+    std::vector<double> reference(ref.pixels.size(), 0.0);
+    for (size_t k = 0; k < ref.pixels.size(); ++k) {
+        uint32_t lit = 0;
+        for (uint32_t i = 0; i < ref_n; ++i) {
+            const Rgb x = ref.radiance[ref.index(k, i)];
+            reference[k] += (x[0] + x[1] + x[2]) / ref_n;
+            lit += x[0] + x[1] + x[2] > 0 ? 1 : 0;
+        }
+        if (lit > ref_n / 20 && lit < ref_n - ref_n / 20) penumbra.push_back(k);
+    }
+    REQUIRE(penumbra.size() >= 20);
+    const auto error = [&](VulkanRenderer& r, uint32_t n) {
+        const ShadeResult run = shade(r, lattice, PixelSet::lattice_level(0), 0, n);
+        double err = 0;
+        for (const size_t k : penumbra) {
+            double mean = 0;
+            for (uint32_t i = 0; i < n; ++i) {
+                const Rgb x = run.radiance[run.index(k, i)];
+                mean += (x[0] + x[1] + x[2]) / static_cast<double>(n);
+            }
+            err += (mean - reference[k]) * (mean - reference[k]);
+        }
+        return std::sqrt(err / static_cast<double>(penumbra.size()));
+    };
+    for (const SamplerKind kind : {SamplerKind::random, SamplerKind::sobol}) {
+        VulkanRenderer plain(make_cornell_box(), std::make_shared<CentredPixelSampler>(kind, 4), test_options());
+        VulkanRenderer split(split_cornell(2, 2), std::make_shared<CentredPixelSampler>(kind, 4), test_options());
+        for (const uint32_t n : {2u, 8u}) {
+            const double e1 = error(plain, n), e4 = error(split, n);
+            INFO(to_string(kind) << ", " << n << " primary samples: penumbra RMSE " << e1 << " without, " << e4
+                                 << " with 2x2 splitting");
+            CHECK(e4 < 0.6 * e1);  // measured 0.35 to 0.42
+        }
+        require_validation_clean(plain);
+        require_validation_clean(split);
+    }
+    require_validation_clean(ref_renderer);
+    TriangleScene bad = split_cornell(5, 4);
+    CHECK_THROWS_WITH(VulkanRenderer(bad, make_sampler(SamplerKind::sobol, 1, 4), test_options()),
+                      Catch::Contains("splitting 5x4"));
+}
