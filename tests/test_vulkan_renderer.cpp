@@ -15,6 +15,7 @@
 #include "hw_model/sampler.hpp"
 #include "raster/cornell_box.hpp"
 #include "raster/vulkan_renderer.hpp"
+#include "raster/vulkan_shaders.hpp"
 #include "shaders/shared_layout.h"
 
 namespace {
@@ -127,6 +128,16 @@ Agreement compare(const TriangleScene& scene, const Lattice& lattice, const Samp
 }
 
 }  // namespace
+
+TEST_CASE("vulkan: the shaders are embedded SPIR-V; an unknown one is an error naming it") {
+    for (const char* name : {"scene.vert", "scene.frag", "shadow.vert", "shadow.frag", "fullscreen.vert", "raycast.frag"}) {
+        const std::span<const uint32_t> words = embedded_shader(name);
+        INFO(name);
+        REQUIRE(words.size() > 5);
+        CHECK(words[0] == 0x07230203u);  // the SPIR-V magic number
+    }
+    CHECK_THROWS_WITH(embedded_shader("nope.frag"), Catch::Contains("no embedded shader 'nope.frag'"));
+}
 
 TEST_CASE("vulkan context: lists devices, chooses a suitable one, validation on and silent") {
     const std::vector<VulkanDeviceInfo> devices = VulkanContext::list_devices();
