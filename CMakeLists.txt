@@ -36,6 +36,7 @@ target_link_libraries(hab_core PUBLIC nlohmann_json::nlohmann_json fmt::fmt)
 # raster: renderers behind the renderer interface: the analytic CPU scenes and the Vulkan
 # rasterizer, whose GLSL (shaders/) is compiled to SPIR-V and embedded at build time.
 find_package(Vulkan REQUIRED)
+find_package(glfw3 3.3 REQUIRED)
 include(${CMAKE_SOURCE_DIR}/cmake/HabShaders.cmake)
 file(GLOB HAB_SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.vert ${CMAKE_SOURCE_DIR}/shaders/*.frag)
 hab_embed_shaders(${CMAKE_BINARY_DIR}/generated/hab_shaders.cpp ${HAB_SHADER_SOURCES})
@@ -47,7 +48,7 @@ target_link_libraries(hab_raster PUBLIC hab_core Vulkan::Vulkan)
 file(GLOB HAB_CLI_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.cpp)
 list(FILTER HAB_CLI_LIB_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(hab_cli STATIC ${HAB_CLI_LIB_SOURCES})
-target_link_libraries(hab_cli PUBLIC hab_raster OpenEXR::OpenEXR nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt PkgConfig::STB)
+target_link_libraries(hab_cli PUBLIC hab_raster OpenEXR::OpenEXR nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt PkgConfig::STB glfw)
 add_executable(hab ${CMAKE_SOURCE_DIR}/cli/main.cpp)
 target_link_libraries(hab PRIVATE hab_cli)
 

@@ -188,3 +188,18 @@ std::string format_thresholds(const RgbT<double>& thresholds) {
 }
 
 }  // namespace hab::cli
+
+namespace hab::cli {
+
+ViewMode view_option(const std::string& name, const std::string& master) {
+    ViewMode mode;
+    try {
+        mode = parse_view_mode(name);
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--view: ") + error.what());
+    }
+    if (mode == ViewMode::error && master.empty()) throw UsageError("--view error: needs --master");
+    return mode;
+}
+
+}  // namespace hab::cli

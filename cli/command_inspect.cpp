@@ -31,29 +31,13 @@ const std::vector<Rgb>& channel_values(const LevelSnapshot& level, const std::st
     throw UsageError("--channel: unknown channel '" + name + "' (known: L, E, min, max, corrector)");
 }
 
-// The W x H size of the image a dump belongs to (its attributes), else the padded size.
-std::pair<int, int> image_size(const PyramidSnapshot& snapshot) {
-    int width = snapshot.padded_width, height = snapshot.padded_height;
-    for (const auto& [key, value] : snapshot.attributes) {
-        if (key == "width") width = std::stoi(value);
-        if (key == "height") height = std::stoi(value);
-    }
-    return {width, height};
-}
-
 int run_inspect_view(const InspectOptions& options) {
     if (options.png.empty()) throw UsageError("--view: give --png to write the view");
-    ViewMode mode;
-    try {
-        mode = parse_view_mode(options.view);
-    } catch (const std::invalid_argument& error) {
-        throw UsageError(std::string("--view: ") + error.what());
-    }
-    if (mode == ViewMode::error && options.master.empty()) throw UsageError("--view error: needs --master");
+    ViewMode mode = view_option(options.view, options.master);
     if (mode == ViewMode::level && options.level_option->count() == 0) throw UsageError("--view level: needs --level");
     check_out_option(options.png, "--png");
     const PyramidSnapshot snapshot = read_level_dump(options.file);
-    const auto [width, height] = image_size(snapshot);
+    const auto [width, height] = dump_image_size(snapshot);
     std::optional<Image> master;
     if (!options.master.empty()) master = read_exr(options.master);
     Image image;

@@ -12,6 +12,9 @@
 #include "cli/commands.hpp"
 #include "cli/exr_io.hpp"
 #include "cli/level_dump.hpp"
+#include "cli/png_io.hpp"
+#include "cli/progress.hpp"
+#include "cli/view_loop.hpp"
 #include "hw_model/controller/config.hpp"
 #include "hw_model/controller/controller.hpp"
 #include "hw_model/controller/trace.hpp"
@@ -181,6 +184,9 @@ CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
     command->add_option("--trace", o.trace, "Write a VCD trace (GTKWave) of unit states and link occupancy");
     command->add_option("--chrome-trace", o.chrome_trace, "Write a Chrome trace JSON (Perfetto) of unit states and link occupancy");
     command->add_option("--trace-window", o.trace_window, "Cycles A:B the traces cover")->capture_default_str();
+    command->add_flag("--view", o.view, "Show the progressive scan-out in a window while the model runs (needs a display)");
+    command->add_flag("--view-close", o.view_close, "With --view: close the window when the frame is done");
+    command->add_option("--view-scale", o.view_scale, "With --view: screen pixels per image pixel [default: the largest that fits]");
     return command;
 }
 
@@ -189,7 +195,18 @@ int run_sim(const SimOptions& options) {
     const SimPlan plan = plan_sim(options);
     const SceneInfo& info = plan.scene->info;
     const auto sampler = scene_sampler(plan.sampler, options.seed, info);
-    const std::unique_ptr<Renderer> renderer = make_scene_renderer(info, sampler, options.device);
+    if (options.view_scale < 0) throw UsageError(fmt::format("--view-scale: must be at least 1, got {}", options.view_scale));
+    // The window opens first: without a display the run stops here, before any work.
+    std::unique_ptr<DisplayWindow> window;
+    if (options.view) {
+        VulkanContextOptions window_options;
+        if (!options.device.empty()) window_options.device = std::stoi(options.device);
+        const int scale = options.view_scale > 0 ? options.view_scale : default_view_scale(plan.width, plan.height);
+        window = std::make_unique<DisplayWindow>("hab sim", plan.width * scale, plan.height * scale, window_options);
+    }
+    const std::unique_ptr<Renderer> scene_renderer = make_scene_renderer(info, sampler, options.device);
+    ProgressRenderer counted(*scene_renderer, 0, "hab sim", nullptr);  // counts the samples shaded so far
+    Renderer* renderer = &counted;
 
     nlohmann::json configuration = {
         {"hardware", ctl::to_json(plan.hardware)},
@@ -215,7 +232,20 @@ int run_sim(const SimOptions& options) {
     controller.on_pass_done = [&](const ctl::PassRequest&, uint64_t, const ctl::PyramidStore& store) {
         if (plan.dump_at == SimPlan::DumpAt::pass && passes_done == plan.dump_index) dump = store.snapshot(passes_done);
         ++passes_done;
+        if (window) window->poll_keys();  // stays responsive (and movable) between frames
     };
+    if (window) {
+        const double pixels = static_cast<double>(plan.width) * plan.height;
+        controller.on_frame = [&](const Image& frame, int level, uint64_t cycle) {
+            if (window->should_close()) return;  // closed mid-run: the run goes on without it
+            window->poll_keys();
+            window->set_title(fmt::format("hab sim: {} | level {} | pass {} | spp {:.3f} | cycle {}", info.name, level,
+                                          passes_done, static_cast<double>(counted.shaded_samples()) / pixels, cycle));
+            window->present(tonemapped(frame));
+            fmt::print("frame {}: scanout of level {} at cycle {}\n", window->frames_presented(), level, cycle);
+            std::fflush(stdout);
+        };
+    }
     controller.on_level_done = [&](int level, uint64_t, const ctl::PyramidStore& store) {
         if (plan.dump_at == SimPlan::DumpAt::level && level == plan.dump_index) dump = store.snapshot(passes_done - 1);
     };
@@ -257,7 +287,7 @@ int run_sim(const SimOptions& options) {
                result.stats.at("memory.read_bytes").get<uint64_t>() + result.stats.at("memory.write_bytes").get<uint64_t>());
     fmt::print("passes: {} ({} geometry submissions)\n", result.stats.at("renderer.passes").get<uint64_t>(),
                result.stats.at("renderer.geometry_submissions").get<uint64_t>());
-    for (const std::string& line : renderer_report(*renderer)) fmt::print("{}\n", line);
+    for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);
     fmt::print("wall time: {:.3g} s ({:.3g} s in the renderer, {:.3g} s in the model)\n", result.wall_seconds,
                result.renderer_seconds, model_seconds);
     fmt::print("simulated cycles per second: {:.4g}\n", cycles_per_second);
@@ -308,6 +338,14 @@ int run_sim(const SimOptions& options) {
     }
     if (!options.trace.empty()) fmt::print("wrote: {}\n", options.trace);
     if (!options.chrome_trace.empty()) fmt::print("wrote: {}\n", options.chrome_trace);
+    if (window) {
+        if (options.view_close || window->should_close()) return validation_outcome(*window);
+        fmt::print("the frame is done: the window stays open (keys: 1-5 switch views, Q closes)\n");
+        std::fflush(stdout);
+        return show_views(*window, controller.store().snapshot(-1), plan.width, plan.height, std::nullopt,
+                          ViewMode::scanout, plan.lattice->levels(), 1.0, 0,
+                          fmt::format("hab sim: {} | done at cycle {}", info.name, result.reconstruction_cycles));
+    }
     return kExitSuccess;
 }
 

@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cli/display_views.hpp"
 #include "hw_model/color.hpp"
 #include "hw_model/sampler.hpp"
 #include "raster/analytic_scenes.hpp"
@@ -113,6 +114,9 @@ struct SimOptions {
     std::string trace_window = "0:100000";
     std::string dump;        // per-level dump (multipart EXR, docs/formats.md); empty: none
     std::string dump_after;  // "pass:K" | "level:L"; empty: the end of the frame
+    bool view = false;        // show the progressive scan-out in a window while it runs
+    bool view_close = false;  // close the window when the frame is done (else it stays)
+    int view_scale = 0;       // screen pixels per image pixel; 0: the largest that fits
 
     CLI::Option* n_fail_option = nullptr;
     CLI::Option* lmax_option = nullptr;
@@ -123,6 +127,17 @@ CLI::App* add_sim_command(CLI::App& app, SimOptions& options);
 int run_sim(const SimOptions& options);
 
 CLI::App* add_render_command(CLI::App& app, RenderOptions& options);
+struct ViewOptions {
+    std::string file;
+    std::string master;
+    std::string view = "scanout";
+    int level = 0;
+    int scale = 0;  // 0: the largest whole scale that fits 1024x768
+    double exposure = 1.0;
+    uint64_t frames = 0;
+    std::string device;
+};
+
 struct InspectOptions {
     std::string file;
     int level = 0;
@@ -137,6 +152,8 @@ struct InspectOptions {
 CLI::App* add_sweep_command(CLI::App& app, SweepOptions& options);
 CLI::App* add_inspect_command(CLI::App& app, InspectOptions& options);
 int run_inspect(const InspectOptions& options);
+CLI::App* add_view_command(CLI::App& app, ViewOptions& options);
+int run_view(const ViewOptions& options);
 int run_sweep(const SweepOptions& options);
 CLI::App* add_master_command(CLI::App& app, MasterOptions& options);
 CLI::App* add_scenes_command(CLI::App& app);
@@ -177,6 +194,9 @@ std::shared_ptr<const Sampler> scene_sampler(SamplerKind kind, uint64_t seed, co
 CLI::Validator no_minus_sign();
 // check_output_path, its message prefixed with "--out".
 void check_out_option(const std::string& path, const char* option_name = "--out");
+
+// --view: a display view's name; the error view needs --master.
+ViewMode view_option(const std::string& name, const std::string& master);
 
 std::string format_number(double value);  // shortest text that reads back to the same double
 std::string format_thresholds(const RgbT<double>& thresholds);

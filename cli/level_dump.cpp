@@ -101,6 +101,15 @@ void write_level_dump(const std::string& path, const PyramidSnapshot& snapshot) 
     }
 }
 
+std::pair<int, int> dump_image_size(const PyramidSnapshot& snapshot) {
+    int width = snapshot.padded_width, height = snapshot.padded_height;
+    for (const auto& [key, value] : snapshot.attributes) {
+        if (key == "width") width = std::stoi(value);
+        if (key == "height") height = std::stoi(value);
+    }
+    return {width, height};
+}
+
 PyramidSnapshot read_level_dump(const std::string& path) {
     if (!fs::exists(path)) throw std::runtime_error("level dump '" + path + "' does not exist");
     if (!Imf::isOpenExrFile(path.c_str())) throw std::runtime_error("'" + path + "' is not an OpenEXR file");

@@ -17,4 +17,7 @@ void write_level_dump(const std::string& path, const PyramidSnapshot& snapshot);
 // (a part or channel missing, levels out of order).
 PyramidSnapshot read_level_dump(const std::string& path);
 
+// The W x H of the image a dump belongs to (its hab.width and hab.height), else the padded size.
+std::pair<int, int> dump_image_size(const PyramidSnapshot& snapshot);
+
 }  // namespace hab

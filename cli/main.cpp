@@ -42,6 +42,8 @@ int main(int argc, char** argv) {
         CLI::App* sweep = add_sweep_command(app, sweep_options);
         InspectOptions inspect_options;
         CLI::App* inspect = add_inspect_command(app, inspect_options);
+        ViewOptions view_options;
+        CLI::App* view = add_view_command(app, view_options);
         SimOptions sim_options;
         CLI::App* sim = add_sim_command(app, sim_options);
 
@@ -70,6 +72,10 @@ int main(int argc, char** argv) {
             if (master->parsed()) {
                 command = "hab master";
                 return run_master(master_options);
+            }
+            if (view->parsed()) {
+                command = "hab view";
+                return run_view(view_options);
             }
             if (inspect->parsed()) {
                 command = "hab inspect";

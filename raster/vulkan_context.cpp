@@ -74,7 +74,8 @@ VKAPI_ATTR VkBool32 VKAPI_CALL debug_callback(VkDebugUtilsMessageSeverityFlagBit
     return VK_FALSE;
 }
 
-VkInstance create_instance(bool validation, const VkDebugUtilsMessengerCreateInfoEXT* messenger_info) {
+VkInstance create_instance(bool validation, const VkDebugUtilsMessengerCreateInfoEXT* messenger_info,
+                           const std::vector<std::string>& extra_extensions = {}) {
     VkApplicationInfo app{};
     app.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO;
     app.pApplicationName = "hab";
@@ -99,6 +100,7 @@ VkInstance create_instance(bool validation, const VkDebugUtilsMessengerCreateInf
         layers.push_back(kValidationLayer);
         extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     }
+    for (const std::string& e : extra_extensions) extensions.push_back(e.c_str());
     VkInstanceCreateInfo info{};
     info.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO;
     info.pNext = messenger_info;  // also reports problems of vkCreateInstance itself
@@ -205,7 +207,7 @@ VulkanContext::VulkanContext(const VulkanContextOptions& options) {
                                      VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
         messenger_info.pfnUserCallback = &debug_callback;
         messenger_info.pUserData = this;
-        instance_ = create_instance(validation, validation ? &messenger_info : nullptr);
+        instance_ = create_instance(validation, validation ? &messenger_info : nullptr, options.instance_extensions);
         if (validation) {
             const auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
                 vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
@@ -267,6 +269,10 @@ VulkanContext::VulkanContext(const VulkanContextOptions& options) {
         device_create.pNext = &f13;
         device_create.queueCreateInfoCount = 1;
         device_create.pQueueCreateInfos = &queue_info;
+        std::vector<const char*> device_extensions;
+        for (const std::string& e : options.device_extensions) device_extensions.push_back(e.c_str());
+        device_create.enabledExtensionCount = static_cast<uint32_t>(device_extensions.size());
+        device_create.ppEnabledExtensionNames = device_extensions.data();
         vk_check(vkCreateDevice(physical_device_, &device_create, nullptr, &device_), "vkCreateDevice");
         vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
 

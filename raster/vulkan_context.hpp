@@ -31,6 +31,8 @@ struct VulkanDeviceInfo {
 struct VulkanContextOptions {
     int device = -1;          // -1: choose (discrete > integrated > the first suitable one)
     bool validation = false;  // also on when the environment has HAB_VULKAN_VALIDATION=1
+    std::vector<std::string> instance_extensions;  // e.g. what a window surface needs
+    std::vector<std::string> device_extensions;    // e.g. VK_KHR_swapchain
 };
 
 class VulkanContext {
