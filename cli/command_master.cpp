@@ -6,6 +6,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/exr_io.hpp"
+#include "cli/png_io.hpp"
 #include "cli/progress.hpp"
 #include "hw_model/baselines.hpp"
 
@@ -23,6 +24,7 @@ CLI::App* add_master_command(CLI::App& app, MasterOptions& o) {
     o.width_option = command->add_option("--width", o.width, "Image width [default: the scene's]");
     o.height_option = command->add_option("--height", o.height, "Image height [default: the scene's]");
     command->add_option("--out", o.out, "Output EXR (float32 RGB)")->capture_default_str();
+    command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the master");
     command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list' [default: a GPU if any, else lavapipe]");
     command->add_option("--splitting", o.splitting, "Vulkan scenes: stratified light samples per sample (splitting)")
         ->capture_default_str();
@@ -38,6 +40,7 @@ int run_master(const MasterOptions& options) {
     const int width = extent_option("--width", options.width_option, options.width, info.default_width);
     const int height = extent_option("--height", options.height_option, options.height, info.default_height);
     check_out_option(options.out);
+    if (!options.png.empty()) check_out_option(options.png, "--png");
 
     const auto sampler = scene_sampler(sampler_kind, options.seed, info);
     const std::unique_ptr<Renderer> scene_renderer =
@@ -72,6 +75,10 @@ int run_master(const MasterOptions& options) {
         {"version", kHabVersion},
     };
     write_exr(options.out, result.image, attributes);
+    if (!options.png.empty()) {
+        write_png_tonemapped(options.png, result.image);
+        fmt::print("wrote: {}\n", options.png);
+    }
     fmt::print("wrote: {}\n", options.out);
     return kExitSuccess;
 }

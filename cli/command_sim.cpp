@@ -122,7 +122,8 @@ SimPlan plan_sim(const SimOptions& o) {
     if (!o.dump_after.empty() && o.dump.empty()) throw UsageError("--dump-after needs --dump FILE.exr");
     check_out_option(o.out);
     for (const auto& [option, path] : {std::pair{"--stats", &o.stats}, std::pair{"--dump", &o.dump}, std::pair{"--trace", &o.trace},
-                                       std::pair{"--chrome-trace", &o.chrome_trace}}) {
+                                       std::pair{"--chrome-trace", &o.chrome_trace}, std::pair{"--png", &o.png},
+                                       std::pair{"--flags-png", &o.flags_png}}) {
         if (path->empty()) continue;
         try {
             check_output_path(*path);
@@ -179,6 +180,8 @@ CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
     o.height_option = command->add_option("--height", o.height, "Image height [default: the scene's]");
     command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list'");
     command->add_option("--out", o.out, "Output EXR (float32 RGB): the final image")->capture_default_str();
+    command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the final image");
+    command->add_option("--flags-png", o.flags_png, "Write the localization map as a PNG (the paper's figure 5 colours)");
     command->add_option("--dump", o.dump, "Write the pyramid as a per-level dump (multipart EXR, docs/formats.md)");
     command->add_option("--dump-after", o.dump_after, "When to dump: pass:K (K-th pass boundary, from 0) or level:L [default: the end]");
     command->add_option("--trace", o.trace, "Write a VCD trace (GTKWave) of unit states and link occupancy");
@@ -330,6 +333,14 @@ int run_sim(const SimOptions& options) {
         {"version", kHabVersion},
     };
     write_exr(options.out, r.cropped(), attributes);
+    if (!options.png.empty()) {
+        write_png_tonemapped(options.png, r.cropped());
+        fmt::print("wrote: {}\n", options.png);
+    }
+    if (!options.flags_png.empty()) {
+        write_localization_png(options.flags_png, r);
+        fmt::print("wrote: {}\n", options.flags_png);
+    }
     fmt::print("wrote: {}\n", options.out);
     if (dump) {
         dump->attributes = attributes;

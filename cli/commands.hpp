@@ -72,6 +72,7 @@ struct MasterOptions {
     int width = 0;
     int height = 0;
     std::string out = "hab-master.exr";
+    std::string png;  // empty: no tone-mapped PNG
     std::string device;  // as RenderOptions::device
     int splitting = 1;   // as RenderOptions::splitting
 
@@ -109,6 +110,8 @@ struct SimOptions {
     int height = 0;
     std::string device;
     std::string out = "hab-sim.exr";
+    std::string png;        // empty: no tone-mapped PNG of the final image
+    std::string flags_png;  // empty: no localization map
     std::string trace;         // VCD of unit states and link occupancy; empty: none
     std::string chrome_trace;  // Chrome trace JSON (Perfetto); empty: none
     std::string trace_window = "0:100000";

@@ -76,3 +76,14 @@ def test_inspect_writes_the_display_views(tmp_path):
     bad = hab("inspect", "d.exr", "--view", "error", "--png", "e.png", cwd=tmp_path)
     assert bad.returncode == 2 and "--master" in bad.stderr
     assert not (tmp_path / "e.png").exists()
+
+
+def test_every_command_writes_quick_looks_the_sim_equal_to_the_golden_model(tmp_path):
+    size = ["--width", "40", "--height", "24"]
+    assert hab("sim", *size, "--png", "s.png", "--flags-png", "sf.png", "--out", "s.exr", cwd=tmp_path).returncode == 0
+    assert hab("render", *size, "--precision", "fp32", "--png", "r.png", "--flags-png", "rf.png", "--out", "r.exr",
+               cwd=tmp_path).returncode == 0
+    assert (tmp_path / "s.png").read_bytes() == (tmp_path / "r.png").read_bytes()
+    assert (tmp_path / "sf.png").read_bytes() == (tmp_path / "rf.png").read_bytes()
+    assert hab("master", *size, "--spp", "16", "--png", "m.png", "--out", "m.exr", cwd=tmp_path).returncode == 0
+    assert (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"
