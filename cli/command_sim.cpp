@@ -239,7 +239,7 @@ int run_sim(const SimOptions& options) {
     };
     if (window) {
         const double pixels = static_cast<double>(plan.width) * plan.height;
-        controller.on_frame = [&](const Image& frame, int level, uint64_t cycle) {
+        controller.on_frame = [&, pixels](const Image& frame, int level, uint64_t cycle) {
             if (window->should_close()) return;  // closed mid-run: the run goes on without it
             window->poll_keys();
             window->set_title(fmt::format("hab sim: {} | level {} | pass {} | spp {:.3f} | cycle {}", info.name, level,
