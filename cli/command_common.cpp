@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -200,6 +201,42 @@ ViewMode view_option(const std::string& name, const std::string& master) {
     }
     if (mode == ViewMode::error && master.empty()) throw UsageError("--view error: needs --master");
     return mode;
+}
+
+}  // namespace hab::cli
+
+namespace hab::cli {
+
+HierarchicalParams hierarchical_params_option(const HierarchicalOptionValues& o, const SceneInfo& scene) {
+    for (const auto& [option, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--t1-scale", o.t1_scale},
+                                        std::pair{"--t2-scale", o.t2_scale}}) {
+        if (!std::isfinite(value) || value < 0.0) {
+            throw UsageError(fmt::format("{}: must be a finite non-negative number, got {}", option, value));
+        }
+    }
+    if (o.levels < 0 || o.levels > Lattice::kMaxLevels) {
+        throw UsageError(fmt::format("--levels: must be in [0, {}], got {}", Lattice::kMaxLevels, o.levels));
+    }
+    const bool n_fail_given = o.n_fail_option != nullptr && o.n_fail_option->count() > 0;
+    if (n_fail_given && o.n_fail < 0) {
+        throw UsageError(fmt::format("--nfail: must be a non-negative number of samples, got {}", o.n_fail));
+    }
+    HierarchicalParams p;
+    p.thresholds = parse_thresholds(o.thresholds);
+    p.spp = o.spp;
+    p.alpha = o.alpha;
+    p.levels = o.levels;
+    // The paper's measurements fix N_fail = N.
+    p.n_fail = n_fail_given ? o.n_fail : static_cast<int>(std::max(1.0, std::round(std::min(o.spp, 2.0e9))));
+    p.t1_scale = o.t1_scale;
+    p.t2_scale = o.t2_scale;
+    const bool lmax_given = o.lmax_option != nullptr && o.lmax_option->count() > 0;
+    if (lmax_given && !(o.lmax > 0.0)) {
+        throw UsageError("--lmax: must be a positive radiance bound ('inf' allowed), got " + format_number(o.lmax));
+    }
+    p.radiance_bound = lmax_given ? o.lmax : static_cast<double>(scene.radiance_bound);
+    p.propagate_localization = o.propagate_localization;
+    return p;
 }
 
 }  // namespace hab::cli

@@ -61,12 +61,6 @@ struct RenderPlan {
     std::optional<Image> master;
 };
 
-void check_non_negative(const char* option_name, double value) {
-    if (!std::isfinite(value) || value < 0.0) {
-        throw UsageError(fmt::format("{}: must be a finite non-negative number, got {}", option_name, value));
-    }
-}
-
 const char* method_name(Method method) {
     switch (method) {
         case Method::hierarchical: return "hierarchical";
@@ -82,39 +76,17 @@ RenderPlan plan_render(const RenderOptions& options) {
     check_spp(options.spp);
     plan.method = parse_method(options.method);
     plan.precision = parse_precision(options.precision);
-    check_non_negative("--alpha", options.alpha);
-    check_non_negative("--t1-scale", options.t1_scale);
-    check_non_negative("--t2-scale", options.t2_scale);
-    if (options.levels < 0 || options.levels > Lattice::kMaxLevels) {
-        throw UsageError(fmt::format("--levels: must be in [0, {}], got {}", Lattice::kMaxLevels, options.levels));
-    }
-    const bool n_fail_given = options.n_fail_option != nullptr && options.n_fail_option->count() > 0;
-    if (n_fail_given && options.n_fail < 0) {
-        throw UsageError(fmt::format("--nfail: must be a non-negative number of samples, got {}", options.n_fail));
-    }
-    const RgbT<double> thresholds = parse_thresholds(options.thresholds);
     plan.scene = &scene_option(options.scene);
     plan.sampler = sampler_option(options.sampler);
     const SceneInfo& info = plan.scene->info;
     plan.width = extent_option("--width", options.width_option, options.width, info.default_width);
     plan.height = extent_option("--height", options.height_option, options.height, info.default_height);
 
-    HierarchicalParams& params = plan.params;
-    params.spp = options.spp;
-    params.alpha = options.alpha;
-    params.levels = options.levels;
-    // The paper's measurements fix N_fail = N.
-    params.n_fail = n_fail_given ? options.n_fail
-                                 : static_cast<int>(std::max(1.0, std::round(std::min(options.spp, 2.0e9))));
-    params.thresholds = thresholds;
-    params.t1_scale = options.t1_scale;
-    params.t2_scale = options.t2_scale;
-    const bool lmax_given = options.lmax_option != nullptr && options.lmax_option->count() > 0;
-    if (lmax_given && !(options.lmax > 0.0)) {
-        throw UsageError("--lmax: must be a positive radiance bound ('inf' allowed), got " + format_number(options.lmax));
-    }
-    params.radiance_bound = lmax_given ? options.lmax : static_cast<double>(info.radiance_bound);
-    params.propagate_localization = options.propagate_localization;
+    plan.params = hierarchical_params_option({options.spp, options.alpha, options.levels, options.n_fail, options.n_fail_option,
+                                              options.thresholds, options.t1_scale, options.t2_scale, options.lmax,
+                                              options.lmax_option, options.propagate_localization},
+                                             info);
+    const HierarchicalParams& params = plan.params;
 
     if (plan.method == Method::hierarchical) {
         try {

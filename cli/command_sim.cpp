@@ -58,12 +58,6 @@ void parse_dump_after(const std::string& text, SimPlan& plan) {
 SimPlan plan_sim(const SimOptions& o) {
     SimPlan plan;
     check_spp(o.spp);
-    if (!std::isfinite(o.alpha) || o.alpha < 0.0) throw UsageError("--alpha: must be a finite non-negative number, got " + format_number(o.alpha));
-    if (o.levels < 0 || o.levels > Lattice::kMaxLevels) {
-        throw UsageError(fmt::format("--levels: must be in [0, {}], got {}", Lattice::kMaxLevels, o.levels));
-    }
-    const bool n_fail_given = o.n_fail_option != nullptr && o.n_fail_option->count() > 0;
-    if (n_fail_given && o.n_fail < 0) throw UsageError(fmt::format("--nfail: must be a non-negative number of samples, got {}", o.n_fail));
     try {
         plan.schedule = ctl::parse_schedule_policy(o.schedule);
     } catch (const std::invalid_argument& error) {
@@ -75,25 +69,10 @@ SimPlan plan_sim(const SimOptions& o) {
     plan.width = extent_option("--width", o.width_option, o.width, info.default_width);
     plan.height = extent_option("--height", o.height_option, o.height, info.default_height);
 
-    HierarchicalParams& p = plan.params;
-    p.spp = o.spp;
-    p.alpha = o.alpha;
-    p.levels = o.levels;
-    p.n_fail = n_fail_given ? o.n_fail : static_cast<int>(std::max(1.0, std::round(std::min(o.spp, 2.0e9))));
-    p.thresholds = parse_thresholds(o.thresholds);
-    for (const auto& [option, value] : {std::pair{"--t1-scale", o.t1_scale}, std::pair{"--t2-scale", o.t2_scale}}) {
-        if (!std::isfinite(value) || value < 0.0) {
-            throw UsageError(std::string(option) + ": must be a finite non-negative number, got " + format_number(value));
-        }
-    }
-    p.t1_scale = o.t1_scale;
-    p.t2_scale = o.t2_scale;
-    const bool lmax_given = o.lmax_option != nullptr && o.lmax_option->count() > 0;
-    if (lmax_given && !(o.lmax > 0.0)) {
-        throw UsageError("--lmax: must be a positive radiance bound ('inf' allowed), got " + format_number(o.lmax));
-    }
-    p.radiance_bound = lmax_given ? o.lmax : static_cast<double>(info.radiance_bound);
-    p.propagate_localization = o.propagate_localization;
+    plan.params = hierarchical_params_option({o.spp, o.alpha, o.levels, o.n_fail, o.n_fail_option, o.thresholds, o.t1_scale,
+                                              o.t2_scale, o.lmax, o.lmax_option, o.propagate_localization},
+                                             info);
+    const HierarchicalParams& p = plan.params;
     try {
         validate(p);
         plan.lattice.emplace(plan.width, plan.height, p.levels);

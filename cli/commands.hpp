@@ -14,6 +14,7 @@
 
 #include "cli/display_views.hpp"
 #include "hw_model/color.hpp"
+#include "hw_model/golden_model.hpp"
 #include "hw_model/sampler.hpp"
 #include "raster/analytic_scenes.hpp"
 
@@ -197,6 +198,20 @@ std::shared_ptr<const Sampler> scene_sampler(SamplerKind kind, uint64_t seed, co
 CLI::Validator no_minus_sign();
 // check_output_path, its message prefixed with "--out".
 void check_out_option(const std::string& path, const char* option_name = "--out");
+
+// The hierarchical method's options as `render` and `sim` both take them.
+struct HierarchicalOptionValues {
+    double spp, alpha;
+    int levels, n_fail;
+    const CLI::Option* n_fail_option;  // --nfail given? (else max(1, round(spp)))
+    const std::string& thresholds;
+    double t1_scale, t2_scale, lmax;
+    const CLI::Option* lmax_option;  // --lmax given? (else the scene's radiance bound)
+    bool propagate_localization;
+};
+// Checks each value (UsageError naming the option) and fills the parameters; validate() and
+// the lattice are the caller's.
+HierarchicalParams hierarchical_params_option(const HierarchicalOptionValues& values, const SceneInfo& scene);
 
 // --view: a display view's name; the error view needs --master.
 ViewMode view_option(const std::string& name, const std::string& master);
