@@ -27,32 +27,6 @@ std::string glfw_error() {
     return description != nullptr ? description : "no reason given";
 }
 
-VkImageMemoryBarrier2 image_barrier(VkImage image, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
-                                    VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access, VkImageLayout from,
-                                    VkImageLayout to) {
-    VkImageMemoryBarrier2 b{};
-    b.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2;
-    b.srcStageMask = src_stage;
-    b.srcAccessMask = src_access;
-    b.dstStageMask = dst_stage;
-    b.dstAccessMask = dst_access;
-    b.oldLayout = from;
-    b.newLayout = to;
-    b.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    b.image = image;
-    b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    return b;
-}
-
-void barrier(VkCommandBuffer commands, const VkImageMemoryBarrier2& b) {
-    VkDependencyInfo dependency{};
-    dependency.sType = VK_STRUCTURE_TYPE_DEPENDENCY_INFO;
-    dependency.imageMemoryBarrierCount = 1;
-    dependency.pImageMemoryBarriers = &b;
-    vkCmdPipelineBarrier2(commands, &dependency);
-}
-
 VkSemaphore make_semaphore(VkDevice device) {
     VkSemaphoreCreateInfo info{};
     info.sType = VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO;
@@ -267,24 +241,26 @@ void DisplayWindow::present(const Image& image) {
     begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vk_check(vkBeginCommandBuffer(commands_, &begin), "vkBeginCommandBuffer");
     constexpr VkPipelineStageFlags2 transfer = VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT;
-    barrier(commands_, image_barrier(staging_image_.image(), VK_PIPELINE_STAGE_2_NONE, 0, transfer,
-                                     VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                                     VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL));
+    image_barrier(commands_, staging_image_.image(), VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_NONE, 0,
+                  transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                  VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
     VkBufferImageCopy copy{};
     copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     copy.imageExtent = {w, h, 1};
     vkCmdCopyBufferToImage(commands_, staging_buffer_.buffer(), staging_image_.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
                            1, &copy);
-    barrier(commands_, image_barrier(staging_image_.image(), transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT, transfer,
-                                     VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                                     VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL));
-    barrier(commands_, image_barrier(target, transfer, 0, transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                                     VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL));
+    image_barrier(commands_, staging_image_.image(), VK_IMAGE_ASPECT_COLOR_BIT, 1, transfer,
+                  VK_ACCESS_2_TRANSFER_WRITE_BIT, transfer, VK_ACCESS_2_TRANSFER_READ_BIT,
+                  VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    image_barrier(commands_, target, VK_IMAGE_ASPECT_COLOR_BIT, 1, transfer, 0, transfer,
+                  VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                  VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
     const VkClearColorValue background{{0.12f, 0.12f, 0.12f, 1.0f}};
     const VkImageSubresourceRange whole{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
     vkCmdClearColorImage(commands_, target, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &background, 1, &whole);
-    barrier(commands_, image_barrier(target, transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT, transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                                     VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL));
+    image_barrier(commands_, target, VK_IMAGE_ASPECT_COLOR_BIT, 1, transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                  transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                  VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
     // The largest whole scale that fits (or a shrink when the window is smaller), centred.
     double scale = std::min(static_cast<double>(extent.width) / w, static_cast<double>(extent.height) / h);
     if (scale >= 1.0) scale = std::floor(scale);
@@ -299,8 +275,9 @@ void DisplayWindow::present(const Image& image) {
     blit.dstOffsets[1] = {x0 + dst_w, y0 + dst_h, 1};
     vkCmdBlitImage(commands_, staging_image_.image(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target,
                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit, VK_FILTER_NEAREST);
-    barrier(commands_, image_barrier(target, transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_NONE, 0,
-                                     VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR));
+    image_barrier(commands_, target, VK_IMAGE_ASPECT_COLOR_BIT, 1, transfer, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                  VK_PIPELINE_STAGE_2_NONE, 0, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                  VK_IMAGE_LAYOUT_PRESENT_SRC_KHR);
     vk_check(vkEndCommandBuffer(commands_), "vkEndCommandBuffer");
 
     VkSemaphore finished = swapchain_->render_finished[index];

@@ -19,6 +19,11 @@ namespace hab {
 void vk_check(VkResult result, const char* what);
 const char* vk_result_name(VkResult result);
 
+// One image memory barrier (synchronization2) over mip level 0 and layers [0, layers).
+void image_barrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, uint32_t layers,
+                   VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access, VkPipelineStageFlags2 dst_stage,
+                   VkAccessFlags2 dst_access, VkImageLayout old_layout, VkImageLayout new_layout);
+
 struct VulkanDeviceInfo {
     uint32_t index = 0;  // the order vkEnumeratePhysicalDevices gives, what --device N chooses
     std::string name;

@@ -9,28 +9,13 @@
 #include "hw_model/controller/renderer_port.hpp"
 #include "hw_model/controller/sample_accumulator.hpp"
 #include "hw_model/controller/scan_out.hpp"
+#include "hw_model/timed_renderer.hpp"
 
 namespace hab::ctl {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// Forwards to the renderer and adds up the host time spent in it.
-class TimedRenderer : public Renderer {
-public:
-    explicit TimedRenderer(Renderer& inner) : inner_(inner) {}
-    const SceneInfo& scene() const override { return inner_.scene(); }
-    void shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) override {
-        const auto start = Clock::now();
-        inner_.shade(lattice, request, out);
-        seconds += std::chrono::duration<double>(Clock::now() - start).count();
-    }
-    double seconds = 0.0;
-
-private:
-    Renderer& inner_;
-};
 
 HierarchicalParams checked(const HierarchicalParams& params, const Lattice& lattice) {
     validate(params);

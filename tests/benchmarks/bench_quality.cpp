@@ -14,6 +14,7 @@
 
 #include "hw_model/baselines.hpp"
 #include "hw_model/golden_model.hpp"
+#include "hw_model/timed_renderer.hpp"
 #include "raster/analytic_scenes.hpp"
 
 using namespace hab;
@@ -24,22 +25,6 @@ namespace {
 double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
 }
-
-// Forwards to a renderer and adds up the wall time spent inside it.
-class TimedRenderer : public Renderer {
-public:
-    explicit TimedRenderer(Renderer& inner) : inner_(inner) {}
-    const SceneInfo& scene() const override { return inner_.scene(); }
-    void shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) override {
-        const auto start = Clock::now();
-        inner_.shade(lattice, request, out);
-        seconds += seconds_since(start);
-    }
-    double seconds = 0;
-
-private:
-    Renderer& inner_;
-};
 
 struct Run {
     double rmse;
