@@ -87,8 +87,8 @@ std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::share
     for (int a = 1; a * a <= splitting; ++a) {
         if (splitting % a == 0) rows = a;
     }
-    cornell.light->splitting_u = splitting / rows;
-    cornell.light->splitting_v = rows;
+    cornell.lights[0].splitting_u = splitting / rows;
+    cornell.lights[0].splitting_v = rows;
     return std::make_unique<VulkanRenderer>(std::move(cornell), std::move(sampler), options);
 }
 

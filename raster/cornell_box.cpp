@@ -102,7 +102,7 @@ TriangleScene make_cornell_box() {
     q.edge_v = sub(transform_point(light, -1, 1, 0), q.corner);
     q.normal = normalized(cross(q.edge_u, q.edge_v));
     q.radiance = {18.387, 13.9873, 6.75357};
-    scene.light = q;
+    scene.lights = {q};
 
     // sensor: perspective, fov 39.3077 (fov_axis smaller), near 0.001, far 100, to_world
     // [[-1,0,0,0],[0,1,0,0],[0,0,-1,3.9]]: at (0, 0, 3.9) looking along local +z = world -z.

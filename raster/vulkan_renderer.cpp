@@ -155,9 +155,9 @@ struct VulkanRenderer::Impl {
         vertices.reset();
     }
 
-    bool has_light() const { return scene.light.has_value(); }
+    bool has_light() const { return !scene.lights.empty(); }
     uint32_t shadow_layers() const {
-        return HAB_SHADOW_FACES * static_cast<uint32_t>(scene.light ? scene.light->splitting() : 1);
+        return HAB_SHADOW_FACES * static_cast<uint32_t>(has_light() ? scene.lights[0].splitting() : 1);
     }
 
     void init();
@@ -186,11 +186,14 @@ void VulkanRenderer::Impl::init() {
                                     " sample dimensions; a pinhole static scene takes 2 pixel dimensions plus 2 for "
                                     "its area light when it has one");
     }
-    if (scene.light && (scene.light->splitting_u < 1 || scene.light->splitting_v < 1 ||
-                        scene.light->splitting() > HAB_MAX_SPLITTING)) {
+    if (scene.lights.size() > 1 || !scene.textures.empty() || !scene.animated.empty() || scene.camera.thin_lens()) {
+        throw std::invalid_argument("scene '" + scene.info.name + "': several lights, textures, animation and a thin lens are not rendered yet");
+    }
+    if (has_light() && (scene.lights[0].splitting_u < 1 || scene.lights[0].splitting_v < 1 ||
+                        scene.lights[0].splitting() > HAB_MAX_SPLITTING)) {
         throw std::invalid_argument("scene '" + scene.info.name + "': light splitting " +
-                                    std::to_string(scene.light->splitting_u) + "x" +
-                                    std::to_string(scene.light->splitting_v) + " must be 1 to " +
+                                    std::to_string(scene.lights[0].splitting_u) + "x" +
+                                    std::to_string(scene.lights[0].splitting_v) + " must be 1 to " +
                                     std::to_string(HAB_MAX_SPLITTING) + " light samples");
     }
     if (scene.triangles.empty()) throw std::invalid_argument("scene '" + scene.info.name + "' has no triangles");
@@ -500,8 +503,8 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice) {
     u.right = vec4_of(c.right, tan_x);
     u.up = vec4_of(c.up, tan_y);
     u.forward = vec4_of(c.forward, c.near_clip);
-    if (scene.light) {
-        const QuadLight& l = *scene.light;
+    if (has_light()) {
+        const QuadLight& l = scene.lights[0];
         u.light_corner = vec4_of(l.corner, 1.0);
         u.light_edge_u = vec4_of(l.edge_u, l.splitting_u);
         u.light_edge_v = vec4_of(l.edge_v, l.splitting_v);
@@ -623,7 +626,7 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                           VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                           VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
                           VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
-            stats.shadow_passes += static_cast<uint64_t>(scene.light->splitting());
+            stats.shadow_passes += static_cast<uint64_t>(scene.lights[0].splitting());
         }
 
         image_barrier(cmd, color.image(), VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT,

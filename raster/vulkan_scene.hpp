@@ -1,8 +1,14 @@
 #pragma once
-// A scene the Vulkan renderer draws: a triangle list with diffuse reflectances, a pinhole
-// camera and at most one quad area light (the light's own triangles are emitters).
+// A scene the Vulkan renderer draws: a triangle list with diffuse reflectances (optionally
+// textured), a thin-lens camera (a pinhole when the aperture is 0), quad area lights (the
+// lights' own triangles are emitters) and rigid objects animated over the shutter interval.
+//
+// The scene declares only the sample dimensions it needs (sample_layout): 2 for the pixel,
+// then 2 for the light when it has lights (all lights share them; each light is its own
+// integral), 2 for the lens when the aperture is open, 1 for time when something moves.
 #include <array>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "hw_model/renderer.hpp"
@@ -10,18 +16,36 @@
 namespace hab {
 
 using Vec3f = std::array<double, 3>;
+using Vec2d = std::array<double, 2>;
 
 struct SceneTriangle {
-    std::array<Vec3f, 3> p;  // counter-clockwise seen from the front (the side `normal` points to)
-    Vec3f normal;             // unit
-    Vec3f albedo;             // diffuse reflectance
-    bool emitter = false;     // part of the area light
+    std::array<Vec3f, 3> p;  // counter-clockwise seen from the front (the side `normal` points to);
+                              // world space when static (object < 0), else in the object's space
+    Vec3f normal;             // unit, in the same space as p
+    Vec3f albedo;             // diffuse reflectance (times the texture when textured)
+    bool emitter = false;     // part of the emitter of lights[light]
+    int light = 0;            // the light this emitter triangle belongs to (when emitter)
+    std::array<Vec2d, 3> uv{};  // texture coordinates of the corners (OBJ convention: v up)
+    int texture = -1;         // index into TriangleScene::textures, or -1: untextured
+    int object = -1;          // index into TriangleScene::animated, or -1: static
+};
+
+// A diffuse reflectance texture: linear RGB, row 0 is the top row of the image file, so
+// texture coordinate (u, v) is at texel (u·width, (1 − v)·height); bilinear, repeating.
+struct Texture {
+    std::string source;  // the file it was read from (for messages)
+    int width = 0;
+    int height = 0;
+    std::vector<float> rgb;  // 3 floats per texel, row-major
 };
 
 // The camera of Mitsuba's `perspective` sensor: at `eye`, looking along `forward`, image +x
-// along `right`, image -y along `up`; `fov_degrees` spans the smaller image axis
-// (fov_axis "smaller").
-struct PinholeCamera {
+// along `right`, image -y along `up`; `fov_degrees` spans the smaller image axis (fov_axis
+// "smaller"). A thin lens when aperture_radius > 0: the lens sample (concentric disk mapping
+// of the two lens dimensions) moves the ray origin over a disk of that radius spanned by
+// right and up, and every ray of a film point passes through the same point of the plane at
+// focus_distance along `forward` (Mitsuba's `thinlens`).
+struct Camera {
     Vec3f eye{};
     Vec3f forward{};
     Vec3f right{};
@@ -29,7 +53,11 @@ struct PinholeCamera {
     double fov_degrees = 45.0;
     double near_clip = 1e-3;
     double far_clip = 100.0;
+    double aperture_radius = 0.0;
+    double focus_distance = 1.0;
+    bool thin_lens() const { return aperture_radius > 0.0; }
 };
+using PinholeCamera = Camera;
 
 // A parallelogram emitter corner + u·edge_u + v·edge_v, emitting L_e on the side of `normal`.
 struct QuadLight {
@@ -47,11 +75,55 @@ struct QuadLight {
     double area() const;
 };
 
+// A rigid pose: x ↦ translate + R(axis, degrees) · (scale ⊙ x).
+struct RigidPose {
+    Vec3f translate{0.0, 0.0, 0.0};
+    Vec3f axis{0.0, 1.0, 0.0};  // unit
+    double degrees = 0.0;
+    Vec3f scale{1.0, 1.0, 1.0};
+};
+
+// An object moving over the shutter interval: at time τ ∈ [0, 1) (the time sample) its pose
+// has translate, degrees and scale interpolated linearly from `open` to `close`; the axis is
+// the same in both poses.
+struct AnimatedTransform {
+    std::string name;  // for messages
+    RigidPose open;
+    RigidPose close;
+};
+
 struct TriangleScene {
     SceneInfo info;
     std::vector<SceneTriangle> triangles;
-    PinholeCamera camera;
-    std::optional<QuadLight> light;
+    Camera camera;
+    std::vector<QuadLight> lights;
+    std::vector<Texture> textures;
+    std::vector<AnimatedTransform> animated;
 };
+
+// Which sample dimension holds what (-1: the scene does not need it).
+struct SampleLayout {
+    int light = -1;  // first of 2
+    int lens = -1;   // first of 2
+    int time = -1;   // 1
+    int dimensions = 2;
+};
+
+inline SampleLayout sample_layout(const TriangleScene& scene) {
+    SampleLayout s;
+    if (!scene.lights.empty()) {
+        s.light = s.dimensions;
+        s.dimensions += 2;
+    }
+    if (scene.camera.thin_lens()) {
+        s.lens = s.dimensions;
+        s.dimensions += 2;
+    }
+    if (!scene.animated.empty()) {
+        s.time = s.dimensions;
+        s.dimensions += 1;
+    }
+    return s;
+}
 
 }  // namespace hab

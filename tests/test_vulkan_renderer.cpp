@@ -390,7 +390,7 @@ TEST_CASE("vulkan: the penumbra under the Cornell box blocks converges as sample
 
 TEST_CASE("vulkan: a scene without an area light renders no shadow pass and takes 2 dimensions") {
     TriangleScene scene = make_cornell_box();
-    scene.light.reset();
+    scene.lights.clear();
     for (SceneTriangle& t : scene.triangles) t.emitter = false;
     scene.info.sample_dimensions = 2;
     VulkanRenderer r(scene, make_sampler(SamplerKind::sobol, 1, 2), test_options());
@@ -461,8 +461,8 @@ private:
 
 TriangleScene split_cornell(int ku, int kv) {
     TriangleScene scene = make_cornell_box();
-    scene.light->splitting_u = ku;
-    scene.light->splitting_v = kv;
+    scene.lights[0].splitting_u = ku;
+    scene.lights[0].splitting_v = kv;
     return scene;
 }
 

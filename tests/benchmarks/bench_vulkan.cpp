@@ -35,7 +35,7 @@ double seconds_per_pass(VulkanRenderer& r, const Lattice& lattice, const PixelSe
 TriangleScene trivial_scene() {
     TriangleScene scene = make_cornell_box();
     scene.triangles.clear();
-    scene.light.reset();
+    scene.lights.clear();
     scene.info.name = "trivial";
     scene.info.sample_dimensions = 2;
     const double z = -1.0, h = 3.0;
@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
         const TriangleScene cornell = make_cornell_box();
         VulkanRenderer r(cornell, make_sampler(SamplerKind::sobol, 1, 4), options);
         TriangleScene unlit = cornell;
-        unlit.light.reset();
+        unlit.lights.clear();
         for (SceneTriangle& t : unlit.triangles) t.emitter = false;
         unlit.info.sample_dimensions = 2;
         VulkanRenderer r_unlit(unlit, make_sampler(SamplerKind::sobol, 1, 2), options);
