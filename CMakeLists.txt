@@ -26,6 +26,13 @@ if(HAB_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The libFuzzer targets alone (clang; tools/fuzz, docs/design.md "Fuzzing"): nothing else is built.
+option(HAB_FUZZ "Build only the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+if(HAB_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 # hw_model: the golden model, samplers, lattice and the renderer interface. No Vulkan, no I/O.
 file(GLOB HAB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/hw_model/*.cpp ${CMAKE_SOURCE_DIR}/hw_model/controller/*.cpp)
 add_library(hab_core STATIC ${HAB_CORE_SOURCES})
@@ -43,6 +50,12 @@ hab_embed_shaders(${CMAKE_BINARY_DIR}/generated/hab_shaders.cpp ${HAB_SHADER_SOU
 file(GLOB HAB_RASTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/raster/*.cpp)
 add_library(hab_raster STATIC ${HAB_RASTER_SOURCES} ${CMAKE_BINARY_DIR}/generated/hab_shaders.cpp)
 target_link_libraries(hab_raster PUBLIC hab_core Vulkan::Vulkan)
+# The scene file (raster/scene_file.cpp): Debian's tinyobjloader (double precision) and tinygltf,
+# textures through stb_image.
+find_package(tinyobjloader REQUIRED)
+find_package(TinyGLTF REQUIRED)
+target_link_libraries(hab_raster PRIVATE tinyobjloader::tinyobjloader_double TinyGLTF::TinyGLTF PkgConfig::STB
+                      nlohmann_json::nlohmann_json)
 
 # cli: the `hab` command and its image I/O.
 file(GLOB HAB_CLI_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.cpp)

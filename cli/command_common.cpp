@@ -2,12 +2,15 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <map>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "cli/commands.hpp"
 #include "cli/exr_io.hpp"
 #include "raster/cornell_box.hpp"
+#include "raster/scene_file.hpp"
 #include "raster/vulkan_renderer.hpp"
 #include "shaders/shared_layout.h"
 
@@ -59,13 +62,36 @@ bool list_devices_if_asked(const std::string& device) {
     return true;
 }
 
+namespace {
+
+// The scene files --scene named (a path ending in .json), read once per process.
+struct LoadedSceneFile {
+    AnalyticSceneEntry entry;
+    TriangleScene scene;
+};
+std::map<std::string, std::unique_ptr<LoadedSceneFile>>& loaded_scene_files() {
+    static std::map<std::string, std::unique_ptr<LoadedSceneFile>> files;
+    return files;
+}
+const LoadedSceneFile* loaded_scene_file(const SceneInfo& scene) {
+    for (const auto& [path, file] : loaded_scene_files()) {
+        if (&file->entry.info == &scene) return file.get();
+    }
+    return nullptr;
+}
+
+}  // namespace
+
+bool is_scene_file(const std::string& scene) { return scene.size() > 5 && scene.ends_with(".json"); }
+
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
                                               const std::string& device, int splitting) {
-    if (scene.name != cornell_box_info().name) {
+    const LoadedSceneFile* file = loaded_scene_file(scene);
+    if (file == nullptr && scene.name != cornell_box_info().name) {
         if (!device.empty()) {
             throw UsageError("--device: scene '" + scene.name + "' is an analytic scene rendered on the CPU");
         }
-        if (splitting != 1) {
+        if (splitting > 1) {
             throw UsageError("--splitting: scene '" + scene.name + "' is an analytic scene; splitting is for the Vulkan scenes");
         }
         return make_analytic_scene(scene.name, std::move(sampler));
@@ -79,17 +105,80 @@ std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::share
         }
         options.context.device = static_cast<int>(index);
     }
-    if (splitting < 1 || splitting > HAB_MAX_SPLITTING) {
+    if (splitting < 0 || splitting > HAB_MAX_SPLITTING) {
         throw UsageError(fmt::format("--splitting: must be 1 to {} light samples, got {}", HAB_MAX_SPLITTING, splitting));
     }
-    TriangleScene cornell = make_cornell_box();
-    int rows = 1;
-    for (int a = 1; a * a <= splitting; ++a) {
-        if (splitting % a == 0) rows = a;
+    TriangleScene triangles = file != nullptr ? file->scene : make_cornell_box();
+    if (splitting > 0) {  // given (0: the scene's own; the built-in Cornell box's is 1)
+        int rows = 1;
+        for (int a = 1; a * a <= splitting; ++a) {
+            if (splitting % a == 0) rows = a;
+        }
+        int total = 0;
+        for (QuadLight& light : triangles.lights) {
+            light.splitting_u = splitting / rows;
+            light.splitting_v = rows;
+            total += splitting;
+        }
+        if (total > HAB_MAX_LIGHT_SAMPLES) {
+            throw UsageError(fmt::format("--splitting: {} light samples for each of the {} lights is more than {} in all",
+                                         splitting, triangles.lights.size(), HAB_MAX_LIGHT_SAMPLES));
+        }
     }
-    cornell.lights[0].splitting_u = splitting / rows;
-    cornell.lights[0].splitting_v = rows;
-    return std::make_unique<VulkanRenderer>(std::move(cornell), std::move(sampler), options);
+    return std::make_unique<VulkanRenderer>(std::move(triangles), std::move(sampler), options);
+}
+
+int splitting_option_value(const CLI::Option* option, int value) {
+    const bool given = option != nullptr ? option->count() > 0 : value != 1;
+    if (given && value < 1) {
+        throw UsageError(fmt::format("--splitting: must be 1 to {} light samples, got {}", HAB_MAX_SPLITTING, value));
+    }
+    return given ? value : 0;
+}
+
+int hierarchies_option(const std::string& hierarchy, const Renderer& renderer) {
+    const auto* vulkan = dynamic_cast<const VulkanRenderer*>(&renderer);
+    const int lights = vulkan != nullptr ? vulkan->light_count() : 0;
+    if (hierarchy.empty()) return lights > 1 ? lights : 0;
+    if (hierarchy == "single") return 0;
+    if (hierarchy != "per-light") {
+        throw UsageError("--hierarchy: unknown value '" + hierarchy + "' (known: per-light, single)");
+    }
+    if (lights < 1) {
+        throw UsageError("--hierarchy per-light: scene '" + renderer.scene().name + "' has no area lights of its own");
+    }
+    return lights;
+}
+
+std::vector<std::unique_ptr<Renderer>> light_renderers(Renderer& renderer, int lights) {
+    auto& vulkan = dynamic_cast<VulkanRenderer&>(renderer);
+    std::vector<std::unique_ptr<Renderer>> out;
+    for (int j = 0; j < lights; ++j) out.push_back(std::make_unique<VulkanLightRenderer>(vulkan, j));
+    return out;
+}
+
+PerLightSum sum_per_light(const std::vector<Reconstruction>& per_light) {
+    PerLightSum sum;
+    for (const Reconstruction& r : per_light) {
+        const Image image = r.cropped();
+        if (sum.image.pixels.empty()) {
+            sum.image = image;
+        } else {
+            for (size_t k = 0; k < image.pixels.size(); ++k) {
+                for (int c = 0; c < kChannels; ++c) sum.image.pixels[k][c] += image.pixels[k][c];
+            }
+        }
+        sum.shaded_samples += r.shaded_samples;
+        sum.failsafe_extra_samples += r.failsafe_extra_samples;
+        const auto flags = r.flag_counts();
+        for (size_t f = 0; f < flags.size(); ++f) sum.flags[f] += flags[f];
+        for (const uint8_t bits : r.reasons) {
+            for (size_t b = 0; b < sum.reasons.size(); ++b) sum.reasons[b] += (bits >> b) & 1u;
+        }
+        sum.per_light_localized.push_back(flags[static_cast<size_t>(PointFlag::local)] +
+                                          flags[static_cast<size_t>(PointFlag::failsafe)]);
+    }
+    return sum;
 }
 
 std::vector<std::string> renderer_report(const Renderer& renderer) {
@@ -100,6 +189,7 @@ std::vector<std::string> renderer_report(const Renderer& renderer) {
     std::vector<std::string> lines = {fmt::format("vulkan device: {} ({}, device {})", d.name, d.type, d.index),
             fmt::format("vulkan passes: {} ({} shadow cubes, {} submissions)", s.passes, s.shadow_passes,
                         s.submissions),
+            fmt::format("vulkan shadow cubes per light: {}", fmt::join(s.shadow_passes_per_light, " ")),
             fmt::format("non-finite samples replaced by 0: {}", s.nonfinite_samples)};
     if (vulkan->context().validation_enabled()) {
         const std::vector<std::string> messages = vulkan->context().validation_messages();
@@ -111,12 +201,24 @@ std::vector<std::string> renderer_report(const Renderer& renderer) {
 
 const AnalyticSceneEntry& scene_option(const std::string& name) {
     if (name == cornell_box_info().name) return cornell_entry();
+    if (is_scene_file(name)) {
+        auto& files = loaded_scene_files();
+        if (auto it = files.find(name); it != files.end()) return it->second->entry;
+        auto file = std::make_unique<LoadedSceneFile>();
+        try {
+            file->scene = load_scene_file(name);
+        } catch (const SceneFileError& error) {
+            throw UsageError(std::string("--scene: ") + error.what());
+        }
+        file->entry = AnalyticSceneEntry{file->scene.info, nullptr};
+        return files.emplace(name, std::move(file)).first->second->entry;
+    }
     try {
         return find_analytic_scene(name);
     } catch (const std::invalid_argument&) {
         std::string known;
         for (const AnalyticSceneEntry* entry : all_scenes()) known += (known.empty() ? "" : ", ") + entry->info.name;
-        throw UsageError("--scene: unknown scene '" + name + "' (known: " + known + ")");
+        throw UsageError("--scene: unknown scene '" + name + "' (known: " + known + "; or a scene file FILE.json)");
     }
 }
 

@@ -72,6 +72,7 @@ CLI::App* add_inspect_command(CLI::App& app, InspectOptions& o) {
 }
 
 int run_inspect(const InspectOptions& options) {
+    (void)channel_values(LevelSnapshot{}, options.channel);  // an unknown --channel is an error even without --png
     if (!options.view.empty()) return run_inspect_view(options);
     if (!options.png.empty() && options.level_option->count() == 0) throw UsageError("--png: name the level with --level");
     if (options.level_option->count() > 0 && options.png.empty()) throw UsageError("--level: give --png to export it");

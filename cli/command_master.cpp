@@ -25,9 +25,13 @@ CLI::App* add_master_command(CLI::App& app, MasterOptions& o) {
     o.height_option = command->add_option("--height", o.height, "Image height [default: the scene's]");
     command->add_option("--out", o.out, "Output EXR (float32 RGB)")->capture_default_str();
     command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the master");
+    command->add_option("--hierarchy", o.hierarchy,
+                        "per-light (one master per area light, summed) | single "
+                        "[default: per-light when the scene has more than one light]");
     command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list' [default: a GPU if any, else lavapipe]");
-    command->add_option("--splitting", o.splitting, "Vulkan scenes: stratified light samples per sample (splitting)")
-        ->capture_default_str();
+    o.splitting_option =
+        command->add_option("--splitting", o.splitting,
+                            "Vulkan scenes: stratified light samples per sample (splitting) [default: 1, or the scene file's]");
     return command;
 }
 
@@ -44,19 +48,41 @@ int run_master(const MasterOptions& options) {
 
     const auto sampler = scene_sampler(sampler_kind, options.seed, info);
     const std::unique_ptr<Renderer> scene_renderer =
-        make_scene_renderer(info, sampler, options.device, options.splitting);
+        make_scene_renderer(info, sampler, options.device,
+                            splitting_option_value(options.splitting_option, options.splitting));
     const uint64_t expected_samples =
         static_cast<uint64_t>(spp) * static_cast<uint64_t>(width) * static_cast<uint64_t>(height);
-    ProgressRenderer renderer(*scene_renderer, expected_samples, "hab master", progress_terminal());
-
+    // --hierarchy per-light: one master per light (ALGORITHM.md §7), summed.
+    const int hierarchies = hierarchies_option(options.hierarchy, *scene_renderer);
     const auto start = std::chrono::steady_clock::now();
-    const BaselineResult result = render_independent(renderer, width, height, spp);
+    BaselineResult result;
+    if (hierarchies == 0) {
+        ProgressRenderer renderer(*scene_renderer, expected_samples, "hab master", progress_terminal());
+        result = render_independent(renderer, width, height, spp);
+        renderer.finish();
+    } else {
+        std::vector<std::unique_ptr<Renderer>> per_light = light_renderers(*scene_renderer, hierarchies);
+        for (int j = 0; j < hierarchies; ++j) {
+            ProgressRenderer renderer(*per_light[static_cast<size_t>(j)], expected_samples,
+                                      fmt::format("hab master (light {} of {})", j + 1, hierarchies), progress_terminal());
+            BaselineResult one = render_independent(renderer, width, height, spp);
+            renderer.finish();
+            if (j == 0) {
+                result = std::move(one);
+                continue;
+            }
+            for (size_t k = 0; k < one.image.pixels.size(); ++k) {
+                for (int c = 0; c < kChannels; ++c) result.image.pixels[k][c] += one.image.pixels[k][c];
+            }
+            result.shaded_samples += one.shaded_samples;
+        }
+    }
     const std::chrono::duration<double> wall_time = std::chrono::steady_clock::now() - start;
-    renderer.finish();
 
     fmt::print("scene: {}\n", info.name);
     fmt::print("size: {}x{}\n", width, height);
     fmt::print("method: independent (master)\n");
+    if (hierarchies > 0) fmt::print("hierarchy: per light ({} masters, summed)\n", hierarchies);
     fmt::print("sampler: {}, seed {}, {} dimensions\n", to_string(sampler_kind), options.seed, info.sample_dimensions);
     fmt::print("spp shaded: {} ({} samples)\n", format_number(result.spp()), result.shaded_samples);
     for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);

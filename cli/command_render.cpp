@@ -15,6 +15,8 @@
 #include "hw_model/baselines.hpp"
 #include "hw_model/golden_model.hpp"
 
+#include <fmt/ranges.h>
+
 namespace hab::cli {
 namespace {
 
@@ -179,6 +181,53 @@ Outcome run_hierarchical(Renderer& renderer, const RenderPlan& plan) {
     return outcome;
 }
 
+Outcome run_baseline(Renderer& renderer, const RenderPlan& plan);
+
+// --hierarchy per-light (ALGORITHM.md §7): one run (hierarchy, or baseline) per light on that
+// light's integral alone; the images, point counts and costs are summed.
+Outcome run_per_light(Renderer& scene_renderer, int lights, const RenderPlan& plan, uint64_t expected_samples) {
+    std::vector<std::unique_ptr<Renderer>> per_light = light_renderers(scene_renderer, lights);
+    std::vector<Reconstruction> reconstructions;
+    Outcome outcome{Image(plan.width, plan.height), 0, 0.0, {}, std::nullopt};
+    std::vector<std::string> light_lines;
+    for (int j = 0; j < lights; ++j) {
+        ProgressRenderer renderer(*per_light[static_cast<size_t>(j)], expected_samples,
+                                  fmt::format("hab render (light {} of {})", j + 1, lights), progress_terminal());
+        Outcome one = plan.method == Method::hierarchical ? run_hierarchical(renderer, plan) : run_baseline(renderer, plan);
+        renderer.finish();
+        for (size_t k = 0; k < one.image.pixels.size(); ++k) {
+            for (int c = 0; c < kChannels; ++c) outcome.image.pixels[k][c] += one.image.pixels[k][c];
+        }
+        outcome.shaded_samples += one.shaded_samples;
+        outcome.spp_shaded += one.spp_shaded;
+        for (const std::string& line : one.report) light_lines.push_back(fmt::format("light {}: {}", j, line));
+        if (one.reconstruction) reconstructions.push_back(std::move(*one.reconstruction));
+    }
+    outcome.report.push_back(fmt::format("hierarchy: per light ({} hierarchies, images summed)", lights));
+    if (plan.method == Method::hierarchical) {
+        const PerLightSum sum = sum_per_light(reconstructions);
+        outcome.image = sum.image;  // the same sum, in light order
+        const double padded = static_cast<double>(plan.lattice->padded_pixels()) * lights;
+        std::string shares;
+        for (int flag = 0; flag < kPointFlagCount; ++flag) {
+            const uint64_t count = sum.flags[static_cast<size_t>(flag)];
+            shares += fmt::format("{}{} {:.2f}% ({})", flag == 0 ? "" : ", ", to_string(static_cast<PointFlag>(flag)),
+                                  100.0 * static_cast<double>(count) / padded, count);
+        }
+        outcome.report.push_back(fmt::format("failsafe extra samples (all lights): {}", sum.failsafe_extra_samples));
+        outcome.report.push_back(
+            fmt::format("points ({} padded x {} lights): {}", plan.lattice->padded_pixels(), lights, shares));
+        std::string reasons;
+        for (size_t b = 0; b < std::size(kReasonNames); ++b) {
+            reasons += fmt::format("{}{} {}", b == 0 ? "" : ", ", kReasonNames[b].name, sum.reasons[b]);
+        }
+        outcome.report.push_back("localization reasons (points, all lights): " + reasons);
+        outcome.report.push_back(fmt::format("localized points per light: {}", fmt::join(sum.per_light_localized, " ")));
+    }
+    outcome.report.insert(outcome.report.end(), light_lines.begin(), light_lines.end());
+    return outcome;
+}
+
 Outcome run_baseline(Renderer& renderer, const RenderPlan& plan) {
     BaselineResult result;
     switch (plan.method) {
@@ -227,6 +276,7 @@ ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& 
         attributes.emplace_back("thresholds", format_thresholds(params.thresholds));
     }
     if (options.splitting != 1) attributes.emplace_back("splitting", std::to_string(options.splitting));
+    if (!options.hierarchy.empty()) attributes.emplace_back("hierarchy", options.hierarchy);
     attributes.emplace_back("width", std::to_string(plan.width));
     attributes.emplace_back("height", std::to_string(plan.height));
     attributes.emplace_back("version", kHabVersion);
@@ -263,8 +313,12 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
         ->capture_default_str();
     command->add_option("--out", o.out, "Output EXR (float32 RGB)")->capture_default_str();
     command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list' [default: a GPU if any, else lavapipe]");
-    command->add_option("--splitting", o.splitting, "Vulkan scenes: stratified light samples per sample (splitting)")
-        ->capture_default_str();
+    o.splitting_option =
+        command->add_option("--splitting", o.splitting,
+                            "Vulkan scenes: stratified light samples per sample (splitting) [default: 1, or the scene file's]");
+    command->add_option("--hierarchy", o.hierarchy,
+                        "per-light (one hierarchy per area light, images summed: ALGORITHM.md 7) | single "
+                        "[default: per-light when the scene has more than one light]");
     command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the image");
     command->add_option("--exposure", o.exposure, "Exposure of the PNG: linear scale before clamping to [0, 1]")
         ->capture_default_str();
@@ -280,19 +334,28 @@ int run_render(const RenderOptions& options) {
     const SceneInfo& info = plan.scene->info;
     const auto sampler = scene_sampler(plan.sampler, options.seed, info);
     const std::unique_ptr<Renderer> scene_renderer =
-        make_scene_renderer(info, sampler, options.device, options.splitting);
+        make_scene_renderer(info, sampler, options.device,
+                            splitting_option_value(options.splitting_option, options.splitting));
 
     const uint64_t expected_samples =
         plan.method == Method::hierarchical
             ? expected_hierarchical_samples(*plan.lattice, plan.params)
             : static_cast<uint64_t>(plan.whole_spp) * static_cast<uint64_t>(plan.width) * static_cast<uint64_t>(plan.height);
-    ProgressRenderer renderer(*scene_renderer, expected_samples, "hab render", progress_terminal());
+    const int hierarchies = hierarchies_option(options.hierarchy, *scene_renderer);
+    if (hierarchies > 0 && (!options.dump.empty() || !options.flags_png.empty())) {
+        throw UsageError("--dump and --flags-png show one pyramid; with --hierarchy per-light there is one per light "
+                         "(use --hierarchy single)");
+    }
 
     const auto start = std::chrono::steady_clock::now();
-    const Outcome outcome =
-        plan.method == Method::hierarchical ? run_hierarchical(renderer, plan) : run_baseline(renderer, plan);
+    const Outcome outcome = [&] {
+        if (hierarchies > 0) return run_per_light(*scene_renderer, hierarchies, plan, expected_samples);
+        ProgressRenderer renderer(*scene_renderer, expected_samples, "hab render", progress_terminal());
+        Outcome single = plan.method == Method::hierarchical ? run_hierarchical(renderer, plan) : run_baseline(renderer, plan);
+        renderer.finish();
+        return single;
+    }();
     const std::chrono::duration<double> wall_time = std::chrono::steady_clock::now() - start;
-    renderer.finish();
 
     fmt::print("scene: {}\n", info.name);
     if (plan.lattice) {

@@ -17,6 +17,7 @@
 #include "cli/view_loop.hpp"
 #include "hw_model/controller/config.hpp"
 #include "hw_model/controller/controller.hpp"
+#include "hw_model/controller/pyramid_store.hpp"
 #include "hw_model/controller/trace.hpp"
 #include "hw_model/golden_model.hpp"
 
@@ -83,7 +84,28 @@ SimPlan plan_sim(const SimOptions& o) {
     } catch (const std::invalid_argument& error) {
         throw UsageError(error.what());
     }
+    {
+        // The controller model's memory (its pyramid store and the reconstruction it returns),
+        // checked against this machine's before anything is allocated, as render's is.
+        const Lattice& lat = *plan.lattice;
+        uint64_t level_points = 0;
+        for (int l = 0; l <= lat.levels(); ++l) level_points += static_cast<uint64_t>(lat.points(l));
+        const uint64_t store = static_cast<uint64_t>(lat.padded_pixels()) * (2 * sizeof(ctl::PointRecord) + 2 * sizeof(Rgb) + 7) +
+                               level_points * sizeof(ctl::PointRecord);
+        const uint64_t needed = store + reconstruction_memory_bytes(lat, sizeof(float));
+        const uint64_t limit = physical_memory_bytes();
+        if (limit != 0 && needed > limit) {
+            const double gib = 1024.0 * 1024.0 * 1024.0;
+            throw std::runtime_error(fmt::format("image {}x{} padded to {}x{} (m = {}) needs {:.3f} GiB for the controller "
+                                                 "model, more than the {:.3f} GiB of this machine",
+                                                 plan.width, plan.height, lat.padded_width(), lat.padded_height(),
+                                                 lat.levels(), static_cast<double>(needed) / gib,
+                                                 static_cast<double>(limit) / gib));
+        }
+    }
     if (!o.hw.empty()) {
+        // A directory opens as a stream and then fails to read with a message naming nothing.
+        if (std::filesystem::is_directory(o.hw)) throw std::runtime_error("--hw " + o.hw + ": is a directory, not a configuration file");
         try {
             plan.hardware = ctl::load_config(o.hw);
         } catch (const std::invalid_argument& error) {

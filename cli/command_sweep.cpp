@@ -90,9 +90,14 @@ std::string command_line(const std::vector<std::string>& args) {
     return text;
 }
 
+// A "controller" run is `hab sim` (the hierarchical method through the cycle-level model):
+// the method is not one of sim's options.
+bool is_controller(const SweepRun& run) { return run.value("--method") == "controller"; }
+
 std::vector<std::string> render_args(const SweepRun& run) {
-    std::vector<std::string> args{"render"};
+    std::vector<std::string> args{is_controller(run) ? "sim" : "render"};
     for (const auto& [option, value] : run.options) {
+        if (option == "--method" && is_controller(run)) continue;
         args.push_back(option);
         if (!value.empty()) args.push_back(value);
     }
@@ -127,8 +132,12 @@ struct Master {
 
 Master ensure_master(const fs::path& cache, const std::string& scene, int width, int height, const MasterSpec& spec,
                      const fs::path& scratch) {
-    const fs::path path =
-        fs::absolute(cache) / fmt::format("master-{}-{}x{}-{}-seed{}-{}spp.exr", scene, width, height, spec.sampler, spec.seed, spec.spp);
+    std::string scene_file_name = scene;  // a scene file's path names one file of the cache
+    for (char& c : scene_file_name) {
+        if (c == '/' || c == '\\') c = '_';
+    }
+    const fs::path path = fs::absolute(cache) / fmt::format("master-{}-{}x{}-{}-seed{}-{}spp.exr", scene_file_name, width,
+                                                            height, spec.sampler, spec.seed, spec.spp);
     if (fs::exists(path)) {
         for (const auto& [key, value] : read_exr_attributes(path.string())) {
             if (key == "error_estimate") return Master{path.string(), std::stod(value)};
@@ -186,20 +195,62 @@ ordered_json run_row(const SweepRun& run, const Master& master, const fs::path& 
     std::vector<std::string> args = render_args(run);
     const std::string image_name = fmt::format("run-{}.exr", run.index);
     const fs::path image = (images.empty() ? scratch : images) / image_name;
-    args.insert(args.end(), {"--master", master.path, "--out", image.string()});
+    const bool controller = is_controller(run);
+    const std::string stats_name = fmt::format("run-{}.stats.json", run.index);
+    const fs::path stats = (images.empty() ? scratch : images) / stats_name;
+    if (controller) {
+        args.insert(args.end(), {"--out", image.string(), "--stats", stats.string()});  // sim takes no master
+    } else {
+        args.insert(args.end(), {"--master", master.path, "--out", image.string()});
+    }
     const Subprocess result = run_hab(args, scratch);
     if (result.exit_code != 0) {
         throw std::runtime_error(fmt::format("run {} failed ({}): {}", run.index, command_line(args), result.err));
     }
-    if (images.empty()) fs::remove(image);
     const auto report = report_lines(result.out);
     ordered_json row;
     row["index"] = run.index;
     for (const auto& [option, value] : run.options) row[option.substr(2)] = typed(value);
     row["spp_shaded"] = leading_number(report.at("spp shaded"));
-    row["rmse"] = leading_number(report.at("RMSE vs MASTER"));
+    if (controller) {
+        row["rmse"] = rmse(read_exr(image.string()), read_exr(master.path));
+    } else {
+        row["rmse"] = leading_number(report.at("RMSE vs MASTER"));
+    }
+    if (images.empty()) fs::remove(image);
     row["master_rmse_estimate"] = master.error_estimate;
     row["wall_time_s"] = leading_number(report.at("wall time"));
+    if (controller) {
+        // The simulated hardware's cost (docs/controller.md): cycles and what the renderer did.
+        const nlohmann::json doc = nlohmann::json::parse(read_file(stats));
+        const nlohmann::json& s = doc.at("stats");
+        row["cycles"] = s.at("cycles.total").get<uint64_t>();
+        row["cycles_reconstruction"] = s.at("cycles.reconstruction").get<uint64_t>();
+        row["passes"] = s.at("renderer.passes").get<uint64_t>();
+        row["failsafe_passes"] = s.at("renderer.failsafe_passes").get<uint64_t>();
+        row["geometry_submissions"] = s.at("renderer.geometry_submissions").get<uint64_t>();
+        row["memory_bytes"] = s.at("memory.read_bytes").get<uint64_t>() + s.at("memory.write_bytes").get<uint64_t>();
+        // "schedule: sample-major, word format: fp32, configuration hash: …"
+        const std::string& schedule = report.at("schedule");
+        const size_t format_at = schedule.find("word format: ");
+        if (format_at != std::string::npos) {
+            const size_t begin = format_at + std::string("word format: ").size();
+            row["word_format"] = schedule.substr(begin, schedule.find(',', begin) - begin);
+        }
+        if (images.empty()) fs::remove(stats);
+        // "points: BASE n, HIERARCHICAL n, …" (counts of the padded points)
+        std::vector<std::pair<std::string, double>> counts;
+        double points = 0;
+        std::istringstream items(report.at("points"));
+        for (std::string item; std::getline(items, item, ',');) {
+            std::istringstream words(item);
+            std::string flag, count;
+            words >> flag >> count;
+            counts.emplace_back(flag, leading_number(count));
+            points += counts.back().second;
+        }
+        for (const auto& [flag, count] : counts) row["share_" + flag] = points > 0 ? count / points : 0.0;
+    }
     for (const auto& [key, value] : report) {
         if (key.rfind("points (", 0) != 0) continue;  // "points (P padded): FLAG p% (n), …"
         const double points = leading_number(key.substr(8));
@@ -211,7 +262,14 @@ ordered_json run_row(const SweepRun& run, const Master& master, const fs::path& 
             if (count.size() > 2) row["share_" + flag] = leading_number(count.substr(1)) / points;
         }
     }
-    if (images.empty()) args.back() = image_name;  // the image was not kept: write it where you like
+    if (images.empty()) {  // the image was not kept: write it where you like
+        if (controller) {
+            args[args.size() - 3] = image_name;
+            args.back() = stats_name;
+        } else {
+            args.back() = image_name;
+        }
+    }
     row["command"] = command_line(args);
     return row;
 }

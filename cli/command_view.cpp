@@ -43,6 +43,7 @@ CLI::App* add_view_command(CLI::App& app, ViewOptions& o) {
     command->add_option("--scale", o.scale, "Screen pixels per image pixel [default: the largest whole scale up to 1024x768]");
     command->add_option("--exposure", o.exposure, "Exposure of the image views")->capture_default_str();
     command->add_option("--frames", o.frames, "Close after this many frames (0: when the window is closed)")
+        ->check(no_minus_sign())
         ->capture_default_str();
     command->add_option("--device", o.device, "Vulkan device index (`hab render --device list` lists them)");
     return command;

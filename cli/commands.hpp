@@ -4,6 +4,7 @@
 //
 // Exit codes: 0 success; 1 a runtime failure (a file that cannot be read or written, an
 // error from the model while rendering); 2 a usage error (a bad option value, an unknown name).
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <memory>
@@ -54,6 +55,8 @@ struct RenderOptions {
     std::string out = "hab-render.exr";
     std::string device;  // Vulkan scenes: empty chooses, "list" lists the devices, N picks device N
     int splitting = 1;   // Vulkan scenes: light samples per primary sample (stratified)
+    CLI::Option* splitting_option = nullptr;  // given? (else the scene's own splitting)
+    std::string hierarchy;  // "per-light" | "single"; empty: per-light when the scene has several lights
     std::string png;        // empty: no tone-mapped PNG
     std::string flags_png;  // empty: no localization map (hierarchical only)
     std::string dump;       // empty: no per-level dump (hierarchical only)
@@ -76,6 +79,8 @@ struct MasterOptions {
     std::string png;  // empty: no tone-mapped PNG
     std::string device;  // as RenderOptions::device
     int splitting = 1;   // as RenderOptions::splitting
+    CLI::Option* splitting_option = nullptr;
+    std::string hierarchy;  // as RenderOptions::hierarchy: one master per light, summed
 
     CLI::Option* width_option = nullptr;
     CLI::Option* height_option = nullptr;
@@ -174,6 +179,10 @@ void check_spp(double spp);
 uint32_t whole_spp(double spp, const std::string& what_needs_it);
 // The analytic scenes and the Vulkan-rendered ones ("cornell"); the latter have no smooth region.
 const AnalyticSceneEntry& scene_option(const std::string& name);
+// A --scene value that is a scene file (docs/formats.md, "Scene files"): a path ending in .json.
+// scene_option reads it (once per process; a bad file is a UsageError naming file, place and
+// problem) and make_scene_renderer draws it with the Vulkan renderer.
+bool is_scene_file(const std::string& scene);
 // Every scene `hab scenes` lists, in order.
 std::vector<const AnalyticSceneEntry*> all_scenes();
 // --device: "list" prints the Vulkan devices (index, name, type, whether usable) and returns true.
@@ -181,12 +190,33 @@ bool list_devices_if_asked(const std::string& device);
 // The scene's renderer: the CPU integrand of an analytic scene, or the Vulkan renderer on the
 // device `device` names ("" chooses; a device for an analytic scene is a usage error), with
 // `splitting` stratified light samples per primary sample (a grid of a x b = splitting, a the
-// largest divisor <= sqrt(splitting); other than 1 only for the Vulkan scenes).
+// largest divisor <= sqrt(splitting), for every light; other than 1 only for the Vulkan scenes;
+// 0: the scene's own, as a scene file gives it).
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
-                                              const std::string& device, int splitting = 1);
+                                              const std::string& device, int splitting = 0);
 // Lines describing the renderer's own work (the Vulkan device, passes, NaN/Inf replaced); empty
 // for the CPU scenes.
 std::vector<std::string> renderer_report(const Renderer& renderer);
+// --hierarchy: "per-light" (ALGORITHM.md §7: each area light its own integral with its own
+// hierarchy, the images summed), "single" (one hierarchy for the sum), or "" (per-light when
+// the scene has more than one light). Returns the number of hierarchies: the renderer's lights
+// when per light, else 0 (one hierarchy over all lights). Per light needs a Vulkan scene.
+int hierarchies_option(const std::string& hierarchy, const Renderer& renderer);
+// One Renderer per light of a Vulkan renderer (views of it: it must outlive them).
+std::vector<std::unique_ptr<Renderer>> light_renderers(Renderer& renderer, int lights);
+// The per-light reconstructions combined: the images, flag and reason counts and costs summed.
+struct PerLightSum {
+    Image image;  // W x H: the sum of the cropped per-light images, added in light order
+    uint64_t shaded_samples = 0;
+    uint64_t failsafe_extra_samples = 0;
+    std::array<uint64_t, kPointFlagCount> flags{};  // over the padded image, all hierarchies
+    std::array<uint64_t, 4> reasons{};  // points per LocalizationReason bit 0..3, all hierarchies
+    std::vector<uint64_t> per_light_localized;  // LOCAL + FAILSAFE points per light
+};
+PerLightSum sum_per_light(const std::vector<Reconstruction>& per_light);
+// What make_scene_renderer takes for --splitting: the value when given (it must be >= 1), else 0
+// (the scene's own); without the option object, the value unless it is the default 1.
+int splitting_option_value(const CLI::Option* option, int value);
 SamplerKind sampler_option(const std::string& name);
 // The value of --width / --height when given (it must be >= 1), else the scene's default.
 int extent_option(const char* option_name, const CLI::Option* option, int value, int scene_default);

@@ -8,11 +8,13 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStdIO.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfTestFile.h>
 
 #include <cerrno>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <system_error>
 
@@ -54,6 +56,14 @@ std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 }  // namespace
 
+void close_checked(std::ofstream& stream, const std::string& path) {
+    errno = 0;
+    stream.close();
+    if (!stream) {
+        throw std::runtime_error("cannot write " + quoted(path) + (errno != 0 ? ": " + std::generic_category().message(errno) : ""));
+    }
+}
+
 std::string temporary_path_for(const std::string& path) { return path + ".tmp-" + std::to_string(::getpid()); }
 
 void write_exr(const std::string& path, const Image& image, const ExrAttributes& attributes) {
@@ -73,10 +83,15 @@ void write_exr(const std::string& path, const Image& image, const ExrAttributes&
             header.insert(kExrAttributePrefix + key, Imf::StringAttribute(value));
         }
         {
-            Imf::OutputFile file(temporary.c_str(), header);
-            file.setFrameBuffer(rgb_frame_buffer(image, header.dataWindow()));
-            file.writePixels(image.height);
-        }  // closed (and flushed) here, before the rename
+            std::ofstream stream(temporary, std::ios::binary | std::ios::trunc);
+            {
+                Imf::StdOFStream out(stream, temporary.c_str());
+                Imf::OutputFile file(out, header);
+                file.setFrameBuffer(rgb_frame_buffer(image, header.dataWindow()));
+                file.writePixels(image.height);
+            }  // the line offsets are written here
+            close_checked(stream, temporary);
+        }
         fs::rename(temporary, path);
     } catch (const std::exception& error) {  // Iex::BaseExc and fs::filesystem_error alike
         std::error_code ignored;

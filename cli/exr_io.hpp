@@ -2,6 +2,7 @@
 // OpenEXR output and input of hab::Image, and the output-path checks the commands run before
 // rendering. Images are scanline float32 RGB (channels R, G, B, ZIP compression); metadata
 // travels as string attributes named "hab.<key>".
+#include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -27,6 +28,11 @@ Image read_exr(const std::string& path);
 
 // The "hab.*" string attributes of an EXR file, prefix stripped, in header (name) order.
 ExrAttributes read_exr_attributes(const std::string& path);
+
+// Closes a file written through `stream` and throws std::runtime_error naming `path` when any
+// of it could not be written (a full disk shows only here when the whole file fit the buffer:
+// OpenEXR's destructors and stb's writer ignore such errors).
+void close_checked(std::ofstream& stream, const std::string& path);
 
 // The temporary file write_exr writes first: "<path>.tmp-<pid>".
 std::string temporary_path_for(const std::string& path);

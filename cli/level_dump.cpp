@@ -8,6 +8,7 @@
 #include <OpenEXR/ImfMultiPartOutputFile.h>
 #include <OpenEXR/ImfOutputPart.h>
 #include <OpenEXR/ImfPartType.h>
+#include <OpenEXR/ImfStdIO.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfTestFile.h>
 
@@ -67,8 +68,10 @@ void write_level_dump(const std::string& path, const PyramidSnapshot& snapshot) 
             for (const auto& [key, value] : snapshot.attributes) h.insert("hab." + key, Imf::StringAttribute(value));
             headers.push_back(h);
         }
+        std::ofstream stream(temporary, std::ios::binary | std::ios::trunc);
         {
-            Imf::MultiPartOutputFile file(temporary.c_str(), headers.data(), static_cast<int>(headers.size()));
+            Imf::StdOFStream os(stream, temporary.c_str());
+            Imf::MultiPartOutputFile file(os, headers.data(), static_cast<int>(headers.size()));
             for (size_t part = 0; part < snapshot.levels.size(); ++part) {
                 const LevelSnapshot& level = snapshot.levels[part];
                 std::vector<uint32_t> flags;
@@ -92,7 +95,8 @@ void write_level_dump(const std::string& path, const PyramidSnapshot& snapshot) 
                 out.setFrameBuffer(fb);
                 out.writePixels(level.height);
             }
-        }
+        }  // the offset tables are written here
+        close_checked(stream, temporary);
         fs::rename(temporary, path);
     } catch (const std::exception& error) {
         std::error_code ignored;

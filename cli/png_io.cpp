@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <string>
 #include <stdexcept>
 
 #include "cli/exr_io.hpp"
@@ -24,10 +26,27 @@ uint8_t srgb_byte(double linear) {
 void write_rgb8(const std::string& path, int width, int height, const std::vector<uint8_t>& rgb) {
     const std::string temporary = temporary_path_for(path);
     const PendingTemporaryFile pending(temporary);
-    if (stbi_write_png(temporary.c_str(), width, height, 3, rgb.data(), width * 3) == 0) {
+    // Encoded in memory, then written and checked here: stbi_write_png ignores write errors.
+    std::string png;
+    const auto append = [](void* context, void* data, int size) {
+        static_cast<std::string*>(context)->append(static_cast<const char*>(data), static_cast<size_t>(size));
+    };
+    bool written = stbi_write_png_to_func(append, &png, width, height, 3, rgb.data(), width * 3) != 0;
+    std::string problem;
+    if (written) {
+        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+        out.write(png.data(), static_cast<std::streamsize>(png.size()));
+        try {
+            close_checked(out, temporary);
+        } catch (const std::runtime_error& error) {
+            written = false;
+            problem = std::string(": ") + error.what();
+        }
+    }
+    if (!written) {
         std::error_code ignored;
         std::filesystem::remove(temporary, ignored);
-        throw std::runtime_error("cannot write PNG '" + path + "'");
+        throw std::runtime_error("cannot write PNG '" + path + "'" + problem);
     }
     std::error_code error;
     std::filesystem::rename(temporary, path, error);

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "hw_model/golden_model.hpp"
 #include "hw_model/lattice.hpp"
 #include "hw_model/sample_statistics.hpp"
 
@@ -60,21 +61,49 @@ BaselineResult uniform_per_pixel(Renderer& renderer, int width, int height, uint
 
 double contrast(double a, double b) { return a + b > 0 ? std::abs(a - b) / (a + b) : 0.0; }
 
+// Refuses, before anything is allocated, an image whose buffers exceed this machine's memory
+// (the golden model's check, ALGORITHM.md is silent): a clear error instead of a crash.
+void require_memory(int width, int height, bool adaptive) {
+    if (width < 1 || height < 1) return;  // the Lattice reports it
+    const uint64_t needed = baseline_memory_bytes(width, height, adaptive);
+    const uint64_t limit = physical_memory_bytes();
+    if (limit != 0 && needed > limit) {
+        const double gib = 1024.0 * 1024.0 * 1024.0;
+        throw std::invalid_argument("image " + std::to_string(width) + "x" + std::to_string(height) + " needs " +
+                                    std::to_string(static_cast<double>(needed) / gib) +
+                                    " GiB for the baseline's buffers, more than the " +
+                                    std::to_string(static_cast<double>(limit) / gib) + " GiB of this machine");
+    }
+}
+
 }  // namespace
+
+uint64_t baseline_memory_bytes(int width, int height, bool adaptive) {
+    const uint64_t pixels = static_cast<uint64_t>(std::max(width, 0)) * static_cast<uint64_t>(std::max(height, 0));
+    // the pixel list, one accumulator and the image per pixel; adaptive: the refined pixels'
+    // list, index and accumulators on top (at most every pixel)
+    uint64_t per_pixel = sizeof(Pixel) + sizeof(PixelAccumulator) + sizeof(Rgb);
+    if (adaptive) per_pixel += sizeof(Pixel) + sizeof(size_t) + sizeof(PixelAccumulator);
+    constexpr uint64_t kShadeResultBytes = (uint64_t{1} << 22) * 24;  // one bounded ShadeResult and its chunk
+    return pixels * per_pixel + kShadeResultBytes;
+}
 
 BaselineResult render_accumulation_buffer(Renderer& renderer, int width, int height, uint32_t spp) {
     require_samples(spp, "the accumulation buffer");
+    require_memory(width, height, false);
     return uniform_per_pixel(renderer, width, height, spp, SampleStream::shared);
 }
 
 BaselineResult render_independent(Renderer& renderer, int width, int height, uint32_t spp) {
     require_samples(spp, "independent sampling");
+    require_memory(width, height, false);
     return uniform_per_pixel(renderer, width, height, spp, SampleStream::per_pixel);
 }
 
 BaselineResult render_adaptive(Renderer& renderer, int width, int height, uint32_t spp,
                                const RgbT<double>& thresholds) {
     require_samples(spp, "adaptive sampling");
+    require_memory(width, height, true);
     const Lattice lattice(width, height, 0);
     const std::vector<Pixel> pixels = lattice.lattice_points(0);
     const uint32_t initial = std::clamp<uint32_t>(spp / 2, 2, spp);

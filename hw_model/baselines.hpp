@@ -30,4 +30,8 @@ BaselineResult render_independent(Renderer& renderer, int width, int height, uin
 BaselineResult render_adaptive(Renderer& renderer, int width, int height, uint32_t spp,
                                const RgbT<double>& thresholds);
 
+// The bytes the baselines allocate for a W x H image (checked against this machine's memory
+// before anything is allocated: beyond it they throw std::invalid_argument).
+uint64_t baseline_memory_bytes(int width, int height, bool adaptive);
+
 }  // namespace hab

@@ -28,6 +28,8 @@ gpu::vec4 vec4_of(const Vec3f& v, double w) {
 
 double dot3(const Vec3f& a, const Vec3f& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+std::string finite_text(double v) { return std::to_string(v); }
+
 void memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
                     VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access) {
     VkMemoryBarrier2 b{};
@@ -90,6 +92,39 @@ Target make_target(const Lattice& lattice, const PixelSet& set, const std::vecto
     return t;
 }
 
+// Begins dynamic rendering into one colour attachment (cleared to (clear_red, 0, 0, 0), kept)
+// and one depth attachment (cleared to 1, not kept) over `extent`, with the viewport and the
+// scissor covering it.
+void begin_rendering(VkCommandBuffer cmd, VkImageView color_view, VkImageView depth_view, VkExtent2D extent,
+                     float clear_red) {
+    VkRenderingAttachmentInfo color_att{};
+    color_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
+    color_att.imageView = color_view;
+    color_att.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    color_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    color_att.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    color_att.clearValue.color = {{clear_red, 0, 0, 0}};
+    VkRenderingAttachmentInfo depth_att{};
+    depth_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
+    depth_att.imageView = depth_view;
+    depth_att.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+    depth_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    depth_att.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    depth_att.clearValue.depthStencil = {1.0f, 0};
+    VkRenderingInfo rendering{};
+    rendering.sType = VK_STRUCTURE_TYPE_RENDERING_INFO;
+    rendering.renderArea = {{0, 0}, extent};
+    rendering.layerCount = 1;
+    rendering.colorAttachmentCount = 1;
+    rendering.pColorAttachments = &color_att;
+    rendering.pDepthAttachment = &depth_att;
+    vkCmdBeginRendering(cmd, &rendering);
+    const VkViewport viewport{0, 0, static_cast<float>(extent.width), static_cast<float>(extent.height), 0, 1};
+    const VkRect2D scissor{{0, 0}, extent};
+    vkCmdSetViewport(cmd, 0, 1, &viewport);
+    vkCmdSetScissor(cmd, 0, 1, &scissor);
+}
+
 }  // namespace
 
 struct VulkanRenderer::Impl {
@@ -100,11 +135,20 @@ struct VulkanRenderer::Impl {
     uint32_t vertex_count = 0;
     uint32_t occluder_vertex_count = 0;
     double tan_x = 0, tan_y = 0;  // set per lattice (they depend on W / H)
+    SampleLayout layout;
+    struct LightRange {
+        uint32_t first_triangle = 0, triangles = 0;  // its emitter triangles (after the occluders)
+        uint32_t first_sample = 0;                   // its first light sample: shadow layers 6 first ...
+    };
+    std::vector<LightRange> light_ranges;
+    uint32_t total_light_samples = 0;  // all lights' k together
+    uint32_t t_stride = 1;             // vec4s per entry of the per-pixel t buffer
 
     std::unique_ptr<VulkanContext> ctx;  // first member with Vulkan objects: destroyed last
     VulkanBuffer vertices;
     VulkanBuffer uniforms;
     VulkanBuffer mask;
+    VulkanBuffer texels;  // rgb floats of every texture, one after the other (a dummy when none)
     VulkanImage color, depth, shadow_color, shadow_depth;
     VkSampler shadow_sampler = VK_NULL_HANDLE;
     VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
@@ -151,14 +195,14 @@ struct VulkanRenderer::Impl {
         depth.reset();
         color.reset();
         mask.reset();
+        texels.reset();
         uniforms.reset();
         vertices.reset();
     }
 
     bool has_light() const { return !scene.lights.empty(); }
-    uint32_t shadow_layers() const {
-        return HAB_SHADOW_FACES * static_cast<uint32_t>(has_light() ? scene.lights[0].splitting() : 1);
-    }
+    uint32_t shadow_layers() const { return HAB_SHADOW_FACES * std::max<uint32_t>(total_light_samples, 1); }
+    void check_scene() const;
 
     void init();
     void upload_scene();
@@ -168,35 +212,122 @@ struct VulkanRenderer::Impl {
     void transition_shadow_initially();
     void ensure_capacity(const Target& target, uint32_t batch);
     void update_slot_descriptors(Slot& slot);
-    void set_camera(const Lattice& lattice);
-    gpu::mat4 jittered_projection(const Lattice& lattice, const Target& target, double t0, double t1) const;
-    void record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, uint64_t shared_stream);
+    void set_camera(const Lattice& lattice, int light);
+    gpu::mat4 jittered_projection(const Lattice& lattice, const Target& target, double t0, double t1, double lens_x,
+                                  double lens_y) const;
+    void record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light);
+    void record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, uint64_t shared_stream,
+                int light);
+    void shade(int light, const Lattice& lattice, const ShadeRequest& request, ShadeResult& out);
     void collect(Slot& slot, const Target& target, ShadeResult& out);
 };
 
+void VulkanRenderer::Impl::check_scene() const {
+    const std::string name = "scene '" + scene.info.name + "'";
+    if (!sampler) throw std::invalid_argument(name + " needs a sampler");
+    // The dimensions are the scene's (sample_layout), never a fixed maximum.
+    std::string parts = "2 pixel";
+    if (layout.light >= 0) parts += " + 2 light";
+    if (layout.lens >= 0) parts += " + 2 lens";
+    if (layout.time >= 0) parts += " + 1 time";
+    const std::string expected = std::to_string(layout.dimensions) + " sample dimensions (" + parts + ")";
+    if (scene.info.sample_dimensions != layout.dimensions) {
+        throw std::invalid_argument(name + " declares " + std::to_string(scene.info.sample_dimensions) +
+                                    " sample dimensions but needs " + expected);
+    }
+    if (sampler->dimensions() != layout.dimensions) {
+        throw std::invalid_argument(name + " needs " + expected + " but the sampler has " +
+                                    std::to_string(sampler->dimensions()));
+    }
+    if (scene.triangles.empty()) throw std::invalid_argument(name + " has no triangles");
+    if (scene.lights.size() > HAB_MAX_LIGHTS) {
+        throw std::invalid_argument(name + " has " + std::to_string(scene.lights.size()) + " lights; at most " +
+                                    std::to_string(HAB_MAX_LIGHTS) + " are rendered (HAB_MAX_LIGHTS)");
+    }
+    int total = 0;
+    for (size_t j = 0; j < scene.lights.size(); ++j) {
+        const QuadLight& l = scene.lights[j];
+        if (l.splitting_u < 1 || l.splitting_v < 1 || l.splitting() > HAB_MAX_SPLITTING) {
+            throw std::invalid_argument(name + ": light " + std::to_string(j) + " splitting " +
+                                        std::to_string(l.splitting_u) + "x" + std::to_string(l.splitting_v) +
+                                        " must be 1 to " + std::to_string(HAB_MAX_SPLITTING) + " light samples");
+        }
+        total += l.splitting();
+    }
+    if (total > HAB_MAX_LIGHT_SAMPLES) {
+        throw std::invalid_argument(name + ": its lights take " + std::to_string(total) +
+                                    " light samples (shadow cubes) per sample together; at most " +
+                                    std::to_string(HAB_MAX_LIGHT_SAMPLES) + " (HAB_MAX_LIGHT_SAMPLES)");
+    }
+    if (scene.animated.size() > HAB_MAX_OBJECTS) {
+        throw std::invalid_argument(name + " has " + std::to_string(scene.animated.size()) +
+                                    " animated objects; at most " + std::to_string(HAB_MAX_OBJECTS) +
+                                    " (HAB_MAX_OBJECTS)");
+    }
+    for (const AnimatedTransform& a : scene.animated) {
+        for (int c = 0; c < 3; ++c) {
+            const double s0 = a.open.scale[c], s1 = a.close.scale[c];
+            if (!(s0 * s1 > 0.0) || !std::isfinite(s0) || !std::isfinite(s1)) {
+                throw std::invalid_argument(name + ": animated object '" + a.name +
+                                            "': each scale component must be non-zero with the same sign at the open "
+                                            "and the close, got " + finite_text(s0) + " and " + finite_text(s1));
+            }
+        }
+    }
+    if (scene.textures.size() > HAB_MAX_TEXTURES) {
+        throw std::invalid_argument(name + " has " + std::to_string(scene.textures.size()) + " textures; at most " +
+                                    std::to_string(HAB_MAX_TEXTURES) + " (HAB_MAX_TEXTURES)");
+    }
+    size_t texel_floats = 0;
+    for (const Texture& t : scene.textures) {
+        if (t.width < 1 || t.height < 1 ||
+            t.rgb.size() != static_cast<size_t>(t.width) * static_cast<size_t>(t.height) * 3) {
+            throw std::invalid_argument(name + ": texture '" + t.source + "' is " + std::to_string(t.width) + "x" +
+                                        std::to_string(t.height) + " with " + std::to_string(t.rgb.size()) +
+                                        " floats (3 per texel expected)");
+        }
+        texel_floats += t.rgb.size();
+    }
+    if (texel_floats > (size_t{1} << 30)) throw std::invalid_argument(name + ": textures larger than 4 GiB");
+    for (size_t k = 0; k < scene.triangles.size(); ++k) {
+        const SceneTriangle& t = scene.triangles[k];
+        const std::string tri = name + ": triangle " + std::to_string(k);
+        if (t.texture < -1 || t.texture >= static_cast<int>(scene.textures.size())) {
+            throw std::invalid_argument(tri + " has texture " + std::to_string(t.texture) + " of " +
+                                        std::to_string(scene.textures.size()));
+        }
+        if (t.object < -1 || t.object >= static_cast<int>(scene.animated.size())) {
+            throw std::invalid_argument(tri + " has animated object " + std::to_string(t.object) + " of " +
+                                        std::to_string(scene.animated.size()));
+        }
+        if (t.emitter && (t.light < 0 || t.light >= static_cast<int>(scene.lights.size()))) {
+            throw std::invalid_argument(tri + " is an emitter of light " + std::to_string(t.light) + " but the scene has " +
+                                        std::to_string(scene.lights.size()) + " lights");
+        }
+        if (t.emitter && t.object >= 0) {
+            throw std::invalid_argument(tri + " is an emitter on an animated object; lights do not move");
+        }
+    }
+    const Camera& c = scene.camera;
+    if (!std::isfinite(c.aperture_radius) || c.aperture_radius < 0.0) {
+        throw std::invalid_argument(name + ": aperture radius must be a finite number >= 0, got " +
+                                    finite_text(c.aperture_radius));
+    }
+    if (c.thin_lens() && !(std::isfinite(c.focus_distance) && c.focus_distance > 0.0)) {
+        throw std::invalid_argument(name + ": a thin lens needs a positive focus distance, got " +
+                                    finite_text(c.focus_distance));
+    }
+    if (options.light < -1 || options.light >= static_cast<int>(scene.lights.size())) {
+        throw std::invalid_argument(name + ": light " + std::to_string(options.light) + " selected but the scene has " +
+                                    std::to_string(scene.lights.size()) + " lights");
+    }
+}
+
 void VulkanRenderer::Impl::init() {
-    if (!sampler) throw std::invalid_argument("scene '" + scene.info.name + "' needs a sampler");
-    const int expected = scene.info.sample_dimensions;
-    if (sampler->dimensions() != expected) {
-        throw std::invalid_argument("scene '" + scene.info.name + "' needs " + std::to_string(expected) +
-                                    " sample dimensions but the sampler has " + std::to_string(sampler->dimensions()));
-    }
-    if (expected != (has_light() ? 4 : 2)) {
-        throw std::invalid_argument("scene '" + scene.info.name + "' declares " + std::to_string(expected) +
-                                    " sample dimensions; a pinhole static scene takes 2 pixel dimensions plus 2 for "
-                                    "its area light when it has one");
-    }
-    if (scene.lights.size() > 1 || !scene.textures.empty() || !scene.animated.empty() || scene.camera.thin_lens()) {
-        throw std::invalid_argument("scene '" + scene.info.name + "': several lights, textures, animation and a thin lens are not rendered yet");
-    }
-    if (has_light() && (scene.lights[0].splitting_u < 1 || scene.lights[0].splitting_v < 1 ||
-                        scene.lights[0].splitting() > HAB_MAX_SPLITTING)) {
-        throw std::invalid_argument("scene '" + scene.info.name + "': light splitting " +
-                                    std::to_string(scene.lights[0].splitting_u) + "x" +
-                                    std::to_string(scene.lights[0].splitting_v) + " must be 1 to " +
-                                    std::to_string(HAB_MAX_SPLITTING) + " light samples");
-    }
-    if (scene.triangles.empty()) throw std::invalid_argument("scene '" + scene.info.name + "' has no triangles");
+    layout = sample_layout(scene);
+    check_scene();
+    t_stride = layout.dimensions > 4 ? 2 : 1;
+    stats.shadow_passes_per_light.assign(scene.lights.size(), 0);
     if (options.ring_size < 1 || options.max_samples_per_submission < 1 || options.shadow_resolution < 1) {
         throw std::invalid_argument("Vulkan renderer: ring size, samples per submission and shadow resolution must be >= 1");
     }
@@ -235,20 +366,40 @@ void VulkanRenderer::Impl::init() {
 }
 
 void VulkanRenderer::Impl::upload_scene() {
-    // Occluders first, the light's emitter triangles last (the shadow pass draws the first
-    // occluder_vertex_count vertices; the light does not shadow its own samples).
+    // Occluders first, then the emitter triangles light by light (light j's shadow pass draws
+    // everything but light j's own emitter: a light does not shadow its own samples).
     std::vector<gpu::Vertex> data;
-    for (int pass = 0; pass < 2; ++pass) {
-        for (const SceneTriangle& tri : scene.triangles) {
-            if (tri.emitter != (pass == 1)) continue;
-            for (const Vec3f& p : tri.p) {
-                data.push_back(gpu::Vertex{vec4_of(p, 1.0), vec4_of(tri.normal, 0.0),
-                                           vec4_of(tri.albedo, tri.emitter ? 1.0 : 0.0)});
-            }
+    const auto add = [&](const SceneTriangle& tri) {
+        for (size_t c = 0; c < 3; ++c) {
+            data.push_back(gpu::Vertex{vec4_of(tri.p[c], 1.0), vec4_of(tri.normal, 0.0),
+                                       vec4_of(tri.albedo, tri.emitter ? 1.0 : 0.0),
+                                       {static_cast<float>(tri.uv[c][0]), static_cast<float>(tri.uv[c][1]), 0.0f, 0.0f},
+                                       {tri.texture, tri.object, tri.emitter ? tri.light : 0, 0}});
         }
-        if (pass == 0) occluder_vertex_count = static_cast<uint32_t>(data.size());
+    };
+    for (const SceneTriangle& tri : scene.triangles) {
+        if (!tri.emitter) add(tri);
+    }
+    occluder_vertex_count = static_cast<uint32_t>(data.size());
+    light_ranges.assign(scene.lights.size(), LightRange{});
+    total_light_samples = 0;
+    for (size_t j = 0; j < scene.lights.size(); ++j) {
+        LightRange& range = light_ranges[j];
+        range.first_triangle = static_cast<uint32_t>(data.size() / 3);
+        for (const SceneTriangle& tri : scene.triangles) {
+            if (tri.emitter && tri.light == static_cast<int>(j)) add(tri);
+        }
+        range.triangles = static_cast<uint32_t>(data.size() / 3) - range.first_triangle;
+        range.first_sample = total_light_samples;
+        total_light_samples += static_cast<uint32_t>(scene.lights[j].splitting());
     }
     vertex_count = static_cast<uint32_t>(data.size());
+    std::vector<float> texel_data;
+    for (const Texture& t : scene.textures) texel_data.insert(texel_data.end(), t.rgb.begin(), t.rgb.end());
+    if (texel_data.empty()) texel_data.assign(4, 0.0f);
+    texels = VulkanBuffer(*ctx, texel_data.size() * sizeof(float), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    std::memcpy(texels.mapped(), texel_data.data(), texel_data.size() * sizeof(float));
+    texels.flush();
     vertices = VulkanBuffer(*ctx, data.size() * sizeof(gpu::Vertex), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     std::memcpy(vertices.mapped(), data.data(), data.size() * sizeof(gpu::Vertex));
     vertices.flush();
@@ -373,10 +524,11 @@ void VulkanRenderer::Impl::create_pipelines() {
         {2, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
         {3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
         {4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+        {5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
     };
     VkDescriptorSetLayoutCreateInfo set_info{};
     set_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
-    set_info.bindingCount = 5;
+    set_info.bindingCount = 6;
     set_info.pBindings = bindings;
     vk_check(vkCreateDescriptorSetLayout(d, &set_info, nullptr, &set_layout), "vkCreateDescriptorSetLayout");
     VkPushConstantRange range{both, 0, sizeof(gpu::PassConstants)};
@@ -389,7 +541,7 @@ void VulkanRenderer::Impl::create_pipelines() {
     vk_check(vkCreatePipelineLayout(d, &layout_info, nullptr, &pipeline_layout), "vkCreatePipelineLayout");
     const uint32_t n = options.ring_size;
     const VkDescriptorPoolSize sizes[] = {
-        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3 * n},
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 4 * n},
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, n},
         {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, n},
     };
@@ -411,8 +563,9 @@ void VulkanRenderer::Impl::update_slot_descriptors(Slot& slot) {
     const VkDescriptorImageInfo shadow_info{shadow_sampler, shadow_color.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     const VkDescriptorBufferInfo t_info{slot.pixel_t.buffer(), 0, VK_WHOLE_SIZE};
     const VkDescriptorBufferInfo mask_info{mask.buffer(), 0, VK_WHOLE_SIZE};
-    VkWriteDescriptorSet writes[5]{};
-    for (uint32_t k = 0; k < 5; ++k) {
+    const VkDescriptorBufferInfo texel_info{texels.buffer(), 0, VK_WHOLE_SIZE};
+    VkWriteDescriptorSet writes[6]{};
+    for (uint32_t k = 0; k < 6; ++k) {
         writes[k].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         writes[k].dstSet = slot.set;
         writes[k].dstBinding = k;
@@ -428,7 +581,9 @@ void VulkanRenderer::Impl::update_slot_descriptors(Slot& slot) {
     writes[3].pBufferInfo = &t_info;
     writes[4].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[4].pBufferInfo = &mask_info;
-    vkUpdateDescriptorSets(ctx->device(), 5, writes, 0, nullptr);
+    writes[5].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    writes[5].pBufferInfo = &texel_info;
+    vkUpdateDescriptorSets(ctx->device(), 6, writes, 0, nullptr);
 }
 
 void VulkanRenderer::Impl::transition_shadow_initially() {
@@ -473,8 +628,8 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch)
         if (slot.readback.size() < entries * 16) {
             slot.readback = VulkanBuffer(*ctx, entries * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
         }
-        if (slot.pixel_t.size() < entries * 16) {
-            slot.pixel_t = VulkanBuffer(*ctx, entries * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+        if (slot.pixel_t.size() < entries * 16 * t_stride) {
+            slot.pixel_t = VulkanBuffer(*ctx, entries * 16 * t_stride, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
             changed = true;
         }
         if (changed) update_slot_descriptors(slot);
@@ -486,7 +641,7 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch)
     }
 }
 
-void VulkanRenderer::Impl::set_camera(const Lattice& lattice) {
+void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
     const PinholeCamera& c = scene.camera;
     const double w = lattice.width(), h = lattice.height();
     const double tan_half = std::tan(c.fov_degrees * std::numbers::pi / 360.0);
@@ -503,26 +658,53 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice) {
     u.right = vec4_of(c.right, tan_x);
     u.up = vec4_of(c.up, tan_y);
     u.forward = vec4_of(c.forward, c.near_clip);
-    if (has_light()) {
-        const QuadLight& l = scene.lights[0];
-        u.light_corner = vec4_of(l.corner, 1.0);
-        u.light_edge_u = vec4_of(l.edge_u, l.splitting_u);
-        u.light_edge_v = vec4_of(l.edge_v, l.splitting_v);
-        u.light_normal = vec4_of(l.normal, l.area());
-        u.light_radiance = vec4_of(l.radiance, 0.0);
+    u.lens = {static_cast<float>(c.aperture_radius), static_cast<float>(c.focus_distance), 0.0f, 0.0f};
+    for (size_t j = 0; j < scene.lights.size(); ++j) {
+        const QuadLight& l = scene.lights[j];
+        gpu::Light& g = u.lights[j];
+        g.corner = vec4_of(l.corner, 0.0);
+        g.edge_u = vec4_of(l.edge_u, l.splitting_u);
+        g.edge_v = vec4_of(l.edge_v, l.splitting_v);
+        g.normal = vec4_of(l.normal, l.area());
+        g.radiance = vec4_of(l.radiance, 0.0);
+        g.info = {static_cast<int32_t>(light_ranges[j].first_triangle), static_cast<int32_t>(light_ranges[j].triangles),
+                  static_cast<int32_t>(light_ranges[j].first_sample), l.splitting()};
+    }
+    for (size_t k = 0; k < scene.animated.size(); ++k) {
+        const AnimatedTransform& a = scene.animated[k];
+        gpu::Object& o = u.objects[k];
+        o.translate_open = vec4_of(a.open.translate, a.open.degrees);
+        o.translate_close = vec4_of(a.close.translate, a.close.degrees);
+        o.axis = vec4_of(a.open.axis, 0.0);
+        o.scale_open = vec4_of(a.open.scale, 0.0);
+        o.scale_close = vec4_of(a.close.scale, 0.0);
+    }
+    int32_t texel_offset = 0;
+    for (size_t k = 0; k < scene.textures.size(); ++k) {
+        const Texture& t = scene.textures[k];
+        u.textures[k] = {texel_offset, t.width, t.height, 0};
+        texel_offset += static_cast<int32_t>(t.rgb.size());
     }
     u.image = {lattice.width(), lattice.height(), static_cast<int32_t>(vertex_count / 3),
                static_cast<int32_t>(occluder_vertex_count / 3)};
+    u.counts = {static_cast<int32_t>(scene.lights.size()), static_cast<int32_t>(scene.animated.size()), light,
+                static_cast<int32_t>(t_stride)};
+    u.dims = {layout.light, layout.lens, layout.time, layout.dimensions};
     u.shadow = {1e-3f, kShadowFar, 1.5f, static_cast<float>(options.shadow_resolution)};
     std::memcpy(uniforms.mapped(), &u, sizeof(u));
     uniforms.flush();
 }
 
 gpu::mat4 VulkanRenderer::Impl::jittered_projection(const Lattice& lattice, const Target& target, double t0,
-                                                    double t1) const {
+                                                    double t1, double lens_x, double lens_y) const {
     // clip = (xv / tan_x, -yv / tan_y, (zv - n) f / (f - n), zv) for view coordinates
     // xv = d·right, yv = d·up, zv = d·forward, d = p - eye; then the film -> target affine map:
     // target pixel centre a + 1/2 <-> film x = origin + a·stride + t0 (and likewise in y).
+    // A thin lens (lens_x, lens_y: the lens point along right and up, world units) moves the
+    // eye to e' = eye + lens_x·right + lens_y·up and shears: a point at view depth zv seen from
+    // e' lands where the pinhole sees it when zv = focus distance F, so the film x of view
+    // coordinates (xv', zv) relative to e' is (xv' + lens_x·zv/F) / (zv·tan_x): the shear adds
+    // lens_x/(F·tan_x) (times the film scale) to the zv column, like the jitter does.
     const PinholeCamera& c = scene.camera;
     const double n = c.near_clip, f = c.far_clip;
     const double s = target.stride;
@@ -530,12 +712,19 @@ gpu::mat4 VulkanRenderer::Impl::jittered_projection(const Lattice& lattice, cons
     const double tw = target.width, th = target.height;
     const double sx = W / (s * tw), ox = W / (s * tw) + (1.0 - 2.0 * (target.origin_x + t0) / s) / tw - 1.0;
     const double sy = H / (s * th), oy = H / (s * th) + (1.0 - 2.0 * (target.origin_y + t1) / s) / th - 1.0;
+    Vec3f eye = c.eye;
+    double shear_x = ox, shear_y = oy;
+    if (c.thin_lens()) {
+        for (int k = 0; k < 3; ++k) eye[k] += lens_x * c.right[k] + lens_y * c.up[k];
+        shear_x = ox + sx * lens_x / (c.focus_distance * tan_x);
+        shear_y = oy - sy * lens_y / (c.focus_distance * tan_y);
+    }
     // rows of clip_from_view, then composed with view_from_world.
     double rows[4][3];
     for (int k = 0; k < 3; ++k) {
         const double xv = c.right[k] / tan_x, yv = -c.up[k] / tan_y, zv = c.forward[k];
-        rows[0][k] = sx * xv + ox * zv;
-        rows[1][k] = sy * yv + oy * zv;
+        rows[0][k] = sx * xv + shear_x * zv;
+        rows[1][k] = sy * yv + shear_y * zv;
         rows[2][k] = zv * f / (f - n);
         rows[3][k] = zv;
     }
@@ -543,15 +732,41 @@ gpu::mat4 VulkanRenderer::Impl::jittered_projection(const Lattice& lattice, cons
     gpu::mat4 m{};
     for (int r = 0; r < 4; ++r) {
         const Vec3f row{rows[r][0], rows[r][1], rows[r][2]};
-        const double translation = -dot3(row, c.eye) + ez[r];
+        const double translation = -dot3(row, eye) + ez[r];
         for (int k = 0; k < 3; ++k) m.m[k * 4 + r] = static_cast<float>(rows[r][k]);
         m.m[12 + r] = static_cast<float>(translation);
     }
     return m;
 }
 
+void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light) {
+    // The six faces of each of the light's k light samples (layers 6 (first_sample + j) + face),
+    // one dynamic rendering each; everything but the light's own emitter occludes.
+    const LightRange& range = light_ranges[static_cast<size_t>(light)];
+    const int k = scene.lights[static_cast<size_t>(light)].splitting();
+    const uint32_t first_layer = HAB_SHADOW_FACES * range.first_sample;
+    const uint32_t layers = HAB_SHADOW_FACES * static_cast<uint32_t>(k);
+    const uint32_t skip_first = 3 * range.first_triangle, skip_end = 3 * (range.first_triangle + range.triangles);
+    for (uint32_t layer = first_layer; layer < first_layer + layers; ++layer) {
+        begin_rendering(cmd, shadow_color.layer_view(layer), shadow_depth.layer_view(layer),
+                        {options.shadow_resolution, options.shadow_resolution}, kShadowFar * 2.0f);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, shadow_pipeline);
+        gpu::PassConstants face_pc = pc;
+        const int32_t local = static_cast<int32_t>(layer - first_layer);
+        face_pc.target = {light, local / HAB_SHADOW_FACES, local % HAB_SHADOW_FACES, 0};
+        face_pc.control.w = static_cast<int32_t>(layer);
+        vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                           sizeof(face_pc), &face_pc);
+        if (skip_first > 0) vkCmdDraw(cmd, skip_first, 1, 0, 0);
+        if (skip_end < vertex_count) vkCmdDraw(cmd, vertex_count - skip_end, 1, skip_end, 0);
+        vkCmdEndRendering(cmd);
+    }
+    stats.shadow_passes += static_cast<uint64_t>(k);
+    stats.shadow_passes_per_light[static_cast<size_t>(light)] += static_cast<uint64_t>(k);
+}
+
 void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast,
-                                  uint64_t shared_stream) {
+                                  uint64_t shared_stream, int light) {
     const VkCommandBuffer cmd = slot.cmd;
     vk_check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
     VkCommandBufferBeginInfo begin{};
@@ -561,7 +776,8 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_layout, 0, 1, &slot.set, 0, nullptr);
     const bool shadow = has_light() && !raycast;
     const int32_t flags = (target.masked ? HAB_FLAG_MASK : 0) | (has_light() ? HAB_FLAG_LIGHT : 0) |
-                          static_cast<int32_t>(options.debug_flags);
+                          (scene.textures.empty() ? 0 : HAB_FLAG_TEXTURES) |
+                          (scene.animated.empty() ? 0 : HAB_FLAG_MOTION) | static_cast<int32_t>(options.debug_flags);
     const size_t target_pixels = target.pixels();
 
     for (uint32_t b = 0; b < slot.count; ++b) {
@@ -569,12 +785,25 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
         gpu::PassConstants pc{};
         pc.target = {target.origin_x, target.origin_y, target.stride, static_cast<int32_t>(target.width)};
         pc.control = {static_cast<int32_t>(target.height), flags, static_cast<int32_t>(b * target_pixels), 0};
+        pc.eye = vec4_of(scene.camera.eye, 0.0);
         if (!raycast) {
+            double lens_x = 0.0, lens_y = 0.0;
+            if (layout.lens >= 0) {
+                const Vec2d disk = concentric_disk(sampler->sample(i, layout.lens, shared_stream),
+                                                   sampler->sample(i, layout.lens + 1, shared_stream));
+                lens_x = scene.camera.aperture_radius * disk[0];
+                lens_y = scene.camera.aperture_radius * disk[1];
+                Vec3f eye = scene.camera.eye;
+                for (int k = 0; k < 3; ++k) eye[k] += lens_x * scene.camera.right[k] + lens_y * scene.camera.up[k];
+                pc.eye = vec4_of(eye, 0.0);
+            }
             pc.clip_from_world = jittered_projection(lattice, target, sampler->sample(i, 0, shared_stream),
-                                                     sampler->sample(i, 1, shared_stream));
+                                                     sampler->sample(i, 1, shared_stream), lens_x, lens_y);
+            if (layout.time >= 0) pc.pass_sample.z = sampler->sample(i, layout.time, shared_stream);
         }
         if (shadow) {
-            pc.light_sample = {sampler->sample(i, 2, shared_stream), sampler->sample(i, 3, shared_stream), 0.0f, 0.0f};
+            pc.pass_sample.x = sampler->sample(i, layout.light, shared_stream);
+            pc.pass_sample.y = sampler->sample(i, layout.light + 1, shared_stream);
 
             image_barrier(cmd, shadow_color.image(), VK_IMAGE_ASPECT_COLOR_BIT, shadow_layers(),
                           VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_NONE,
@@ -585,48 +814,13 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                           VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
                           VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
-            // One rendering per cube face and light sample (push constant control.w = layer).
-            for (int face = 0; face < static_cast<int>(shadow_layers()); ++face) {
-                VkRenderingAttachmentInfo color_att{};
-                color_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
-                color_att.imageView = shadow_color.layer_view(static_cast<uint32_t>(face));
-                color_att.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-                color_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-                color_att.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-                color_att.clearValue.color = {{kShadowFar * 2.0f, 0, 0, 0}};
-                VkRenderingAttachmentInfo depth_att{};
-                depth_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
-                depth_att.imageView = shadow_depth.layer_view(static_cast<uint32_t>(face));
-                depth_att.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-                depth_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-                depth_att.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-                depth_att.clearValue.depthStencil = {1.0f, 0};
-                VkRenderingInfo rendering{};
-                rendering.sType = VK_STRUCTURE_TYPE_RENDERING_INFO;
-                rendering.renderArea = {{0, 0}, {options.shadow_resolution, options.shadow_resolution}};
-                rendering.layerCount = 1;
-                rendering.colorAttachmentCount = 1;
-                rendering.pColorAttachments = &color_att;
-                rendering.pDepthAttachment = &depth_att;
-                vkCmdBeginRendering(cmd, &rendering);
-                vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, shadow_pipeline);
-                const float r = static_cast<float>(options.shadow_resolution);
-                const VkViewport vp{0, 0, r, r, 0, 1};
-                const VkRect2D sc{{0, 0}, {options.shadow_resolution, options.shadow_resolution}};
-                vkCmdSetViewport(cmd, 0, 1, &vp);
-                vkCmdSetScissor(cmd, 0, 1, &sc);
-                gpu::PassConstants face_pc = pc;
-                face_pc.control.w = face;
-                vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
-                                   sizeof(face_pc), &face_pc);
-                vkCmdDraw(cmd, occluder_vertex_count, 1, 0, 0);
-                vkCmdEndRendering(cmd);
+            for (int j = 0; j < static_cast<int>(scene.lights.size()); ++j) {
+                if (light < 0 || light == j) record_shadow_cubes(cmd, pc, j);
             }
             image_barrier(cmd, shadow_color.image(), VK_IMAGE_ASPECT_COLOR_BIT, shadow_layers(),
                           VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                           VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
                           VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
-            stats.shadow_passes += static_cast<uint64_t>(scene.lights[0].splitting());
         }
 
         image_barrier(cmd, color.image(), VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT,
@@ -638,33 +832,8 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                       VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
                       VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
-        VkRenderingAttachmentInfo color_att{};
-        color_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
-        color_att.imageView = color.view();
-        color_att.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-        color_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-        color_att.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-        color_att.clearValue.color = {{0, 0, 0, 0}};
-        VkRenderingAttachmentInfo depth_att{};
-        depth_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
-        depth_att.imageView = depth.view();
-        depth_att.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-        depth_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-        depth_att.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-        depth_att.clearValue.depthStencil = {1.0f, 0};
-        VkRenderingInfo rendering{};
-        rendering.sType = VK_STRUCTURE_TYPE_RENDERING_INFO;
-        rendering.renderArea = {{0, 0}, {target.width, target.height}};
-        rendering.layerCount = 1;
-        rendering.colorAttachmentCount = 1;
-        rendering.pColorAttachments = &color_att;
-        rendering.pDepthAttachment = &depth_att;
-        vkCmdBeginRendering(cmd, &rendering);
+        begin_rendering(cmd, color.view(), depth.view(), {target.width, target.height}, 0.0f);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, raycast ? raycast_pipeline : raster_pipeline);
-        const VkViewport vp{0, 0, static_cast<float>(target.width), static_cast<float>(target.height), 0, 1};
-        const VkRect2D sc{{0, 0}, {target.width, target.height}};
-        vkCmdSetViewport(cmd, 0, 1, &vp);
-        vkCmdSetScissor(cmd, 0, 1, &sc);
         vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(pc), &pc);
         vkCmdDraw(cmd, raycast ? 3 : vertex_count, 1, 0, 0);
@@ -732,11 +901,32 @@ const VulkanRenderStats& VulkanRenderer::stats() const { return impl_->stats; }
 const VulkanContext& VulkanRenderer::context() const { return *impl_->ctx; }
 
 void VulkanRenderer::shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) {
+    impl_->shade(impl_->options.light, lattice, request, out);
+}
+
+void VulkanRenderer::shade_light(int light, const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) {
+    if (light < -1 || light >= light_count()) {
+        throw std::invalid_argument("scene '" + impl_->scene.info.name + "': no light " + std::to_string(light) +
+                                    " (it has " + std::to_string(light_count()) + ")");
+    }
+    impl_->shade(light, lattice, request, out);
+}
+
+int VulkanRenderer::light_count() const { return static_cast<int>(impl_->scene.lights.size()); }
+
+VulkanLightRenderer::VulkanLightRenderer(VulkanRenderer& renderer, int light) : renderer_(renderer), light_(light) {
+    if (light < 0 || light >= renderer.light_count()) {
+        throw std::invalid_argument("scene '" + renderer.scene().name + "': no light " + std::to_string(light) +
+                                    " (it has " + std::to_string(renderer.light_count()) + ")");
+    }
+}
+
+void VulkanRenderer::Impl::shade(int light, const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) {
     if (request.end_sample <= request.first_sample) {
         throw std::invalid_argument("empty sample range [" + std::to_string(request.first_sample) + ", " +
                                     std::to_string(request.end_sample) + ")");
     }
-    Impl& m = *impl_;
+    Impl& m = *this;
     out.pixels = resolve_pixels(lattice, request.pixels);
     out.first_sample = request.first_sample;
     out.sample_count = request.sample_count();
@@ -752,8 +942,9 @@ void VulkanRenderer::shade(const Lattice& lattice, const ShadeRequest& request, 
     const uint32_t batch = static_cast<uint32_t>(std::clamp<VkDeviceSize>(
         kMaxReadbackBytes / pass_bytes, 1, std::min(m.options.max_samples_per_submission, out.sample_count)));
     m.ensure_capacity(target, batch);
-    m.set_camera(lattice);
+    m.set_camera(lattice, light);
     const int dims = m.sampler->dimensions();
+    const int entry_floats = 4 * static_cast<int>(m.t_stride);
 
     // Target pixel -> padded pixel, for the per-pixel t uploads (only shaded pixels need one).
     std::vector<uint32_t> shaded_targets;
@@ -772,7 +963,7 @@ void VulkanRenderer::shade(const Lattice& lattice, const ShadeRequest& request, 
     try {
         for (uint32_t first = request.first_sample; first < request.end_sample;) {
             const uint32_t count = std::min(batch, request.end_sample - first);
-            Impl::Slot& slot = m.slots[m.next_slot];
+            Slot& slot = m.slots[m.next_slot];
             m.next_slot = (m.next_slot + 1) % m.slots.size();
             if (slot.in_flight) m.collect(slot, target, out);
             slot.first = first;
@@ -782,13 +973,16 @@ void VulkanRenderer::shade(const Lattice& lattice, const ShadeRequest& request, 
                 for (uint32_t b = 0; b < count; ++b) {
                     const uint32_t i = first + b;
                     for (size_t j = 0; j < shaded_targets.size(); ++j) {
-                        float* e = t + (static_cast<size_t>(b) * target.pixels() + shaded_targets[j]) * 4;
-                        for (int d = 0; d < 4; ++d) e[d] = d < dims ? m.sampler->sample(i, d, streams[j]) : 0.0f;
+                        float* e = t + (static_cast<size_t>(b) * target.pixels() + shaded_targets[j]) *
+                                           static_cast<size_t>(entry_floats);
+                        for (int d = 0; d < entry_floats; ++d) {
+                            e[d] = d < dims ? m.sampler->sample(i, d, streams[j]) : 0.0f;
+                        }
                     }
                 }
                 slot.pixel_t.flush();
             }
-            m.record(slot, lattice, target, raycast, 0);
+            m.record(slot, lattice, target, raycast, 0, light);
             VkSubmitInfo submit{};
             submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
             submit.commandBufferCount = 1;
@@ -800,18 +994,72 @@ void VulkanRenderer::shade(const Lattice& lattice, const ShadeRequest& request, 
         }
         // Collect in submission order.
         for (size_t k = 0; k < m.slots.size(); ++k) {
-            Impl::Slot& slot = m.slots[(m.next_slot + k) % m.slots.size()];
+            Slot& slot = m.slots[(m.next_slot + k) % m.slots.size()];
             if (slot.in_flight) m.collect(slot, target, out);
         }
     } catch (...) {
         vkDeviceWaitIdle(m.ctx->device());
-        for (Impl::Slot& slot : m.slots) {
+        for (Slot& slot : m.slots) {
             if (slot.in_flight) vkResetFences(m.ctx->device(), 1, &slot.fence);
             slot.in_flight = false;
         }
         throw;
     }
     m.stats.shaded_samples += entries;
+}
+
+RigidPose pose_at(const AnimatedTransform& motion, double tau) {
+    RigidPose p;
+    const auto lerp = [tau](double a, double b) { return a + (b - a) * tau; };
+    for (int k = 0; k < 3; ++k) {
+        p.translate[k] = lerp(motion.open.translate[k], motion.close.translate[k]);
+        p.scale[k] = lerp(motion.open.scale[k], motion.close.scale[k]);
+    }
+    p.axis = motion.open.axis;
+    p.degrees = lerp(motion.open.degrees, motion.close.degrees);
+    return p;
+}
+
+namespace {
+
+// R(axis, degrees) · v (Rodrigues), as object_pose in shaders/common.glsl.
+Vec3f rotate(const RigidPose& pose, const Vec3f& v) {
+    const double theta = pose.degrees * std::numbers::pi / 180.0;
+    const double c = std::cos(theta), s = std::sin(theta), ic = 1.0 - c;
+    const Vec3f& a = pose.axis;
+    const double r[3][3] = {{c + ic * a[0] * a[0], ic * a[0] * a[1] - s * a[2], ic * a[0] * a[2] + s * a[1]},
+                            {ic * a[1] * a[0] + s * a[2], c + ic * a[1] * a[1], ic * a[1] * a[2] - s * a[0]},
+                            {ic * a[2] * a[0] - s * a[1], ic * a[2] * a[1] + s * a[0], c + ic * a[2] * a[2]}};
+    Vec3f out{};
+    for (int i = 0; i < 3; ++i) out[i] = r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2];
+    return out;
+}
+
+}  // namespace
+
+Vec3f apply_pose(const RigidPose& pose, const Vec3f& x) {
+    const Vec3f r = rotate(pose, {pose.scale[0] * x[0], pose.scale[1] * x[1], pose.scale[2] * x[2]});
+    return {pose.translate[0] + r[0], pose.translate[1] + r[1], pose.translate[2] + r[2]};
+}
+
+Vec3f apply_pose_to_normal(const RigidPose& pose, const Vec3f& n) {
+    const Vec3f r = rotate(pose, {n[0] / pose.scale[0], n[1] / pose.scale[1], n[2] / pose.scale[2]});
+    const double l = std::sqrt(dot3(r, r));
+    return {r[0] / l, r[1] / l, r[2] / l};
+}
+
+Vec2d concentric_disk(double u, double v) {
+    const double a = 2.0 * u - 1.0, b = 2.0 * v - 1.0;
+    if (a == 0.0 && b == 0.0) return {0.0, 0.0};
+    double r, phi;
+    if (std::abs(a) > std::abs(b)) {
+        r = a;
+        phi = (std::numbers::pi / 4.0) * (b / a);
+    } else {
+        r = b;
+        phi = std::numbers::pi / 2.0 - (std::numbers::pi / 4.0) * (a / b);
+    }
+    return {r * std::cos(phi), r * std::sin(phi)};
 }
 
 }  // namespace hab

@@ -14,11 +14,20 @@
 // the pixel's t_i (uploaded from the host sampler) and traces the view ray and the shadow ray
 // against the same triangle list the raster pass draws.
 //
+// Effects, each only when the scene needs it (sample_layout): a thin lens moves the eye of a
+// raster pass to its lens sample on the aperture disk and shears the projection so that the
+// focus plane stays fixed; animated objects take the pass's time tau in the vertex shaders
+// (scene and shadow passes alike); textures multiply the albedo (bilinear lookups in a texel
+// buffer, the same function in both passes); several lights each get k shadow cubes per pass
+// and their contributions are summed. The ray-cast pass does the same per pixel with the
+// pixel's own lens and time samples.
+//
 // Passes go out in a ring of submissions (several samples each, one fence each); the results
 // of one are read back from persistently mapped buffers while the next ones render. NaN/Inf
 // radiance is replaced by 0 and counted (stats().nonfinite_samples).
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "hw_model/renderer.hpp"
 #include "hw_model/sampler.hpp"
@@ -34,11 +43,13 @@ struct VulkanRendererOptions {
     uint32_t max_samples_per_submission = 16;
     bool raycast_shared_stream = false;  // shared stream through the ray-cast pass too (tests)
     uint32_t debug_flags = 0;            // HAB_FLAG_DEBUG_T / HAB_FLAG_DEBUG_NAN (tests)
+    int light = -1;  // shade(): -1 all lights; j: only light j's integral (its emitters seen directly too)
 };
 
 struct VulkanRenderStats {
     uint64_t passes = 0;          // target passes (one per sample and request)
     uint64_t shadow_passes = 0;   // shadow cubes rendered
+    std::vector<uint64_t> shadow_passes_per_light;  // the same per light of the scene
     uint64_t submissions = 0;
     uint64_t shaded_samples = 0;  // requested pixels x samples: the work
     uint64_t nonfinite_samples = 0;  // samples whose radiance or depth was NaN/Inf, replaced by 0
@@ -54,7 +65,12 @@ public:
     VulkanRenderer& operator=(const VulkanRenderer&) = delete;
 
     const SceneInfo& scene() const override;
+    // All lights, or only options.light.
     void shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) override;
+    // Only light `light`'s contribution (-1: all lights): its direct illumination and its own
+    // emitters seen directly. The sum over the lights of these is shade()'s image.
+    void shade_light(int light, const Lattice& lattice, const ShadeRequest& request, ShadeResult& out);
+    int light_count() const;
 
     const VulkanRenderStats& stats() const;
     const VulkanContext& context() const;
@@ -63,5 +79,32 @@ private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
+
+// A view of one light of a VulkanRenderer as a Renderer of its own (ALGORITHM.md §7: each
+// area light is its own integral with its own hierarchy). The renderer must outlive it.
+class VulkanLightRenderer : public Renderer {
+public:
+    VulkanLightRenderer(VulkanRenderer& renderer, int light);
+    const SceneInfo& scene() const override { return renderer_.scene(); }
+    void shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) override {
+        renderer_.shade_light(light_, lattice, request, out);
+    }
+    int light() const { return light_; }
+
+private:
+    VulkanRenderer& renderer_;
+    int light_;
+};
+
+// The pose of an animated object at time tau (the host's definition; object_pose in
+// shaders/common.glsl is the GPU's, and tests/test_vulkan_effects.cpp checks they agree):
+// translate, degrees and scale interpolated as a + (b - a) · tau, the open pose's axis.
+RigidPose pose_at(const AnimatedTransform& motion, double tau);
+// x -> translate + R(axis, degrees) · (scale ⊙ x)
+Vec3f apply_pose(const RigidPose& pose, const Vec3f& x);
+// A normal under the pose: normalize(R · (n / scale)).
+Vec3f apply_pose_to_normal(const RigidPose& pose, const Vec3f& n);
+// Shirley and Chiu's concentric mapping of [0,1)^2 onto the unit disk (the lens samples).
+Vec2d concentric_disk(double u, double v);
 
 }  // namespace hab

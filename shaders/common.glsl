@@ -9,6 +9,7 @@ layout(std140, set = 0, binding = 1) uniform Scene { SceneUniforms scene; };
 layout(push_constant) uniform Push { PassConstants pc; };
 layout(std430, set = 0, binding = 3) readonly buffer PixelSamples { vec4 pixel_t[]; };
 layout(std430, set = 0, binding = 4) readonly buffer PixelMask { uint pixel_mask[]; };
+layout(std430, set = 0, binding = 5) readonly buffer Texels { float texels[]; };  // rgb per texel, row-major
 
 const float kPi = 3.14159265358979323846;
 
@@ -33,73 +34,103 @@ int shadow_face_of(vec3 d) {
     return d.z >= 0.0 ? 4 : 5;
 }
 
-// Direct illumination from one light sample y: albedo/π · L_e · cosθ · cosθ' / r² · A.
-vec3 direct_light(vec3 p, vec3 n, vec3 albedo, vec3 y) {
+// Whether light `l` contributes to this render (all lights, or only the selected one).
+bool light_selected(int l) { return scene.counts.z < 0 || scene.counts.z == l; }
+
+// Direct illumination from one sample y of light l: albedo/π · L_e · cosθ · cosθ' / r² · A.
+vec3 direct_light(int l, vec3 p, vec3 n, vec3 albedo, vec3 y) {
     vec3 to_light = y - p;
     float r2 = dot(to_light, to_light);
     float r = sqrt(r2);
     vec3 w = to_light / r;
     float cos_surface = max(dot(n, w), 0.0);
-    float cos_light = max(-dot(scene.light_normal.xyz, w), 0.0);
-    return albedo / kPi * scene.light_radiance.rgb * (cos_surface * cos_light / r2 * scene.light_normal.w);
+    float cos_light = max(-dot(scene.lights[l].normal.xyz, w), 0.0);
+    return albedo / kPi * scene.lights[l].radiance.rgb * (cos_surface * cos_light / r2 * scene.lights[l].normal.w);
 }
 
-int light_splitting() { return int(scene.light_edge_u.w) * int(scene.light_edge_v.w); }
+int light_splitting(int l) { return int(scene.lights[l].edge_u.w) * int(scene.lights[l].edge_v.w); }
 
-// Light sample j of the k = k_u · k_v stratified samples (splitting) of (t2, t3): stratum
-// (j mod k_u, j div k_u) of the light's k_u x k_v grid, at the same offset (t2, t3) in each.
-vec3 light_point_of(vec2 u, int j) {
-    int ku = int(scene.light_edge_u.w);
-    float kv = scene.light_edge_v.w;
+// Light sample j of the k = k_u · k_v stratified samples (splitting) of light l at (t2, t3):
+// stratum (j mod k_u, j div k_u) of the light's k_u x k_v grid, at the same offset in each.
+vec3 light_point_of(int l, vec2 u, int j) {
+    int ku = int(scene.lights[l].edge_u.w);
+    float kv = scene.lights[l].edge_v.w;
     vec2 s = vec2((float(j % ku) + u.x) / float(ku), (float(j / ku) + u.y) / kv);
-    return scene.light_corner.xyz + s.x * scene.light_edge_u.xyz + s.y * scene.light_edge_v.xyz;
+    return scene.lights[l].corner.xyz + s.x * scene.lights[l].edge_u.xyz + s.y * scene.lights[l].edge_v.xyz;
 }
 
-// The view ray direction through film point `film` (pixel units) of the W x H camera.
-vec3 film_direction(vec2 film) {
+// The unnormalized pinhole view ray direction (forward component 1) through film point `film`
+// (pixel units) of the W x H camera.
+vec3 film_ray(vec2 film) {
     vec2 ndc = 2.0 * film / vec2(scene.image.xy) - 1.0;
-    return normalize(scene.forward.xyz + ndc.x * scene.right.w * scene.right.xyz - ndc.y * scene.up.w * scene.up.xyz);
+    return scene.forward.xyz + ndc.x * scene.right.w * scene.right.xyz - ndc.y * scene.up.w * scene.up.xyz;
 }
 
-// Möller–Trumbore, both sides; returns the ray parameter or -1.
-float intersect_triangle(vec3 o, vec3 d, int tri) {
-    vec3 p0 = vertices[3 * tri].position.xyz;
-    vec3 e1 = vertices[3 * tri + 1].position.xyz - p0;
-    vec3 e2 = vertices[3 * tri + 2].position.xyz - p0;
-    vec3 pv = cross(d, e2);
-    float det = dot(e1, pv);
-    if (abs(det) < 1e-12) return -1.0;
-    float inv = 1.0 / det;
-    vec3 tv = o - p0;
-    float u = dot(tv, pv) * inv;
-    if (u < 0.0 || u > 1.0) return -1.0;
-    vec3 qv = cross(tv, e1);
-    float v = dot(d, qv) * inv;
-    if (v < 0.0 || u + v > 1.0) return -1.0;
-    return dot(e2, qv) * inv;
-}
+vec3 film_direction(vec2 film) { return normalize(film_ray(film)); }
 
-// Nearest triangle hit by the ray with t in (t_min, t_max), or -1.
-int trace_nearest(vec3 o, vec3 d, float t_min, float t_max, out float t_hit) {
-    int best = -1;
-    t_hit = t_max;
-    for (int tri = 0; tri < scene.image.z; ++tri) {
-        float t = intersect_triangle(o, d, tri);
-        if (t > t_min && t < t_hit) {
-            t_hit = t;
-            best = tri;
-        }
+// Shirley and Chiu's concentric mapping of [0,1)^2 onto the unit disk (raster passes do the
+// same on the host, in double: concentric_disk in raster/vulkan_renderer.cpp).
+vec2 concentric_disk(vec2 u) {
+    vec2 a = 2.0 * u - 1.0;
+    if (a.x == 0.0 && a.y == 0.0) return vec2(0.0);
+    float r, phi;
+    if (abs(a.x) > abs(a.y)) {
+        r = a.x;
+        phi = (kPi / 4.0) * (a.y / a.x);
+    } else {
+        r = a.y;
+        phi = kPi / 2.0 - (kPi / 4.0) * (a.x / a.y);
     }
-    return best;
+    return r * vec2(cos(phi), sin(phi));
 }
 
-// Whether an occluder (non-emitting triangle) lies on the segment o + t d, t in (t_min, t_max).
-bool occluded(vec3 o, vec3 d, float t_min, float t_max) {
-    for (int tri = 0; tri < scene.image.w; ++tri) {
-        float t = intersect_triangle(o, d, tri);
-        if (t > t_min && t < t_max) return true;
-    }
-    return false;
+// The pose of animated object k at time tau (the one definition on the GPU; the host's is
+// pose_at / apply_pose in raster/vulkan_renderer.cpp): x -> t + m x, normals n -> normalize(nm n)
+// with m = R · diag(s), nm = R · diag(1 / s), R the rotation by deg degrees about the axis
+// (Rodrigues), and t, deg, s interpolated as a + (b - a) · tau.
+void object_pose(int k, float tau, out mat3 m, out mat3 nm, out vec3 t) {
+    Object o = scene.objects[k];
+    t = o.translate_open.xyz + (o.translate_close.xyz - o.translate_open.xyz) * tau;
+    float deg = o.translate_open.w + (o.translate_close.w - o.translate_open.w) * tau;
+    vec3 s = o.scale_open.xyz + (o.scale_close.xyz - o.scale_open.xyz) * tau;
+    float theta = deg * (kPi / 180.0);
+    float c = cos(theta), sn = sin(theta), ic = 1.0 - c;
+    vec3 a = o.axis.xyz;
+    // Columns of R (GLSL matrices are column-major).
+    mat3 r = mat3(c + ic * a.x * a.x, ic * a.x * a.y + sn * a.z, ic * a.x * a.z - sn * a.y,
+                  ic * a.y * a.x - sn * a.z, c + ic * a.y * a.y, ic * a.y * a.z + sn * a.x,
+                  ic * a.z * a.x + sn * a.y, ic * a.z * a.y - sn * a.x, c + ic * a.z * a.z);
+    m = mat3(r[0] * s.x, r[1] * s.y, r[2] * s.z);
+    nm = mat3(r[0] / s.x, r[1] / s.y, r[2] / s.z);
+}
+
+// Texel (x, y) of texture tex, indices already wrapped into the texture.
+vec3 texel_of(ivec4 d, int x, int y) {
+    int i = d.x + 3 * (y * d.y + x);
+    return vec3(texels[i], texels[i + 1], texels[i + 2]);
+}
+
+// Bilinear, repeating lookup: (u, v) is at texel coordinates (u·W, (1 − v)·H), texel (i, j)
+// centred at (i + 1/2, j + 1/2), row 0 the top row.
+vec3 texture_albedo(int tex, vec2 uv) {
+    ivec4 d = scene.textures[tex];
+    vec2 size = vec2(d.yz);
+    vec2 s = vec2(uv.x, 1.0 - uv.y) * size - 0.5;
+    s -= size * floor(s / size);  // into [0, size)
+    vec2 f0 = min(floor(s), size - 1.0);
+    vec2 f = s - f0;
+    int x0 = int(f0.x), y0 = int(f0.y);
+    int x1 = x0 + 1 == d.y ? 0 : x0 + 1;
+    int y1 = y0 + 1 == d.z ? 0 : y0 + 1;
+    vec3 top = mix(texel_of(d, x0, y0), texel_of(d, x1, y0), f.x);
+    vec3 bottom = mix(texel_of(d, x0, y1), texel_of(d, x1, y1), f.x);
+    return mix(top, bottom, f.y);
+}
+
+// The reflectance at a surface point: the albedo times the texture when textured.
+vec3 surface_albedo(vec3 albedo, int tex, vec2 uv) {
+    if (tex < 0) return albedo;
+    return albedo * texture_albedo(tex, uv);
 }
 
 bool masked_out(ivec2 target_pixel) {

@@ -1,6 +1,7 @@
 #version 460
 // Raster pass: direct illumination of the visible surface from this pass's light samples (k
-// with splitting), each with visibility from the shadow cube rendered from it.
+// per light with splitting, summed over the lights), each with visibility from the shadow cube
+// rendered from it.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
 
@@ -9,14 +10,16 @@ layout(set = 0, binding = 2) uniform sampler2DArray shadow_map;
 layout(location = 0) in vec3 in_position;
 layout(location = 1) flat in vec3 in_normal;
 layout(location = 2) flat in vec4 in_albedo;
+layout(location = 3) in vec2 in_uv;
+layout(location = 4) flat in ivec2 in_info;
 layout(location = 0) out vec4 out_radiance_depth;  // rgb radiance, a = view depth
 
-float light_visibility(vec3 p, vec3 n, vec3 y, int j) {
+float light_visibility(vec3 p, vec3 n, vec3 y, int layer) {
     vec3 d = p - y;
     int face = shadow_face_of(d);
     vec4 clip = shadow_face_clip(face, d);
     vec2 uv = 0.5 * clip.xy / clip.w + 0.5;
-    float stored = texture(shadow_map, vec3(uv, float(HAB_SHADOW_FACES * j + face))).r;
+    float stored = texture(shadow_map, vec3(uv, float(HAB_SHADOW_FACES * layer + face))).r;
     float r = length(d);
     // Slope-scaled bias: a texel spans about 2 r / (resolution · w/r) along the receiver; scale
     // by the receiver's slope towards the light.
@@ -32,16 +35,23 @@ void main() {
     vec3 p = in_position;
     vec3 n = in_normal;
     vec3 radiance = vec3(0.0);
-    vec3 to_eye = scene.eye.xyz - p;
-    if (in_albedo.w > 0.5 && dot(n, to_eye) > 0.0) radiance += scene.light_radiance.rgb;
+    vec3 to_eye = pc.eye.xyz - p;
+    if (in_albedo.w > 0.5 && dot(n, to_eye) > 0.0 && light_selected(in_info.y)) {
+        radiance += scene.lights[in_info.y].radiance.rgb;
+    }
     if ((pc.control.y & HAB_FLAG_LIGHT) != 0 && in_albedo.w < 0.5) {
-        int k = light_splitting();
-        vec3 sum = vec3(0.0);
-        for (int j = 0; j < k; ++j) {
-            vec3 y = light_point_of(pc.light_sample.xy, j);
-            if (dot(n, y - p) > 0.0) sum += light_visibility(p, n, y, j) * direct_light(p, n, in_albedo.rgb, y);
+        vec3 albedo = surface_albedo(in_albedo.rgb, in_info.x, in_uv);
+        for (int l = 0; l < scene.counts.x; ++l) {
+            if (!light_selected(l)) continue;
+            int k = light_splitting(l);
+            int first = scene.lights[l].info.z;
+            vec3 sum = vec3(0.0);
+            for (int j = 0; j < k; ++j) {
+                vec3 y = light_point_of(l, pc.pass_sample.xy, j);
+                if (dot(n, y - p) > 0.0) sum += light_visibility(p, n, y, first + j) * direct_light(l, p, n, albedo, y);
+            }
+            radiance += sum / float(k);
         }
-        radiance += sum / float(k);
     }
     if ((pc.control.y & HAB_FLAG_DEBUG_NAN) != 0 && ((target_pixel.x + target_pixel.y) & 1) == 1) {
         radiance = vec3(uintBitsToFloat(0x7fc00000u));

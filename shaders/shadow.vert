@@ -1,14 +1,21 @@
 #version 460
-// Shadow pass: the occluders into one face of the shadow cube of one of this pass's light
-// samples (push constant control.w = 6 j + face).
+// Shadow pass: the occluders into one face of the shadow cube of one light sample (push
+// constants: target = light, light sample, face; sample.z = this pass's time tau).
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
 
 layout(location = 0) out vec3 out_offset;
 
 void main() {
-    int layer = pc.control.w;
-    vec3 d = vertices[gl_VertexIndex].position.xyz - light_point_of(pc.light_sample.xy, layer / HAB_SHADOW_FACES);
+    Vertex v = vertices[gl_VertexIndex];
+    vec3 p = v.position.xyz;
+    if (v.info.y >= 0) {
+        mat3 m, nm;
+        vec3 t;
+        object_pose(v.info.y, pc.pass_sample.z, m, nm, t);
+        p = t + m * p;
+    }
+    vec3 d = p - light_point_of(pc.target.x, pc.pass_sample.xy, pc.target.y);
     out_offset = d;
-    gl_Position = shadow_face_clip(layer % HAB_SHADOW_FACES, d);
+    gl_Position = shadow_face_clip(pc.target.z, d);
 }

@@ -1,9 +1,16 @@
 // Layouts shared by the C++ host (raster/vulkan_renderer.cpp) and the GLSL shaders: the one
 // definition of the vertex buffer, the scene uniform block and the per-pass push constants.
-// Only vec4/ivec4/mat4 members, so std140 (UBO), std430 (SSBO, push constants) and the C++
-// structs below agree without padding rules.
+// Only vec4/ivec4/mat4 members (and arrays of structs of them), so std140 (UBO), std430
+// (SSBO, push constants) and the C++ structs below agree without padding rules.
 #ifndef HAB_SHARED_LAYOUT_H
 #define HAB_SHARED_LAYOUT_H
+
+#define HAB_SHADOW_FACES 6     // per light sample: six layers of the shadow image
+#define HAB_MAX_SPLITTING 16   // light samples per primary sample of one light
+#define HAB_MAX_LIGHTS 8       // quad area lights of a scene
+#define HAB_MAX_LIGHT_SAMPLES 32  // light samples of all lights together per primary sample (shadow cubes)
+#define HAB_MAX_OBJECTS 16     // animated rigid objects of a scene
+#define HAB_MAX_TEXTURES 16    // textures of a scene
 
 #ifdef __cplusplus
 #include <cstdint>
@@ -21,46 +28,73 @@ struct mat4 {
 
 // One vertex of a triangle list (three consecutive vertices per triangle).
 struct Vertex {
-    vec4 position;  // xyz world, w = 1
-    vec4 normal;    // xyz unit geometric normal of the triangle (front side), w = 0
-    vec4 albedo;    // rgb diffuse reflectance, w = 1 for an emitter triangle (the area light)
+    vec4 position;  // xyz world (static) or object space (animated), w = 1
+    vec4 normal;    // xyz unit geometric normal of the triangle (front side), same space, w = 0
+    vec4 albedo;    // rgb diffuse reflectance, w = 1 for an emitter triangle
+    vec4 uv;        // xy texture coordinates (v up), zw = 0
+    ivec4 info;     // texture (-1: none), object (-1: static), light of an emitter, 0
+};
+
+// One quad light: corner + u * edge_u + v * edge_v, (u, v) in [0,1)^2.
+struct Light {
+    vec4 corner;    // w = 0
+    vec4 edge_u;    // w: splitting strata along u (k_u)
+    vec4 edge_v;    // w: splitting strata along v (k_v); k = k_u · k_v light samples per sample
+    vec4 normal;    // unit emitting side, w = area
+    vec4 radiance;  // L_e (rgb), w = 0
+    ivec4 info;     // first emitter triangle, emitter triangles, first light sample (shadow layer / 6), k
+};
+
+// An animated rigid object: at time tau, x -> T(tau) + R(axis, deg(tau)) (S(tau) ⊙ x) with
+// T, deg and S interpolated as a + (b - a) tau (object_pose in common.glsl, pose_at on the host).
+struct Object {
+    vec4 translate_open;   // xyz, w = degrees at the open
+    vec4 translate_close;  // xyz, w = degrees at the close
+    vec4 axis;             // unit rotation axis, w = 0
+    vec4 scale_open;       // xyz, w = 0
+    vec4 scale_close;      // xyz, w = 0
 };
 
 struct SceneUniforms {
-    vec4 eye;             // camera position
-    vec4 right;           // unit camera right (image +x), w = tan of the half field of view in x
-    vec4 up;              // unit camera up (image -y), w = tan of the half field of view in y
-    vec4 forward;         // unit viewing direction, w = near clip
-    vec4 light_corner;    // the quad light: corner + u * edge_u + v * edge_v, (u, v) in [0,1)^2
-    vec4 light_edge_u;    // w: splitting strata along u (k_u)
-    vec4 light_edge_v;    // w: splitting strata along v (k_v); k = k_u · k_v light samples per sample
-    vec4 light_normal;    // unit emitting side, w = area
-    vec4 light_radiance;  // L_e (rgb)
-    ivec4 image;          // W, H of the unpadded camera, triangle count, occluder triangle count
-    vec4 shadow;          // near, far, bias in texels, shadow map resolution
+    vec4 eye;       // camera position (the lens centre)
+    vec4 right;     // unit camera right (image +x), w = tan of the half field of view in x
+    vec4 up;        // unit camera up (image -y), w = tan of the half field of view in y
+    vec4 forward;   // unit viewing direction, w = near clip
+    vec4 lens;      // aperture radius (0: pinhole), focus distance, 0, 0
+    ivec4 image;    // W, H of the unpadded camera, triangle count, occluder triangle count (non-emitters first)
+    ivec4 counts;   // lights, animated objects, selected light (-1: all), per-pixel t entry stride in vec4s
+    ivec4 dims;     // sample dimension of the light (first of 2), lens (first of 2), time; -1 when absent; d
+    vec4 shadow;    // near, far, bias in texels, shadow map resolution
+    Light lights[HAB_MAX_LIGHTS];
+    Object objects[HAB_MAX_OBJECTS];
+    ivec4 textures[HAB_MAX_TEXTURES];  // first float in the texel buffer, width, height, 0
 };
 
 // Per pass: target pixel (a, b) is the view ray of film point
 // (origin.x + a * stride + t0, origin.y + b * stride + t1) of the W x H camera.
 struct PassConstants {
-    mat4 clip_from_world;  // raster passes: the jittered projection of this target
-    vec4 light_sample;     // (t_i[2], t_i[3]) of this pass (shared stream), zw unused
-    ivec4 target;          // origin x, origin y, stride, target width
-    ivec4 control;         // target height, HAB_FLAG_* bits, first entry in the per-pixel t buffer, shadow layer (6 j + face)
+    mat4 clip_from_world;  // raster passes: the jittered (and, with a lens, sheared) projection of this target
+    vec4 pass_sample;      // raster passes: light sample (t_i[2], t_i[3]), time tau, 0
+    vec4 eye;              // raster passes: this pass's point on the lens (the eye without a lens), w = 0
+    ivec4 target;          // origin x, origin y, stride, target width; shadow passes: light, light sample, face, 0
+    ivec4 control;         // target height, HAB_FLAG_* bits, first entry in the per-pixel t buffer, shadow layer
 };
 
 #define HAB_FLAG_MASK 1       // pixel list: shade only target pixels whose mask entry is non-zero
-#define HAB_FLAG_LIGHT 2      // the scene has the area light
+#define HAB_FLAG_LIGHT 2      // the scene has at least one area light
 #define HAB_FLAG_DEBUG_T 4    // ray-cast pass: write t_0..t_3 of the pixel instead of radiance
 #define HAB_FLAG_DEBUG_NAN 8  // NaN radiance at surfaces seen by target pixels with odd a + b (tests)
-
-#define HAB_SHADOW_FACES 6    // per light sample: the shadow image has 6 k layers
-#define HAB_MAX_SPLITTING 16
+#define HAB_FLAG_TEXTURES 16  // the scene has textures
+#define HAB_FLAG_MOTION 32    // the scene has animated objects
 
 #ifdef __cplusplus
-static_assert(sizeof(Vertex) == 48);
-static_assert(sizeof(SceneUniforms) == 11 * 16);
-static_assert(sizeof(PassConstants) == 112);
+static_assert(sizeof(Vertex) == 80);
+static_assert(sizeof(Light) == 96);
+static_assert(sizeof(Object) == 80);
+static_assert(sizeof(SceneUniforms) == 9 * 16 + HAB_MAX_LIGHTS * 96 + HAB_MAX_OBJECTS * 80 + HAB_MAX_TEXTURES * 16);
+static_assert(sizeof(SceneUniforms) <= 16384);  // maxUniformBufferRange is at least 16 KiB
+static_assert(sizeof(PassConstants) == 128);     // maxPushConstantsSize is at least 128 bytes
+static_assert(HAB_MAX_LIGHT_SAMPLES * HAB_SHADOW_FACES <= 256);  // maxImageArrayLayers is at least 256
 }  // namespace hab::gpu
 #endif
 

@@ -29,3 +29,5 @@ foreach(source ${HAB_PY_TESTS})
 endforeach()
 
 add_subdirectory(benchmarks)
+# The fuzz targets' seeds and regression inputs, replayed (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

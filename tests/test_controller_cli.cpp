@@ -3,11 +3,6 @@
 // --precision fp32` bit for bit (the equality claim, through the command line).
 #include <catch2/catch.hpp>
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -19,35 +14,20 @@
 
 #include "cli/exr_io.hpp"
 #include "cli/level_dump.hpp"
+#include "tests/hab_process.hpp"
 
-extern char** environ;
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-    int exit_code = -1;
-    std::string out, err;
-};
+using hab::test::contains;
+using hab::test::read_text;
+using Run = hab::test::HabRun;
 
-std::string read_text(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-struct Sandbox {
-    fs::path root, work;
-    Sandbox() {
-        std::string pattern = (fs::temp_directory_path() / "hab-sim-XXXXXX").string();
-        REQUIRE(::mkdtemp(pattern.data()) != nullptr);
-        root = pattern;
-        work = root / "work";
-        fs::create_directory(work);
-    }
-    ~Sandbox() {
-        std::error_code ignored;
-        fs::remove_all(root, ignored);
-    }
+// Runs in `work`, so that `work` holds only what hab wrote; the captured output lies beside it.
+struct Sandbox : hab::test::TemporaryDirectory {
+    fs::path work;
+    Sandbox() : TemporaryDirectory("hab-sim"), work(root / "work") { fs::create_directory(work); }
     std::string path(const std::string& name) const { return (work / name).string(); }
     void write(const std::string& name, const std::string& text) const { std::ofstream(work / name) << text; }
     std::set<std::string> entries() const {
@@ -55,32 +35,8 @@ struct Sandbox {
         for (const auto& e : fs::directory_iterator(work)) names.insert(e.path().filename().string());
         return names;
     }
-    Run hab(const std::vector<std::string>& args) const {
-        std::vector<std::string> strings = {HAB_EXE};
-        strings.insert(strings.end(), args.begin(), args.end());
-        std::vector<char*> argv;
-        for (std::string& s : strings) argv.push_back(s.data());
-        argv.push_back(nullptr);
-        posix_spawn_file_actions_t actions;
-        posix_spawn_file_actions_init(&actions);
-        posix_spawn_file_actions_addchdir_np(&actions, work.c_str());
-        posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-        posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, (root / "stdout").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, (root / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        pid_t pid = 0;
-        REQUIRE(posix_spawn(&pid, HAB_EXE, &actions, nullptr, argv.data(), environ) == 0);
-        posix_spawn_file_actions_destroy(&actions);
-        int status = 0;
-        REQUIRE(::waitpid(pid, &status, 0) == pid);
-        Run run;
-        run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        run.out = read_text(root / "stdout");
-        run.err = read_text(root / "stderr");
-        return run;
-    }
+    Run hab(const std::vector<std::string>& args) const { return hab::test::run_hab(work, root, args); }
 };
-
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 const std::vector<std::string> kTiny = {"sim", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4"};
 

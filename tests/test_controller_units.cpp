@@ -6,6 +6,7 @@
 #include <fstream>
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <vector>
 #include <string>
 
@@ -326,14 +327,19 @@ TEST_CASE("scan-out shows each completed level interpolated, coarse to fine, the
     CHECK(r.stats.at("scan_out.frames").get<uint64_t>() == levels.size());
 }
 
-TEST_CASE("the watchdog names what each controller unit waits on", "[controller][watchdog]") {
-    // A watchdog shorter than the memory latency: the first quiet stretch trips it.
-    auto renderer = softshadow();
-    const Lattice lattice(17, 9, 2);
+// A watchdog shorter than the memory latency: the first quiet stretch trips it.
+ControllerConfig watchdog_trip_config() {
     ControllerConfig config;
     config.memory.latency_cycles = 200;
     config.renderer_port.submission_setup_cycles = 0;
     config.watchdog_cycles = 50;
+    return config;
+}
+
+TEST_CASE("the watchdog names what each controller unit waits on", "[controller][watchdog]") {
+    auto renderer = softshadow();
+    const Lattice lattice(17, 9, 2);
+    const ControllerConfig config = watchdog_trip_config();
     Controller controller(*renderer, lattice, params(2, 4.0, 4), config);
     try {
         controller.run();
@@ -348,4 +354,116 @@ TEST_CASE("the watchdog names what each controller unit waits on", "[controller]
         }
         CHECK(what.find("access(es) in flight") != std::string::npos);
     }
+}
+
+namespace {
+
+// One run of the model, with every callback's cycle recorded.
+struct RecordedRun {
+    std::optional<ControllerResult> result;
+    std::vector<uint64_t> pass_cycles, level_cycles, frame_cycles;
+    uint64_t skipped = 0;
+};
+
+RecordedRun run_recorded(Renderer& renderer, const Lattice& lattice, const HierarchicalParams& p, const ControllerConfig& config,
+                         SchedulePolicy policy, bool fast_forward) {
+    RecordedRun out;
+    Controller controller(renderer, lattice, p, config, policy);
+    controller.simulator().set_fast_forward(fast_forward);
+    controller.on_pass_done = [&](const PassRequest&, uint64_t cycle, const PyramidStore&) { out.pass_cycles.push_back(cycle); };
+    controller.on_level_done = [&](int, uint64_t cycle, const PyramidStore&) { out.level_cycles.push_back(cycle); };
+    controller.on_frame = [&](const Image&, int, uint64_t cycle) { out.frame_cycles.push_back(cycle); };
+    out.result.emplace(controller.run());
+    out.skipped = controller.simulator().skipped_cycles();
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("fast-forward skips quiet cycles exactly as ticking them would", "[controller][kernel][timing]") {
+    auto renderer = softshadow();
+    struct Case {
+        const char* name;
+        int width, height, levels;
+        double spp, alpha;
+        SchedulePolicy policy;
+        ControllerConfig config;
+    };
+    std::vector<Case> cases;
+    cases.push_back({"defaults", 64, 48, 4, 4.0, 0.3, SchedulePolicy::sample_major, ControllerConfig{}});
+    cases.push_back({"defaults, level-major", 64, 48, 4, 4.0, 0.3, SchedulePolicy::level_major, ControllerConfig{}});
+    {
+        ControllerConfig c;  // slow, conflicting memory; few contexts; the depth criterion; fixed point
+        c.memory.banks = 3;
+        c.memory.bank_interleave_bytes = 48;
+        c.memory.latency_cycles = 37;
+        c.memory.bytes_per_cycle = 16;
+        c.memory.bank_busy_cycles = 9;
+        c.refiner.depth_criterion = true;
+        c.refiner.compute_latency_cycles = 0;
+        c.refiner.max_outstanding_points = 3;
+        c.accumulator.max_outstanding = 5;
+        c.word_format = WordFormat::fixed(3, 10);
+        cases.push_back({"slow memory", 45, 31, 3, 5.0, 0.3, SchedulePolicy::level_major, c});
+    }
+    {
+        ControllerConfig c;  // a display faster than the core, narrow links with latency, long walks
+        c.scan_out.pixel_clock_mhz = 2000;
+        c.scan_out.max_outstanding = 4;
+        c.links.fragments = LinkParams{3, 2, 3};
+        c.links.memory_requests = LinkParams{2, 1, 1};
+        c.links.memory_responses = LinkParams{2, 1, 2};
+        c.links.control = LinkParams{2, 1, 1};
+        c.links.pass_requests = LinkParams{3, 1, 1};
+        c.renderer_port.fragments_per_cycle = 7;
+        c.renderer_port.submission_setup_cycles = 300;
+        c.failsafe.cycles_per_tile = 40;
+        c.refiner.compute_latency_cycles = 90;
+        cases.push_back({"narrow links, fast display", 41, 29, 3, 6.0, 0.3, SchedulePolicy::level_major, c});
+        cases.push_back({"narrow links, alpha 2.5", 41, 29, 3, 40.0, 2.5, SchedulePolicy::sample_major, c});
+    }
+    {
+        ControllerConfig c;
+        c.scan_out.enabled = false;
+        c.word_format = WordFormat::fp16();
+        cases.push_back({"no scan-out, fp16", 33, 17, 2, 3.0, 0.3, SchedulePolicy::sample_major, c});
+    }
+    for (const Case& k : cases) {
+        INFO(k.name);
+        const Lattice lattice(k.width, k.height, k.levels);
+        HierarchicalParams p = params(k.levels, k.spp, static_cast<int>(k.spp + 0.5));
+        p.alpha = k.alpha;
+        const RecordedRun ticked = run_recorded(*renderer, lattice, p, k.config, k.policy, false);
+        const RecordedRun skipped = run_recorded(*renderer, lattice, p, k.config, k.policy, true);
+        CHECK(ticked.skipped == 0);
+        CHECK(skipped.skipped > 0);
+        CHECK(skipped.result->cycles == ticked.result->cycles);
+        CHECK(skipped.result->stats == ticked.result->stats);  // every counter, busy/stall/idle cycles included
+        CHECK(skipped.pass_cycles == ticked.pass_cycles);
+        CHECK(skipped.level_cycles == ticked.level_cycles);
+        CHECK(skipped.frame_cycles == ticked.frame_cycles);
+        CHECK(skipped.result->display == ticked.result->display);
+        CHECK(skipped.result->reconstruction.padded == ticked.result->reconstruction.padded);
+        CHECK(skipped.result->reconstruction.flags == ticked.result->reconstruction.flags);
+    }
+}
+
+TEST_CASE("the watchdog fires at the same cycle with and without fast-forward", "[controller][watchdog]") {
+    auto renderer = softshadow();
+    const Lattice lattice(17, 9, 2);
+    const ControllerConfig config = watchdog_trip_config();
+    std::string messages[2];
+    for (int fast = 0; fast < 2; ++fast) {
+        Controller controller(*renderer, lattice, params(2, 4.0, 4), config);
+        controller.simulator().set_fast_forward(fast == 1);
+        try {
+            controller.run();
+            FAIL("the watchdog did not fire");
+        } catch (const std::runtime_error& error) {
+            messages[fast] = error.what();
+        }
+        if (fast == 1) CHECK(controller.simulator().skipped_cycles() > 0);
+    }
+    CHECK(messages[0].find("watchdog: nothing moved for 50 cycles (at cycle ") != std::string::npos);
+    CHECK(messages[1] == messages[0]);
 }

@@ -178,3 +178,95 @@ def test_plots_and_the_work_saved_table(tmp_path):
     assert plot.stdout.startswith("| hierarchical series |")
     bad = subprocess.run([sys.executable, str(PLOT), "sweep.json"], cwd=tmp_path, capture_output=True, text=True)
     assert bad.returncode == 2 and "sweep.json" in bad.stderr
+
+
+CONTROLLER_SWEEP = {
+    "scene": "softshadow",
+    "width": 24,
+    "height": 20,
+    "method": ["controller", "hierarchical"],
+    "precision": "fp32",
+    "schedule": ["sample-major", "level-major"],
+    "spp": [2, 8],
+    "seed": [1, 2],
+    "master": {"spp": 64},
+}
+
+
+def test_controller_rows_run_hab_sim_and_record_cycles_passes_and_submissions(tmp_path):
+    write_sweep(tmp_path, CONTROLLER_SWEEP)
+    run = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    rows = rows_of(tmp_path / "r.json")
+    controller = [r for r in rows if r["method"] == "controller"]
+    golden = {(r["spp"], r["seed"]): r for r in rows if r["method"] == "hierarchical"}
+    assert len(controller) == 2 * 2 * 2 and len(golden) == 2 * 2
+    for r in controller:
+        assert "precision" not in r and "schedule" in r  # each method gets only its own options
+        assert r["command"].split()[1] == "sim" and "--stats" in r["command"]
+        assert r["word_format"] == "fp32"
+        assert r["cycles"] >= r["cycles_reconstruction"] > 0
+        assert r["passes"] >= 1 and r["geometry_submissions"] >= r["passes"] and r["memory_bytes"] > 0
+        # the controller is bit-identical to the golden model's fp32 path: the same image
+        g = golden[(r["spp"], r["seed"])]
+        assert r["rmse"] == g["rmse"] and r["spp_shaded"] == g["spp_shaded"]
+        assert abs(sum(v for k, v in r.items() if k.startswith("share_")) - 1) < 1e-12
+        assert r["share_FAILSAFE"] == g["share_FAILSAFE"]
+    for schedule in ("sample-major", "level-major"):
+        by_spp = {r["spp"]: r for r in controller if r["schedule"] == schedule and r["seed"] == 1}
+        assert by_spp[8]["cycles"] > by_spp[2]["cycles"]
+    # sample-major needs the fewest geometry submissions (docs/controller.md)
+    for spp in (2, 8):
+        sm = next(r for r in controller if r["schedule"] == "sample-major" and r["spp"] == spp and r["seed"] == 1)
+        lm = next(r for r in controller if r["schedule"] == "level-major" and r["spp"] == spp and r["seed"] == 1)
+        assert sm["geometry_submissions"] < lm["geometry_submissions"]
+    # the row's command reproduces the image and the statistics
+    r = controller[-1]
+    again = subprocess.run(r["command"], shell=True, cwd=tmp_path, capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    stats = json.loads((tmp_path / f"run-{r['index']}.stats.json").read_text())["stats"]
+    assert stats["cycles.total"] == r["cycles"] and stats["renderer.passes"] == r["passes"]
+    plot = subprocess.run([sys.executable, str(PLOT), "r.json", "--out-dir", "plots"], cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert plot.returncode == 0, plot.stderr
+    assert (tmp_path / "plots" / "rmse_vs_cycles.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_controller_rows_hardware_file_changes_its_cycles_not_its_image(tmp_path):
+    (tmp_path / "slow.json").write_text(json.dumps({"memory": {"latency_cycles": 400}}))
+    write_sweep(tmp_path, {"scene": "softshadow", "width": 24, "height": 20, "method": "controller",
+                           "hw": ["slow.json", "hw/default.json"], "spp": 4, "master": {"spp": 64}})
+    (tmp_path / "hw").mkdir()
+    (tmp_path / "hw" / "default.json").write_text("{}")
+    run = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    slow, default = rows_of(tmp_path / "r.json")
+    assert slow["hw"] == "slow.json" and "--hw slow.json" in slow["command"]
+    assert slow["cycles"] > default["cycles"]
+    assert slow["rmse"] == default["rmse"]
+
+
+def test_a_sweep_without_controller_rows_draws_no_cycles_plot(tmp_path):
+    write_sweep(tmp_path, dict(SWEEP, method="accum", spp=[2, 4], seed=[1]))
+    assert hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path).returncode == 0
+    rows = rows_of(tmp_path / "r.json")
+    assert not any("cycles" in r for r in rows)
+    plot = subprocess.run([sys.executable, str(PLOT), "r.json", "--out-dir", "plots"], cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert plot.returncode == 0, plot.stderr
+    assert not (tmp_path / "plots" / "rmse_vs_cycles.png").exists()
+
+
+def test_the_work_saved_table_compares_only_series_of_the_same_sampler(tmp_path):
+    write_sweep(tmp_path, dict(SWEEP, sampler=["random", "sobol"], method=["hierarchical", "accum"], alpha=0.3,
+                               spp=[2, 4, 8, 16]))
+    assert hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path).returncode == 0
+    plot = subprocess.run([sys.executable, str(PLOT), "r.json", "--out-dir", "plots"], cwd=tmp_path,
+                          capture_output=True, text=True)
+    assert plot.returncode == 0, plot.stderr
+    work, _, samplers = plot.stdout.partition("\n\n")
+    for line in work.splitlines()[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert ("sampler=random" in cells[0]) == ("sampler=random" in cells[3]), line
+    assert samplers.startswith("| series | sampler |")
+    assert "| sobol |" in samplers and "| random |" not in samplers

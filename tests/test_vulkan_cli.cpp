@@ -3,11 +3,6 @@
 // run must report zero validation messages. Also `--device list` and bad devices.
 #include <catch2/catch.hpp>
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -17,76 +12,19 @@
 
 #include "cli/exr_io.hpp"
 #include "hw_model/color.hpp"
-
-extern char** environ;
+#include "tests/hab_process.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-    int exit_code = -1;
-    std::string out;
-    std::string err;
+using hab::test::contains;
+using hab::test::read_text;
+using Run = hab::test::HabRun;
+
+struct Sandbox : hab::test::ValidatedSandbox {
+    Sandbox() : ValidatedSandbox("hab-vk-cli") {}
 };
-
-std::string read_text(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-struct Sandbox {
-    fs::path root;
-    Sandbox() {
-        std::string pattern = (fs::temp_directory_path() / "hab-vk-cli-XXXXXX").string();
-        REQUIRE(::mkdtemp(pattern.data()) != nullptr);
-        root = pattern;
-    }
-    ~Sandbox() {
-        std::error_code ignored;
-        fs::remove_all(root, ignored);
-    }
-    Sandbox(const Sandbox&) = delete;
-    Sandbox& operator=(const Sandbox&) = delete;
-
-    Run hab(const std::vector<std::string>& args) const {
-        std::vector<std::string> argv_strings = {HAB_EXE};
-        argv_strings.insert(argv_strings.end(), args.begin(), args.end());
-        std::vector<char*> argv;
-        for (std::string& s : argv_strings) argv.push_back(s.data());
-        argv.push_back(nullptr);
-        std::vector<std::string> env_strings = {"HAB_VULKAN_VALIDATION=1"};
-        for (char** e = environ; *e != nullptr; ++e) {
-            if (std::string(*e).rfind("HAB_VULKAN_VALIDATION=", 0) != 0) env_strings.emplace_back(*e);
-        }
-        std::vector<char*> envp;
-        for (std::string& s : env_strings) envp.push_back(s.data());
-        envp.push_back(nullptr);
-
-        posix_spawn_file_actions_t actions;
-        posix_spawn_file_actions_init(&actions);
-        posix_spawn_file_actions_addchdir_np(&actions, root.c_str());
-        posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-        posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, (root / "stdout").c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                         0644);
-        posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, (root / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                         0644);
-        pid_t pid = 0;
-        const int spawned = posix_spawn(&pid, HAB_EXE, &actions, nullptr, argv.data(), envp.data());
-        posix_spawn_file_actions_destroy(&actions);
-        REQUIRE(spawned == 0);
-        int status = 0;
-        REQUIRE(::waitpid(pid, &status, 0) == pid);
-        Run run;
-        run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        run.out = read_text(root / "stdout");
-        run.err = read_text(root / "stderr");
-        return run;
-    }
-    std::string path(const std::string& name) const { return (root / name).string(); }
-};
-
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 double mean_of(const hab::Image& image) {
     double sum = 0;

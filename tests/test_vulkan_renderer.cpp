@@ -15,19 +15,17 @@
 #include "hw_model/sampler.hpp"
 #include "raster/cornell_box.hpp"
 #include "raster/vulkan_renderer.hpp"
+#include "tests/vulkan_support.hpp"
 #include "raster/vulkan_shaders.hpp"
 #include "shaders/shared_layout.h"
 
 namespace {
 
 using namespace hab;
-
-VulkanRendererOptions test_options() {
-    VulkanRendererOptions o;
-    o.context.validation = true;
-    o.shadow_resolution = 256;
-    return o;
-}
+using hab::test::require_validation_clean;
+using hab::test::same_bits;
+using hab::test::shade;
+using hab::test::test_options;
 
 std::unique_ptr<VulkanRenderer> cornell(VulkanRendererOptions o = test_options(), uint64_t seed = 7,
                                         SamplerKind kind = SamplerKind::sobol) {
@@ -35,28 +33,8 @@ std::unique_ptr<VulkanRenderer> cornell(VulkanRendererOptions o = test_options()
     return std::make_unique<VulkanRenderer>(scene, make_sampler(kind, seed, scene.info.sample_dimensions), o);
 }
 
-void require_validation_clean(const VulkanRenderer& r) {
-    const std::vector<std::string> messages = r.context().validation_messages();
-    for (const std::string& m : messages) UNSCOPED_INFO(m);
-    REQUIRE(r.context().validation_enabled());
-    REQUIRE(messages.empty());
-}
-
-ShadeResult shade(VulkanRenderer& r, const Lattice& lattice, PixelSet set, uint32_t first, uint32_t end,
-                  SampleStream stream = SampleStream::shared) {
-    ShadeResult out;
-    r.shade(lattice, ShadeRequest{first, end, std::move(set), stream}, out);
-    return out;
-}
-
 // Index of every padded pixel in a full-resolution (level m) result.
 size_t full_index(const Lattice& lattice, Pixel p) { return lattice.padded_index(p); }
-
-bool same_bits(const ShadeResult& a, const ShadeResult& b) {
-    return a.pixels == b.pixels && a.radiance.size() == b.radiance.size() &&
-           std::memcmp(a.radiance.data(), b.radiance.data(), a.radiance.size() * sizeof(Rgb)) == 0 &&
-           std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0;
-}
 
 // The distance, in pixels, from film point (fx, fy) to the nearest projected triangle edge of
 // the scene (double precision, independent of the renderer's matrices).

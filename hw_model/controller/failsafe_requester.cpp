@@ -107,6 +107,21 @@ void FailsafeRequester::tick(uint64_t) {
     set_state(worked ? UnitState::busy : UnitState::idle);
 }
 
+Unit::Quiet FailsafeRequester::quiet(uint64_t from) {
+    if (ready_) {
+        if (walk_cycles_left_ > 0) return Quiet{from + walk_cycles_left_, UnitState::busy, true};
+        return Quiet{requests_.full() ? UINT64_MAX : from, UnitState::stalled, false};
+    }
+    return Quiet{localized_.can_pop() ? from : UINT64_MAX, UnitState::idle, false};
+}
+
+void FailsafeRequester::skip(uint64_t n) {
+    if (!ready_ || walk_cycles_left_ == 0) return;  // idle, or stalled on a full request link
+    walk_cycles_left_ -= n;  // n <= walk_cycles_left_
+    walk_cycles_ += n;
+    note_progress(n);
+}
+
 std::string FailsafeRequester::waiting_on() const {
     if (ready_ && walk_cycles_left_ > 0) return "walking the tile hierarchy (" + std::to_string(walk_cycles_left_) + " cycles left)";
     if (ready_) return "room in link '" + requests_.name() + "'";

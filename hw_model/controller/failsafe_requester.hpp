@@ -26,6 +26,8 @@ public:
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
     bool done() const override { return pending_.empty() && !ready_; }
+    Quiet quiet(uint64_t from) override;
+    void skip(uint64_t cycles) override;
 
     // The walk over the tile hierarchy (public for tests): the pending pixels in tile order,
     // the tiles visited (holding a pending point) and culled.

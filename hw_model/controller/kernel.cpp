@@ -1,4 +1,5 @@
 // The simulation kernel: links, units, the statistics registry and the simulator.
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
@@ -28,19 +29,31 @@ LinkBase::LinkBase(std::string name, const LinkParams& params) : name_(std::move
 
 void LinkBase::fail(const std::string& what) const { throw std::logic_error("link '" + name_ + "': " + what); }
 
-void LinkBase::bind_producer(const Unit& unit) {
+void LinkBase::fail_full() const {
+    fail("push into a full link (capacity " + std::to_string(params_.capacity) + "): the producer must check can_push()");
+}
+
+void LinkBase::fail_bandwidth() const {
+    fail("push beyond the bandwidth of " + std::to_string(params_.items_per_cycle) + " items per cycle");
+}
+
+void LinkBase::fail_empty(const char* operation) const { fail(std::string(operation) + " with no visible item"); }
+
+void LinkBase::bind_producer(const Unit& unit, uint64_t* wake) {
     if (producer_ != nullptr) {
         fail("a second producer '" + unit.name() + "' (already produced by '" + producer_->name() + "')");
     }
     producer_ = &unit;
+    producer_wake_ = wake;
 }
 
-void LinkBase::bind_consumer(const Unit& unit, bool* asleep) {
+void LinkBase::bind_consumer(const Unit& unit, bool* asleep, uint64_t* wake) {
     if (consumer_ != nullptr) {
         fail("a second consumer '" + unit.name() + "' (already consumed by '" + consumer_->name() + "')");
     }
     consumer_ = &unit;
     consumer_asleep_ = asleep;
+    consumer_wake_ = wake;
 }
 
 // --- StatsRegistry -------------------------------------------------------------------------
@@ -119,32 +132,81 @@ bool Simulator::others_done() const {
     return true;
 }
 
+void Simulator::count(size_t i, UnitState state, uint64_t cycles) {
+    switch (state) {
+        case UnitState::busy: *unit_counters_[i].busy += cycles; break;
+        case UnitState::stalled: *unit_counters_[i].stalled += cycles; break;
+        case UnitState::idle: *unit_counters_[i].idle += cycles; break;
+    }
+}
+
+void Simulator::wake(size_t i, uint64_t c) {
+    Unit& unit = *units_[i];
+    const uint64_t n = c - unit.sleep_from_;
+    const uint64_t before = activity_;
+    unit.skip(n);
+    count(i, unit.quiet_.state, n);
+    // Progress of the quiet cycles was movement in those cycles (progressing_sleepers_), not now.
+    last_activity_ += activity_ - before;
+    if (unit.quiet_.progress) --progressing_sleepers_;
+    unit.sleeping_ = false;
+    unit.wake_ = 0;
+}
+
 void Simulator::step() {
     if (!started_) start();
     const uint64_t c = cycle_;
     clock_ = c;  // every link reads it: links advance first
+    all_quiet_ = true;
     for (size_t i = units_.size(); i-- > 0;) {
         Unit& unit = *units_[i];
         if (unit.asleep_) {  // done, idle, nothing pushed to it since: ticking would do nothing
             ++*unit_counters_[i].idle;
             continue;
         }
+        if (unit.wake_ > c) continue;  // quiet (fast-forward): its cycles are counted when it wakes
+        if (unit.sleeping_) wake(i, c);
         unit.tick(c);
-        switch (unit.state()) {
-            case UnitState::busy: ++*unit_counters_[i].busy; break;
-            case UnitState::stalled: ++*unit_counters_[i].stalled; break;
-            case UnitState::idle: {
-                ++*unit_counters_[i].idle;
-                bool inputs_empty = true;
-                for (const LinkBase* link : unit.inputs_) inputs_empty = inputs_empty && link->occupancy() == 0;
-                if (inputs_empty && unit.done()) unit.asleep_ = true;
-                break;
+        count(i, unit.state(), 1);
+        if (unit.state() == UnitState::idle) {
+            bool inputs_empty = true;
+            for (const LinkBase* link : unit.inputs_) inputs_empty = inputs_empty && link->occupancy() == 0;
+            if (inputs_empty && unit.done()) {
+                unit.asleep_ = true;
+                continue;
             }
         }
+        if (sleep_enabled_) {
+            clock_ = c + 1;  // as the unit's next tick will see its links
+            Unit::Quiet q = unit.quiet(c + 1);
+            clock_ = c;
+            // An item already pushed to it wakes it when it becomes visible (units only look at
+            // the head of a link; the items behind it become visible no earlier).
+            for (size_t k = 0; q.until > c + 1 && k < unit.inputs_.size(); ++k) {
+                const uint64_t ready = unit.inputs_[k]->head_ready_cycle();
+                if (ready > c + 1 && ready < q.until) q.until = ready;
+            }
+            if (q.until > c + 1) {
+                unit.quiet_ = q;
+                unit.sleeping_ = true;
+                unit.sleep_from_ = c + 1;
+                unit.wake_ = q.until;
+                unit.set_state(q.state);
+                if (q.progress) ++progressing_sleepers_;
+                continue;
+            }
+        }
+        all_quiet_ = false;
     }
     ++cycle_;
     ++*cycles_counter_;
     if (on_cycle_end) on_cycle_end(c);
+}
+
+void Simulator::wake_all() {
+    for (size_t i = 0; i < units_.size(); ++i) {
+        if (units_[i]->sleeping_) wake(i, cycle_);
+    }
 }
 
 std::string Simulator::report() const {
@@ -163,25 +225,61 @@ uint64_t Simulator::run(const std::function<bool()>& finished, uint64_t max_cycl
     last_activity_ = activity_;
     last_free_activity_ = free_activity_;
     last_activity_cycle_ = cycle_;
-    while (!finished()) {
-        if (cycle_ >= max_cycles) {
-            throw std::runtime_error("simulation did not finish within " + std::to_string(max_cycles) + " cycles:\n" +
-                                     report());
+    sleep_enabled_ = fast_forward_ && !on_cycle_end;
+    try {
+        while (!finished()) {
+            if (cycle_ >= max_cycles) {
+                throw std::runtime_error("simulation did not finish within " + std::to_string(max_cycles) + " cycles:\n" +
+                                         report());
+            }
+            // Every unit quiet or asleep: jump to the first wake-up, never beyond the cycle the
+            // watchdog would fire at or max_cycles, so both fire exactly when ticking would.
+            uint64_t next = 0;  // some unit stayed awake in the last cycle: tick the next one
+            if (all_quiet_) {
+                next = UINT64_MAX;
+                for (const auto& unit : units_) {
+                    if (!unit->asleep_) next = std::min(next, unit->wake_);
+                }
+            }
+            if (next > cycle_) {
+                uint64_t target = std::min(next, max_cycles);
+                if (progressing_sleepers_ == 0 && watchdog_cycles_ <= UINT64_MAX - last_activity_cycle_) {
+                    target = std::min(target, last_activity_cycle_ + watchdog_cycles_);
+                }
+                if (target > cycle_) {
+                    const uint64_t n = target - cycle_;
+                    for (size_t i = 0; i < units_.size(); ++i) {
+                        if (units_[i]->asleep_) *unit_counters_[i].idle += n;
+                    }
+                    cycle_ = target;
+                    *cycles_counter_ += n;
+                    skipped_cycles_ += n;
+                }
+            } else {
+                step();
+            }
+            // Movement: any push, pop or progress of a watched unit (a quiet unit that notes
+            // progress every cycle moves every cycle); a free-running unit's only counts once
+            // every other unit is done.
+            bool moved = activity_ != last_activity_ || progressing_sleepers_ > 0;
+            if (!moved && free_activity_ != last_free_activity_) moved = others_done();
+            last_activity_ = activity_;
+            last_free_activity_ = free_activity_;
+            if (moved) {
+                last_activity_cycle_ = cycle_;
+            } else if (cycle_ - last_activity_cycle_ >= watchdog_cycles_) {
+                wake_all();
+                throw std::runtime_error("watchdog: nothing moved for " + std::to_string(watchdog_cycles_) +
+                                         " cycles (at cycle " + std::to_string(cycle_) + "); units wait on:\n" + report());
+            }
         }
-        step();
-        // Movement: any push, pop or progress of a watched unit; a free-running unit's only
-        // counts once every other unit is done.
-        bool moved = activity_ != last_activity_;
-        if (!moved && free_activity_ != last_free_activity_) moved = others_done();
-        last_activity_ = activity_;
-        last_free_activity_ = free_activity_;
-        if (moved) {
-            last_activity_cycle_ = cycle_;
-        } else if (cycle_ - last_activity_cycle_ >= watchdog_cycles_) {
-            throw std::runtime_error("watchdog: nothing moved for " + std::to_string(watchdog_cycles_) +
-                                     " cycles (at cycle " + std::to_string(cycle_) + "); units wait on:\n" + report());
-        }
+    } catch (...) {
+        wake_all();
+        sleep_enabled_ = false;
+        throw;
     }
+    wake_all();  // the quiet cycles of units still asleep are counted
+    sleep_enabled_ = false;
     return cycle_;
 }
 

@@ -7,11 +7,12 @@
 // full link, or beyond its bandwidth, throws naming the link: producers check can_push()
 // first, and that is the back-pressure. Every link has exactly one producer and one consumer,
 // bound by the units' constructors and checked by Simulator::start().
+#include <algorithm>
 #include <cstdint>
-#include <deque>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace hab::ctl {
 
@@ -34,11 +35,19 @@ public:
     const LinkParams& params() const { return params_; }
     const Unit* producer() const { return producer_; }
     const Unit* consumer() const { return consumer_; }
-    void bind_producer(const Unit& unit);
-    // `asleep` is the consumer's sleep flag: every push clears it (see Simulator::step).
-    void bind_consumer(const Unit& unit, bool* asleep);
+    // `wake`: the unit's wake-up cycle (fast-forward): a pop wakes the producer now, a push
+    // wakes the consumer when the item becomes visible. `asleep` is the consumer's sleep flag:
+    // every push clears it (see Simulator::step).
+    void bind_producer(const Unit& unit, uint64_t* wake);
+    void bind_consumer(const Unit& unit, bool* asleep, uint64_t* wake);
 
-    virtual size_t occupancy() const = 0;
+    // Items in flight plus items waiting to be popped.
+    size_t occupancy() const { return size_; }
+    // No room for another item whatever the cycle (capacity, not bandwidth).
+    bool full() const { return size_ >= params_.capacity; }
+    // The cycle from which the oldest item is visible (UINT64_MAX when empty): every item
+    // behind it becomes visible no earlier (fast-forward, Simulator::run).
+    uint64_t head_ready_cycle() const { return head_ready_; }
     uint64_t pushes() const { return pushes_; }
     uint64_t pops() const { return pops_; }
     uint64_t activity() const { return pushes_ + pops_; }
@@ -56,6 +65,10 @@ public:
 
 protected:
     [[noreturn]] void fail(const std::string& what) const;
+    // Out of line and cold, so that push() and pop() stay small enough to inline.
+    [[noreturn]] [[gnu::cold]] [[gnu::noinline]] void fail_full() const;
+    [[noreturn]] [[gnu::cold]] [[gnu::noinline]] void fail_bandwidth() const;
+    [[noreturn]] [[gnu::cold]] [[gnu::noinline]] void fail_empty(const char* operation) const;
 
     std::string name_;
     LinkParams params_;
@@ -63,6 +76,9 @@ protected:
     const Unit* consumer_ = nullptr;
     bool* consumer_asleep_ = nullptr;
     bool no_sleeper_ = false;
+    uint64_t no_wake_ = 0;
+    uint64_t* producer_wake_ = &no_wake_;
+    uint64_t* consumer_wake_ = &no_wake_;
     uint64_t own_clock_ = 0;
     const uint64_t* clock_ = &own_clock_;
     uint64_t push_cycle_ = UINT64_MAX;  // the cycle pushed_in_cycle_ counts for
@@ -72,6 +88,8 @@ protected:
     uint64_t peak_ = 0;
     uint64_t scratch_activity_ = 0;
     uint64_t* activity_counter_ = &scratch_activity_;
+    size_t size_ = 0;
+    uint64_t head_ready_ = UINT64_MAX;
 };
 
 template <class T>
@@ -80,48 +98,69 @@ public:
     using LinkBase::LinkBase;
 
     bool can_push() const {
-        return items_.size() < params_.capacity && (push_cycle_ != now() || pushed_in_cycle_ < params_.items_per_cycle);
+        return size_ < params_.capacity && (push_cycle_ != now() || pushed_in_cycle_ < params_.items_per_cycle);
     }
     void push(T item) {
-        if (items_.size() >= params_.capacity) {
-            fail("push into a full link (capacity " + std::to_string(params_.capacity) + "): the producer must check can_push()");
-        }
+        if (size_ >= params_.capacity) fail_full();
         const uint64_t cycle = now();
         if (push_cycle_ != cycle) {
             push_cycle_ = cycle;
             pushed_in_cycle_ = 0;
         }
-        if (pushed_in_cycle_ >= params_.items_per_cycle) {
-            fail("push beyond the bandwidth of " + std::to_string(params_.items_per_cycle) + " items per cycle");
-        }
-        items_.push_back(Entry{cycle + params_.latency_cycles, std::move(item)});
+        if (pushed_in_cycle_ >= params_.items_per_cycle) fail_bandwidth();
+        if (size_ == ring_.size()) grow();
+        Entry& slot = ring_[(head_ + size_) & mask_];
+        slot.ready_cycle = cycle + params_.latency_cycles;
+        slot.item = std::move(item);
+        if (size_ == 0) head_ready_ = slot.ready_cycle;
+        if (slot.ready_cycle < *consumer_wake_) *consumer_wake_ = slot.ready_cycle;
+        ++size_;
         ++pushed_in_cycle_;
         ++pushes_;
         ++*activity_counter_;
         *(consumer_asleep_ != nullptr ? consumer_asleep_ : &no_sleeper_) = false;
-        if (items_.size() > peak_) peak_ = items_.size();
+        if (size_ > peak_) peak_ = size_;
     }
-    bool can_pop() const { return !items_.empty() && items_.front().ready_cycle <= now(); }
+    bool can_pop() const { return head_ready_ <= now(); }
     const T& front() const {
-        if (!can_pop()) fail("front() with no visible item");
-        return items_.front().item;
+        if (!can_pop()) fail_empty("front()");
+        return ring_[head_].item;
     }
     T pop() {
-        if (!can_pop()) fail("pop() with no visible item");
-        T item = std::move(items_.front().item);
-        items_.pop_front();
+        if (!can_pop()) fail_empty("pop()");
+        T item = std::move(ring_[head_].item);
+        head_ = (head_ + 1) & mask_;
+        --size_;
+        head_ready_ = size_ == 0 ? UINT64_MAX : ring_[head_].ready_cycle;
+        if (now() < *producer_wake_) *producer_wake_ = now();
         ++pops_;
         ++*activity_counter_;
         return item;
     }
-    size_t occupancy() const override { return items_.size(); }
 
 private:
     struct Entry {
-        uint64_t ready_cycle;
-        T item;
+        uint64_t ready_cycle = 0;
+        T item{};
     };
-    std::deque<Entry> items_;
+    // A ring of preallocated entries (a power of two, up to the capacity rounded up), grown by
+    // doubling only while a link fills up for the first time: no allocation per item.
+    void grow() {
+        size_t n = ring_.empty() ? 1 : ring_.size() * 2;
+        if (ring_.empty()) {
+            const size_t want = std::min<size_t>(params_.capacity, 64);
+            while (n < want) n *= 2;
+        }
+        std::vector<Entry> bigger(n);
+        for (size_t i = 0; i < size_; ++i) bigger[i] = std::move(ring_[(head_ + i) & mask_]);
+        ring_ = std::move(bigger);
+        head_ = 0;
+        mask_ = n - 1;
+    }
+
+    std::vector<Entry> ring_;
+    size_t head_ = 0;
+    size_t mask_ = 0;
 };
 
 }  // namespace hab::ctl

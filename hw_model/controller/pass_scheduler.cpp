@@ -175,6 +175,50 @@ void PassScheduler::tick(uint64_t cycle) {
     set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : UnitState::idle);
 }
 
+Unit::Quiet PassScheduler::quiet(uint64_t from) {
+    const Quiet busy{from, state(), false};
+    if (finished_) return Quiet{UINT64_MAX, UnitState::idle, false};
+    if (pass_done_.can_pop()) return busy;
+    if ((failsafe_pass_ || next_pass_ < plan_.size()) && !passes_.full()) return busy;
+    switch (stage_) {
+        case Stage::waiting_estimates:
+            if (estimation_done_prefix_ >= ready_after_[static_cast<size_t>(level_)]) return busy;
+            break;
+        case Stage::deciding:
+            if (failsafe_.can_pop()) return busy;
+            break;
+        case Stage::failsafe_pass: break;
+        case Stage::finalizing:
+            if (level_done_.can_pop()) return busy;
+            break;
+    }
+    if (refine_pending_ && !refine_.full()) return busy;
+    const bool stalled = failsafe_pass_ || next_pass_ < plan_.size() || refine_pending_;
+    return Quiet{UINT64_MAX, stalled ? UnitState::stalled : UnitState::idle, false};  // waits on its links only
+}
+
+void PassScheduler::skip(uint64_t n) {
+    if (finished_) return;
+    const auto l = static_cast<size_t>(level_);
+    if (next_pass_ < plan_.size()) pass_stall_cycles_ += n;  // quiet: the pass link is full
+    if (estimation_done_prefix_ < plan_.size()) estimation_cycles_ += n;
+    switch (stage_) {
+        case Stage::waiting_estimates: break;
+        case Stage::deciding:
+            decide_cycles_ += n;
+            *level_counters_[l].decide_cycles += n;
+            break;
+        case Stage::failsafe_pass:
+            failsafe_cycles_ += n;
+            *level_counters_[l].failsafe_cycles += n;
+            break;
+        case Stage::finalizing:
+            finalize_cycles_ += n;
+            *level_counters_[l].finalize_cycles += n;
+            break;
+    }
+}
+
 std::string PassScheduler::waiting_on() const {
     static const char* kStages[] = {"estimation passes", "the refiner's decisions and the failsafe request",
                                     "the failsafe pass", "the refiner's finalize"};

@@ -37,6 +37,8 @@ public:
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
     bool done() const override { return finished_; }
+    Quiet quiet(uint64_t from) override;
+    void skip(uint64_t cycles) override;
     bool finished() const { return finished_; }
     int levels_complete() const { return level_; }
 

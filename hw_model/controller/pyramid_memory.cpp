@@ -20,6 +20,7 @@ PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::
     if (config_.banks < 1 || config_.bytes_per_cycle < 1 || config_.latency_cycles < 1 || config_.bank_interleave_bytes < 1) {
         throw std::invalid_argument("memory: banks, bytes_per_cycle, latency_cycles and bank_interleave_bytes must be >= 1");
     }
+    if (clients_.size() > 64) throw std::invalid_argument("memory: at most 64 clients");
     const auto pow2 = [](uint32_t v) { return (v & (v - 1)) == 0; };
     power_of_two_ = pow2(config_.banks) && pow2(config_.bank_interleave_bytes);
     while ((uint64_t{1} << interleave_shift_) < config_.bank_interleave_bytes) ++interleave_shift_;
@@ -96,6 +97,58 @@ void PyramidMemory::tick(uint64_t cycle) {
         worked = true;
     }
     set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : in_flight_.empty() ? UnitState::idle : UnitState::busy);
+}
+
+PyramidMemory::Examined PyramidMemory::examine(uint64_t cycle) const {
+    Examined q;
+    q.until = UINT64_MAX;
+    const auto bound = [&](uint64_t c) { q.until = std::min(q.until, c); };
+    if (!in_flight_.empty()) {
+        const InFlight& f = in_flight_.front();
+        if (f.complete_cycle > cycle) {
+            bound(f.complete_cycle);
+        } else if (!clients_[f.client].responses->full()) {
+            q.until = cycle;  // a response to push
+            return q;
+        } else {
+            q.response_stall = true;  // until its client pops (an event of another unit)
+        }
+    }
+    if (bus_free_ > cycle) {
+        q.bus_busy = true;
+        bound(bus_free_);
+    } else {
+        for (size_t c = 0; c < clients_.size(); ++c) {
+            const Link<MemRequest>& in = *clients_[c].requests;
+            if (!in.can_pop()) continue;
+            const uint64_t bank_free = bank_free_[bank_of(in.front().address)];
+            if (bank_free <= cycle) {
+                q.until = cycle;  // a request to start
+                return q;
+            }
+            q.blocked |= uint64_t{1} << c;
+            bound(bank_free);
+        }
+    }
+    const bool stalled = q.response_stall || q.blocked != 0;
+    q.state = q.bus_busy ? UnitState::busy : stalled ? UnitState::stalled : in_flight_.empty() ? UnitState::idle : UnitState::busy;
+    return q;
+}
+
+Unit::Quiet PyramidMemory::quiet(uint64_t from) {
+    quiet_ = examine(from);
+    return Quiet{quiet_.until, quiet_.state, false};
+}
+
+void PyramidMemory::skip(uint64_t n) {
+    const Examined& q = quiet_;
+    if (q.response_stall) response_stall_cycles_ += n;
+    if (q.bus_busy) bus_busy_cycles_ += n;
+    for (size_t c = 0; c < clients_.size(); ++c) {
+        if ((q.blocked >> c & 1) == 0) continue;
+        bank_conflict_cycles_ += n;
+        *client_counters_[c].bank_conflict_cycles += n;
+    }
 }
 
 std::string PyramidMemory::waiting_on() const {

@@ -37,6 +37,8 @@ public:
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
     bool done() const override { return in_flight_.empty(); }
+    Quiet quiet(uint64_t from) override;
+    void skip(uint64_t cycles) override;
 
     uint32_t bank_of(uint64_t address) const {
         if (power_of_two_) return static_cast<uint32_t>((address >> interleave_shift_) & (config_.banks - 1));
@@ -54,6 +56,17 @@ private:
         uint64_t* writes;
         uint64_t* bank_conflict_cycles;
     };
+
+    // What a tick at `cycle` would do if it did nothing (fast-forward): quiet until `until`.
+    struct Examined {
+        uint64_t until = 0;
+        bool response_stall = false;
+        bool bus_busy = false;
+        uint64_t blocked = 0;  // bit c: client c's visible request waits for its bank
+        UnitState state = UnitState::idle;
+    };
+    Examined examine(uint64_t cycle) const;
+    Examined quiet_;  // of the current quiet stretch
 
     MemoryConfig config_;
     bool power_of_two_ = false;  // banks and interleave powers of two: shifts instead of divisions

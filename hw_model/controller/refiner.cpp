@@ -1,5 +1,6 @@
 #include "hw_model/controller/refiner.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "hw_model/equations.hpp"
@@ -197,6 +198,7 @@ void Refiner::tick(uint64_t cycle) {
             ctx.stage = Stage::computing;
             ctx.ready_cycle = cycle + config_.compute_latency_cycles;
             ++computing_;
+            computing_order_.emplace_back(ctx.ready_cycle, r.tag);
         } else {
             ctx.stage = Stage::free;
             free_contexts_.push_back(r.tag);
@@ -204,18 +206,19 @@ void Refiner::tick(uint64_t cycle) {
         }
         worked = true;
     }
-    for (uint32_t tag = 0; computing_ > 0 && tag < contexts_.size(); ++tag) {
-        Context& ctx = contexts_[tag];
-        if (ctx.stage == Stage::computing) {
-            if (ctx.ready_cycle <= cycle) {
-                --computing_;
-                compute(ctx, tag);
-                worked = true;
-            } else {
-                note_progress();
-            }
-        }
+    // The contexts due compute in tag order; each one still waiting notes progress.
+    due_.clear();
+    while (!computing_order_.empty() && computing_order_.front().first <= cycle) {
+        due_.push_back(computing_order_.front().second);
+        computing_order_.pop_front();
     }
+    if (due_.size() > 1) std::sort(due_.begin(), due_.end());
+    for (const uint32_t tag : due_) {
+        --computing_;
+        compute(contexts_[tag], tag);
+        worked = true;
+    }
+    if (computing_ > 0) note_progress(computing_);
     while (!localized_queue_.empty() && localized_out_.can_push()) {
         localized_out_.push(localized_queue_.front());
         localized_queue_.pop_front();
@@ -264,6 +267,38 @@ void Refiner::tick(uint64_t cycle) {
         if (active_) stalled = true;
     }
     set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : UnitState::busy);
+}
+
+Unit::Quiet Refiner::quiet(uint64_t from) {
+    const Quiet active{from, state(), false};
+    if (!active_) return Quiet{commands_.can_pop() ? from : UINT64_MAX, UnitState::idle, false};
+    if (responses_.can_pop()) return active;
+    uint64_t until = UINT64_MAX;
+    if (!computing_order_.empty()) {
+        if (computing_order_.front().first <= from) return active;
+        until = computing_order_.front().first;
+    }
+    if (!localized_queue_.empty() && !localized_out_.full()) return active;
+    if (!queue_.empty() && !requests_.full()) return active;
+    if (next_ < work_.size() && !free_contexts_.empty() && queue_.size() < 16) return active;
+    if (retired_ == work_.size() && queue_.empty() && localized_queue_.empty()) {
+        if (!command_.finalize) {
+            if (end_sent_ || !localized_out_.full()) return active;
+        } else if ((done_sent_[0] && done_sent_[1]) || (!done_sent_[0] && !level_done_.full()) ||
+                   (!done_sent_[1] && !level_done_display_.full())) {
+            return active;
+        }
+    }
+    const bool stalled = !localized_queue_.empty() || !queue_.empty() ||
+                         (retired_ == work_.size() && queue_.empty() && localized_queue_.empty());
+    return Quiet{until, stalled ? UnitState::stalled : UnitState::busy, computing_ > 0};
+}
+
+void Refiner::skip(uint64_t n) {
+    if (!active_) return;
+    note_progress(n * computing_);  // each computing context notes progress every cycle it waits
+    if (!localized_queue_.empty()) output_stall_cycles_ += n;
+    if (!queue_.empty()) memory_stall_cycles_ += n;
 }
 
 std::string Refiner::waiting_on() const {

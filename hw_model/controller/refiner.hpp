@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <deque>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hw_model/controller/config.hpp"
@@ -34,6 +35,8 @@ public:
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
     bool done() const override { return !active_; }
+    Quiet quiet(uint64_t from) override;
+    void skip(uint64_t cycles) override;
 
 private:
     enum class Stage : uint8_t { free, reading, computing, writing };
@@ -69,6 +72,10 @@ private:
     size_t retired_ = 0;
     std::vector<Context> contexts_;
     uint32_t computing_ = 0;  // contexts in Stage::computing
+    // Their (ready cycle, tag) in the order they started computing: the ready cycles are
+    // non-decreasing (one latency for all), so the due ones are a prefix.
+    std::deque<std::pair<uint64_t, uint32_t>> computing_order_;
+    std::vector<uint32_t> due_;  // scratch: the tags due this cycle
     std::vector<uint32_t> free_contexts_;
     std::deque<MemRequest> queue_;
     std::deque<LocalizedPoint> localized_queue_;

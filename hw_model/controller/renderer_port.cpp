@@ -85,6 +85,24 @@ void RendererPort::tick(uint64_t) {
     set_state(sent > 0 ? UnitState::busy : UnitState::stalled);
 }
 
+Unit::Quiet RendererPort::quiet(uint64_t from) {
+    if (!pass_) return Quiet{requests_.can_pop() ? from : UINT64_MAX, UnitState::idle, false};
+    if (sample_ >= chunk_end_) return Quiet{from, state(), false};  // a chunk to shade
+    if (setup_left_ > 0) return Quiet{from + setup_left_, UnitState::busy, true};
+    return Quiet{fragments_.full() ? UINT64_MAX : from, UnitState::stalled, false};
+}
+
+void RendererPort::skip(uint64_t n) {
+    if (!pass_) return;
+    if (setup_left_ > 0) {  // n <= setup_left_
+        setup_left_ -= static_cast<uint32_t>(n);
+        setup_cycles_ += n;
+        note_progress(n);
+        return;
+    }
+    stall_cycles_ += n;  // the fragment link is full
+}
+
 std::string RendererPort::waiting_on() const {
     if (!pass_) return "a pass request";
     if (setup_left_ > 0) return "submission setup (" + std::to_string(setup_left_) + " cycles left)";

@@ -24,6 +24,8 @@ public:
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
     bool done() const override { return !pass_; }
+    Quiet quiet(uint64_t from) override;
+    void skip(uint64_t cycles) override;
 
 private:
     void load_chunk();

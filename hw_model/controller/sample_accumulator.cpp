@@ -73,11 +73,12 @@ void SampleAccumulator::on_write(uint32_t tag) {
     if (--slot.pending_writes > 0) return;
     const Fragment& f = slot.fragment;
     locked_[store_.lattice().padded_index(f.pixel)] = 0;
-    PassProgress& pass = passes_[f.pass_id];
-    ++pass.retired;
-    if (pass.last_seen && pass.retired == pass.received) {
+    PassProgress& progress = pass(f.pass_id);
+    ++progress.retired;
+    if (progress.last_seen && progress.retired == progress.received) {
         done_queue_.push_back(PassDone{f.pass_id});
-        passes_.erase(f.pass_id);
+        progress = PassProgress{};
+        --open_passes_;
     }
     free_.push_back(tag);
 }
@@ -99,14 +100,17 @@ void SampleAccumulator::tick(uint64_t) {
         worked = true;
     }
     bool memory_stall = false;
-    while (!writes_.empty()) {
+    while (writes_head_ < writes_.size()) {
         if (!requests_.can_push()) {
             memory_stall = true;
             break;
         }
-        requests_.push(writes_.front());
-        writes_.pop_front();
+        requests_.push(writes_[writes_head_++]);
         worked = true;
+    }
+    if (writes_head_ == writes_.size()) {
+        writes_.clear();
+        writes_head_ = 0;
     }
     hazard_ = false;
     while (writes_.empty() && fragments_.can_pop() && !free_.empty()) {
@@ -125,9 +129,13 @@ void SampleAccumulator::tick(uint64_t) {
         slots_[tag] = Slot{fragments_.pop(), 0};
         const Fragment& g = slots_[tag].fragment;
         locked_[index] = 1;
-        PassProgress& pass = passes_[g.pass_id];
-        ++pass.received;
-        pass.last_seen = pass.last_seen || g.last_of_pass;
+        PassProgress& progress = pass(g.pass_id);
+        if (!progress.open) {
+            progress.open = true;
+            ++open_passes_;
+        }
+        ++progress.received;
+        progress.last_seen = progress.last_seen || g.last_of_pass;
         requests_.push(MemRequest{MemOp::read, store_.running_address(g.pixel), store_.record_bytes(), tag});
         worked = true;
     }
@@ -138,8 +146,35 @@ void SampleAccumulator::tick(uint64_t) {
                                                  : (free_.size() == slots_.size() ? UnitState::idle : UnitState::busy));
 }
 
+Unit::Quiet SampleAccumulator::quiet(uint64_t from) {
+    const Quiet active{from, state(), false};
+    if (responses_.can_pop()) return active;
+    if (!done_queue_.empty() && !pass_done_.full()) return active;
+    bool memory_stall = false, hazard = false;
+    if (!writes_.empty()) {
+        if (!requests_.full()) return active;
+        memory_stall = true;
+    } else if (fragments_.can_pop() && !free_.empty()) {
+        hazard = locked_[store_.lattice().padded_index(fragments_.front().pixel)] != 0;
+        if (!hazard && !requests_.full()) return active;
+        memory_stall = !hazard;
+    }
+    hazard_ = hazard;
+    quiet_memory_stall_ = memory_stall;
+    const bool waiting = hazard || memory_stall || (fragments_.can_pop() && free_.empty());
+    return Quiet{UINT64_MAX, waiting ? UnitState::stalled : free_.size() == slots_.size() ? UnitState::idle : UnitState::busy,
+                 false};
+}
+
+void SampleAccumulator::skip(uint64_t n) {
+    if (hazard_) hazard_stall_cycles_ += n;
+    if (quiet_memory_stall_) memory_stall_cycles_ += n;
+}
+
 std::string SampleAccumulator::waiting_on() const {
-    if (!writes_.empty()) return "room in link '" + requests_.name() + "' for " + std::to_string(writes_.size()) + " write(s)";
+    if (!writes_.empty()) {
+        return "room in link '" + requests_.name() + "' for " + std::to_string(writes_.size() - writes_head_) + " write(s)";
+    }
     if (hazard_) return "a read-modify-write in flight to the same pixel (hazard)";
     if (free_.size() < slots_.size()) {
         return std::to_string(slots_.size() - free_.size()) + " read-modify-write(s) in flight on '" + responses_.name() + "'";

@@ -10,7 +10,6 @@
 // samples of a point are added in index order.
 #include <cstdint>
 #include <deque>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -30,7 +29,9 @@ public:
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
-    bool done() const override { return free_.size() == slots_.size() && passes_.empty() && done_queue_.empty(); }
+    bool done() const override { return free_.size() == slots_.size() && open_passes_ == 0 && done_queue_.empty(); }
+    Quiet quiet(uint64_t from) override;
+    void skip(uint64_t cycles) override;
 
 private:
     struct Slot {
@@ -41,6 +42,7 @@ private:
         uint64_t received = 0;
         uint64_t retired = 0;
         bool last_seen = false;
+        bool open = false;  // a fragment of it came in and it is not complete yet
     };
 
     void on_read(uint32_t tag);
@@ -55,11 +57,19 @@ private:
     std::vector<Slot> slots_;
     std::vector<uint32_t> free_;
     std::vector<uint8_t> locked_;  // per padded pixel: a read-modify-write in flight
-    std::deque<MemRequest> writes_;
-    std::map<uint32_t, PassProgress> passes_;
+    PassProgress& pass(uint32_t id) {
+        if (id >= passes_.size()) passes_.resize(static_cast<size_t>(id) + 1);
+        return passes_[id];
+    }
+
+    std::vector<MemRequest> writes_;  // writes_[writes_head_ ..] wait for the request link
+    size_t writes_head_ = 0;
+    std::vector<PassProgress> passes_;  // by pass id (ids are dense: the plan's, then failsafe)
+    size_t open_passes_ = 0;
     std::deque<PassDone> done_queue_;
     std::vector<uint32_t> localized_count_;
     bool hazard_ = false;
+    bool quiet_memory_stall_ = false;  // of the current quiet stretch (and hazard_)
 
     uint64_t& samples_;
     uint64_t& scatter_writes_;

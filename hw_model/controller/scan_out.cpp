@@ -10,6 +10,7 @@ ScanOut::ScanOut(std::string name, const ScanOutConfig& config, double clock_mhz
     : Unit(std::move(name)),
       config_(config),
       pixels_per_cycle_(config.pixel_clock_mhz / clock_mhz),
+      budget_cap_(std::max(1.0, pixels_per_cycle_)),
       store_(store),
       level_done_(level_done),
       requests_(memory_requests),
@@ -45,26 +46,39 @@ Rgb ScanOut::display_pixel(int x, int y) const {
     return out;
 }
 
+bool ScanOut::next_pixel_ready() const {
+    const Lattice& lattice = store_.lattice();
+    const auto w = static_cast<size_t>(lattice.width());
+    const int x = static_cast<int>(emitted_ % w), y = static_cast<int>(emitted_ / w);
+    const int s = stride_;
+    const auto needed = static_cast<size_t>((y + s - 1) / s) * static_cast<size_t>(level_width_) + static_cast<size_t>((x + s - 1) / s);
+    return received_ > needed;
+}
+
 void ScanOut::tick(uint64_t cycle) {
     while (level_done_.can_pop()) finest_complete_ = std::max(finest_complete_, level_done_.pop().level);
+    bool worked = false;
+    // Responses: a read of a frame already shown (its last pixels did not need it) is dropped.
+    while (responses_.can_pop()) {
+        const MemResponse response = responses_.pop();
+        --outstanding_;
+        worked = true;
+        if (!frame_active_ || response.tag != frame_tag_) continue;
+        values_[received_] = store_.value(points_[received_]);
+        ++received_;
+    }
     if (!config_.enabled || final_frame_done_) {
         set_state(UnitState::idle);
         return;
     }
-    bool worked = false;
     const Lattice& lattice = store_.lattice();
-    while (responses_.can_pop()) {
-        responses_.pop();
-        values_[received_] = store_.value(points_[received_]);
-        ++received_;
-        worked = true;
-    }
     if (!frame_active_) {
         if (finest_complete_ < 0) {
             set_state(UnitState::idle);
             return;
         }
         frame_active_ = true;
+        ++frame_tag_;
         frame_level_ = finest_complete_;
         points_ = lattice.lattice_points(frame_level_);
         stride_ = lattice.stride(frame_level_);
@@ -73,24 +87,22 @@ void ScanOut::tick(uint64_t cycle) {
         issued_ = received_ = emitted_ = 0;
         budget_ = 0.0;
     }
-    while (issued_ < points_.size() && issued_ - received_ < config_.max_outstanding && requests_.can_push()) {
-        requests_.push(MemRequest{MemOp::read, store_.value_address(points_[issued_]), store_.value_bytes(), 0});
+    while (issued_ < points_.size() && outstanding_ < config_.max_outstanding && requests_.can_push()) {
+        requests_.push(MemRequest{MemOp::read, store_.value_address(points_[issued_]), store_.value_bytes(), frame_tag_});
         ++issued_;
+        ++outstanding_;
         worked = true;
     }
-    budget_ = std::min(budget_ + pixels_per_cycle_, std::max(1.0, pixels_per_cycle_));
+    budget_ = next_budget(budget_);
     const int w = lattice.width(), h = lattice.height();
-    const int s = stride_;
-    const auto lw = static_cast<size_t>(level_width_);
     const size_t total = static_cast<size_t>(w) * static_cast<size_t>(h);
     bool underrun = false;
     while (budget_ >= 1.0 && emitted_ < total) {
-        const int x = static_cast<int>(emitted_ % static_cast<size_t>(w)), y = static_cast<int>(emitted_ / static_cast<size_t>(w));
-        const auto needed = static_cast<size_t>((y + s - 1) / s) * lw + static_cast<size_t>((x + s - 1) / s);
-        if (received_ <= needed) {
+        if (!next_pixel_ready()) {
             underrun = true;
             break;
         }
+        const int x = static_cast<int>(emitted_ % static_cast<size_t>(w)), y = static_cast<int>(emitted_ / static_cast<size_t>(w));
         frame_.at(x, y) = display_pixel(x, y);
         ++emitted_;
         ++pixels_;
@@ -112,6 +124,37 @@ void ScanOut::tick(uint64_t cycle) {
     }
     if (worked) note_progress();
     set_state(worked ? UnitState::busy : underrun ? UnitState::stalled : UnitState::busy);
+}
+
+Unit::Quiet ScanOut::quiet(uint64_t from) {
+    quiet_underrun_ = false;
+    if (level_done_.can_pop() || responses_.can_pop()) return Quiet{from, state(), false};
+    if (!config_.enabled || final_frame_done_) return Quiet{UINT64_MAX, UnitState::idle, false};
+    if (!frame_active_) return Quiet{finest_complete_ < 0 ? UINT64_MAX : from, UnitState::idle, false};
+    if (issued_ < points_.size() && outstanding_ < config_.max_outstanding && !requests_.full()) {
+        return Quiet{from, state(), false};
+    }
+    // The pixel clock: the first cycle whose budget reaches a pixel (the same double adds).
+    double budget = next_budget(budget_);
+    if (budget >= 1.0) {
+        if (next_pixel_ready()) return Quiet{from, state(), false};
+        quiet_underrun_ = true;  // an underrun lasts until a response arrives
+        return Quiet{UINT64_MAX, UnitState::stalled, false};
+    }
+    uint64_t k = 1;
+    for (; (budget = next_budget(budget)) < 1.0; ++k) {
+    }
+    return Quiet{from + k, UnitState::busy, false};
+}
+
+void ScanOut::skip(uint64_t n) {
+    if (!config_.enabled || final_frame_done_ || !frame_active_) return;
+    for (uint64_t i = 0; i < n; ++i) {
+        const double b = next_budget(budget_);
+        if (b == budget_) break;  // at the cap: it stays there
+        budget_ = b;
+    }
+    if (quiet_underrun_) underrun_cycles_ += n;
 }
 
 std::string ScanOut::waiting_on() const {

@@ -5,7 +5,9 @@
 // clock_mhz display pixels per core cycle). A display pixel whose lattice values have not
 // arrived when it is due is an underrun (counted; the pixel waits). The first frame it
 // completes on the finest level m is the final image.
+#include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -28,6 +30,8 @@ public:
     std::string waiting_on() const override;
     bool done() const override { return !config_.enabled || final_frame_done_; }
     bool free_running() const override { return true; }
+    Quiet quiet(uint64_t from) override;
+    void skip(uint64_t cycles) override;
 
     const Image& last_frame() const { return last_frame_; }
     int last_frame_level() const { return last_frame_level_; }
@@ -37,9 +41,13 @@ public:
 
 private:
     Rgb display_pixel(int x, int y) const;
+    // Whether the lattice values display pixel emitted_ needs have arrived.
+    bool next_pixel_ready() const;
+    double next_budget(double budget) const { return std::min(budget + pixels_per_cycle_, budget_cap_); }
 
     ScanOutConfig config_;
     double pixels_per_cycle_;
+    double budget_cap_;  // max(1, pixels_per_cycle_)
     const PyramidStore& store_;
     Link<LevelDone>& level_done_;
     Link<MemRequest>& requests_;
@@ -52,6 +60,9 @@ private:
     int level_width_ = 1;  // of frame_level_
     std::vector<Pixel> points_;  // Λ_frame_level in raster order
     std::vector<Rgb> values_;
+    uint32_t frame_tag_ = 0;    // tags the reads of the current frame
+    size_t outstanding_ = 0;    // reads in flight, of any frame
+    bool quiet_underrun_ = false;  // of the current quiet stretch: a pixel is due and waits
     size_t issued_ = 0;
     size_t received_ = 0;
     size_t emitted_ = 0;

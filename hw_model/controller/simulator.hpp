@@ -62,13 +62,27 @@ public:
     // The watchdog's report: every unit's state and what it waits on, every non-empty link.
     std::string report() const;
 
-    // Called after every cycle (for traces); may be empty.
+    // Called after every cycle (for traces); may be empty. While it is set, run() ticks every
+    // cycle (no fast-forward).
     std::function<void(uint64_t cycle)> on_cycle_end;
+
+    // Fast-forward in run() (on by default): a unit whose next ticks are quiet (Unit::quiet) is
+    // not ticked until the cycle it names or until a link wakes it (an item it can see, a slot
+    // it can fill); its quiet cycles are applied at once (Unit::skip) when it wakes. When every
+    // unit is quiet the clock jumps to the first wake-up. Cycle counts, per-unit
+    // busy/stall/idle cycles, every statistic and the watchdog are exactly as if every cycle
+    // were ticked (tested by running with it off). Off while on_cycle_end is set.
+    void set_fast_forward(bool on) { fast_forward_ = on; }
+    bool fast_forward() const { return fast_forward_; }
+    uint64_t skipped_cycles() const { return skipped_cycles_; }  // cycles jumped with every unit quiet
 
 private:
     void check_new_link(const std::string& name, const LinkParams& params) const;
     void add_unit_ptr(std::unique_ptr<Unit> unit);
     bool others_done() const;
+    void count(size_t unit, UnitState state, uint64_t cycles);
+    void wake(size_t unit, uint64_t cycle);  // applies its quiet cycles up to `cycle`
+    void wake_all();
 
     uint64_t watchdog_cycles_;
     std::vector<std::unique_ptr<Unit>> units_;
@@ -89,6 +103,11 @@ private:
     uint64_t last_activity_ = 0;
     uint64_t last_free_activity_ = 0;
     uint64_t last_activity_cycle_ = 0;
+    bool fast_forward_ = true;
+    bool sleep_enabled_ = false;  // inside run() with fast-forward on
+    bool all_quiet_ = true;       // no unit stayed awake after its tick in the last step
+    uint64_t progressing_sleepers_ = 0;
+    uint64_t skipped_cycles_ = 0;
 };
 
 }  // namespace hab::ctl

@@ -33,6 +33,22 @@ public:
     // its activity, and that of its links, while any other unit still has work.
     virtual bool free_running() const { return false; }
 
+    // Fast-forward (Simulator::run, docs/controller.md#speed). A quiet tick pushes nothing,
+    // pops nothing and changes nothing of the unit's state but its per-cycle counters and
+    // countdowns. quiet(from), evaluated right after the unit's tick with the links' clock at
+    // `from`: `until`, the first cycle >= `from` whose tick may not be quiet given that nothing
+    // new becomes visible on its input links and nothing is popped from its output links
+    // (the links wake the unit for those), the state of the quiet ticks, and whether they note
+    // progress (the watchdog's). It may keep what skip() needs. skip(cycles) then applies that
+    // many quiet ticks exactly (counters, countdowns, progress). The default never sleeps.
+    struct Quiet {
+        uint64_t until;
+        UnitState state;
+        bool progress;
+    };
+    virtual Quiet quiet(uint64_t from) { return Quiet{from, state_, false}; }
+    virtual void skip(uint64_t cycles) { (void)cycles; }
+
     UnitState state() const { return state_; }
     uint64_t progress() const { return progress_; }
     // Set by Simulator::start(): a counter bumped with every note_progress() (the watchdog's).
@@ -40,13 +56,13 @@ public:
 
 protected:
     void set_state(UnitState state) { state_ = state; }
-    void note_progress() {
-        ++progress_;
-        ++*progress_counter_;
+    void note_progress(uint64_t times = 1) {
+        progress_ += times;
+        *progress_counter_ += times;
     }
-    void produces(LinkBase& link) { link.bind_producer(*this); }
+    void produces(LinkBase& link) { link.bind_producer(*this, &wake_); }
     void consumes(LinkBase& link) {
-        link.bind_consumer(*this, &asleep_);
+        link.bind_consumer(*this, &asleep_, &wake_);
         inputs_.push_back(&link);
     }
 
@@ -55,6 +71,13 @@ private:
     // Set by the Simulator when the unit is done, idle and all its input links are empty:
     // it is then not ticked (its cycles count as idle) until something is pushed to it.
     bool asleep_ = false;
+    // Fast-forward: a quiet unit is not ticked before cycle wake_ (a push to it or a pop from
+    // its outputs brings it earlier); its quiet cycles since sleep_from_ are applied (skip())
+    // when it wakes.
+    uint64_t wake_ = 0;
+    uint64_t sleep_from_ = 0;
+    bool sleeping_ = false;
+    Quiet quiet_{0, UnitState::idle, false};
     std::vector<LinkBase*> inputs_;
     std::string name_;
     UnitState state_ = UnitState::idle;

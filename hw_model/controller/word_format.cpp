@@ -61,6 +61,10 @@ double round_to_float_grid(double v, int significand_bits, int min_exponent) {
 }  // namespace
 
 float WordFormat::quantize(double v, bool& saturated) const {
+    if (kind == WordKind::fp32) {  // the common case: a finite float is the answer (NaN, Inf and overflow below)
+        const float f = static_cast<float>(v);
+        if (std::isfinite(f)) return f;
+    }
     if (std::isnan(v)) {
         saturated = true;
         return 0.0f;

@@ -105,6 +105,27 @@ int main(int argc, char** argv) {
                         lattice.level_height(level), t * 1e3, pixels / t / 1e6, t_unlit * 1e3, t / share,
                         t / (share + fixed_trivial), t_unlit / (share + fixed_trivial));
         }
+        // The effects' per-pass cost: the full-resolution pass of the Cornell box with a thin lens,
+        // with the small box moving, with both (the pass's own lens point, projection and pose).
+        {
+            TriangleScene lens = cornell, moving = cornell, both = cornell;
+            lens.camera.aperture_radius = both.camera.aperture_radius = 0.05;
+            lens.camera.focus_distance = both.camera.focus_distance = 3.9;
+            AnimatedTransform motion;
+            motion.name = "small-box";
+            motion.close.translate = {0.15, 0.0, 0.1};
+            moving.animated = both.animated = {motion};
+            for (size_t k = 10; k < 22; ++k) moving.triangles[k].object = both.triangles[k].object = 0;
+            const double t_plain = seconds_per_pass(r, lattice, full_set, passes);
+            std::printf("\nfull-resolution pass: %.3f ms static pinhole", t_plain * 1e3);
+            for (TriangleScene* s : {&lens, &moving, &both}) {
+                s->info.sample_dimensions = sample_layout(*s).dimensions;
+                VulkanRenderer fx(*s, make_sampler(SamplerKind::sobol, 1, s->info.sample_dimensions), options);
+                std::printf(", %.3f ms %s", seconds_per_pass(fx, lattice, full_set, passes) * 1e3,
+                            s == &lens ? "thin lens" : s == &moving ? "motion" : "lens + motion");
+            }
+            std::printf("\n");
+        }
         std::printf("\n'x trivial': a pass over the level against its pixel share of the trivial full-screen pass;\n"
                     "'x (share + fixed)': against that share plus the trivial pass's fixed cost; 'unlit': the\n"
                     "same scene without its light (no shadow pass).\n");

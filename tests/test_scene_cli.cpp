@@ -1,0 +1,132 @@
+// `--scene FILE.json` on the command line: `hab render/master/sim` take a scene file like a
+// built-in scene (validation layer on), and a bad scene file fails before anything is rendered
+// with a message naming the file, the place and the problem, and no output file.
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "cli/exr_io.hpp"
+#include "hw_model/color.hpp"
+#include "tests/hab_process.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using hab::test::contains;
+using hab::test::read_text;
+using Run = hab::test::HabRun;
+
+struct Sandbox : hab::test::ValidatedSandbox {
+    Sandbox() : ValidatedSandbox("hab-scene-cli") {}
+};
+
+const std::string kCornellFile = std::string(HAB_SOURCE_DIR) + "/scenes/cornell.json";
+
+bool same_pixels(const hab::Image& a, const hab::Image& b) {
+    if (a.width != b.width || a.height != b.height) return false;
+    for (int y = 0; y < a.height; ++y) {
+        for (int x = 0; x < a.width; ++x) {
+            for (int c = 0; c < hab::kChannels; ++c) {
+                if (a.at(x, y)[c] != b.at(x, y)[c]) return false;
+            }
+        }
+    }
+    return true;
+}
+
+}  // namespace
+
+TEST_CASE("hab render --scene scenes/cornell.json renders the built-in Cornell box's image") {
+    const Sandbox box;
+    const std::vector<std::string> common = {"--method", "hierarchical", "--width", "24", "--height", "20", "--spp", "4",
+                                             "--levels", "2"};
+    std::vector<std::string> from_file = {"render", "--scene", kCornellFile, "--out", "file.exr"};
+    std::vector<std::string> builtin = {"render", "--scene", "cornell", "--out", "builtin.exr"};
+    from_file.insert(from_file.end(), common.begin(), common.end());
+    builtin.insert(builtin.end(), common.begin(), common.end());
+    const Run a = box.hab(from_file);
+    const Run b = box.hab(builtin);
+    INFO(a.out << a.err << b.out << b.err);
+    REQUIRE(a.exit_code == 0);
+    REQUIRE(b.exit_code == 0);
+    CHECK(a.err.empty());
+    CHECK(contains(a.out, "scene: cornell"));
+    CHECK(contains(a.out, "vulkan validation messages: 0"));
+    CHECK(same_pixels(hab::read_exr(box.path("file.exr")), hab::read_exr(box.path("builtin.exr"))));
+}
+
+TEST_CASE("hab master and sim take a scene file, and --splitting overrides the file's") {
+    const Sandbox box;
+    const Run master = box.hab({"master", "--scene", kCornellFile, "--width", "12", "--height", "12", "--spp", "2",
+                                "--out", "master.exr"});
+    INFO(master.out << master.err);
+    REQUIRE(master.exit_code == 0);
+    CHECK(contains(master.out, "vulkan validation messages: 0"));
+    CHECK(fs::exists(box.path("master.exr")));
+
+    const Run sim = box.hab({"sim", "--scene", kCornellFile, "--width", "12", "--height", "12", "--spp", "2", "--levels",
+                             "1", "--out", "sim.exr"});
+    INFO(sim.out << sim.err);
+    REQUIRE(sim.exit_code == 0);
+    CHECK(fs::exists(box.path("sim.exr")));
+
+    // A scene file with its own splitting: 4 light samples per sample unless --splitting says else.
+    std::string text = read_text(kCornellFile);
+    const std::string radiance = "\"radiance\": [18.387, 13.9873, 6.75357]";
+    REQUIRE(text.find(radiance) != std::string::npos);
+    text.replace(text.find(radiance), radiance.size(), radiance + ", \"splitting\": [2, 2]");
+    {
+        std::ofstream out(box.path("split.json"));
+        out << text;
+    }
+    // (scenes/cornell.json names no mesh or texture, so a copy works in any directory.)
+    const Run own = box.hab({"render", "--scene", "split.json", "--method", "accum", "--width", "8", "--height", "8",
+                             "--spp", "2", "--out", "own.exr"});
+    const Run one = box.hab({"render", "--scene", "split.json", "--splitting", "1", "--method", "accum", "--width", "8",
+                             "--height", "8", "--spp", "2", "--out", "one.exr"});
+    const Run plain = box.hab({"render", "--scene", "cornell", "--method", "accum", "--width", "8", "--height", "8",
+                               "--spp", "2", "--out", "plain.exr"});
+    const Run four = box.hab({"render", "--scene", "cornell", "--splitting", "4", "--method", "accum", "--width", "8",
+                              "--height", "8", "--spp", "2", "--out", "four.exr"});
+    INFO(own.out << own.err << one.out << one.err);
+    REQUIRE(own.exit_code == 0);
+    REQUIRE(one.exit_code == 0);
+    REQUIRE(plain.exit_code == 0);
+    REQUIRE(four.exit_code == 0);
+    CHECK(same_pixels(hab::read_exr(box.path("own.exr")), hab::read_exr(box.path("four.exr"))));
+    CHECK(same_pixels(hab::read_exr(box.path("one.exr")), hab::read_exr(box.path("plain.exr"))));
+    CHECK_FALSE(same_pixels(hab::read_exr(box.path("own.exr")), hab::read_exr(box.path("plain.exr"))));
+}
+
+TEST_CASE("a bad scene file: exit 2, file, place and problem on stderr, no output file") {
+    const Sandbox box;
+    {
+        std::ofstream out(box.path("bad.json"));
+        out << R"({"camera": {"eye": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40}, "lights": []})";
+        std::ofstream syntax(box.path("syntax.json"));
+        syntax << "{\n  \"camera\": [1, 2,\n}";
+    }
+    for (const char* command : {"render", "master", "sim"}) {
+        INFO(command);
+        const Run run = box.hab({command, "--scene", "bad.json", "--width", "8", "--height", "8", "--out", "out.exr"});
+        INFO(run.out << run.err);
+        CHECK(run.exit_code == 2);
+        CHECK(contains(run.err, "bad.json: /camera/fov: unknown key"));
+        CHECK_FALSE(fs::exists(box.path("out.exr")));
+    }
+    const Run syntax = box.hab({"render", "--scene", "syntax.json", "--out", "out.exr"});
+    INFO(syntax.err);
+    CHECK(syntax.exit_code == 2);
+    CHECK(contains(syntax.err, "syntax.json: line 3, column 1"));
+    const Run missing = box.hab({"render", "--scene", "missing.json", "--out", "out.exr"});
+    INFO(missing.err);
+    CHECK(missing.exit_code == 2);
+    CHECK(contains(missing.err, "missing.json: top level: cannot read"));
+    CHECK_FALSE(fs::exists(box.path("out.exr")));
+}
