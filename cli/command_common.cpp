@@ -84,8 +84,13 @@ const LoadedSceneFile* loaded_scene_file(const SceneInfo& scene) {
 
 bool is_scene_file(const std::string& scene) { return scene.size() > 5 && scene.ends_with(".json"); }
 
-std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
-                                              const std::string& device, int splitting) {
+namespace {
+
+// What make_scene_renderer checks before it makes anything (the device and the splitting for
+// the scene): nullptr for an analytic scene, else the triangle scene to draw, with the device
+// chosen in `options`.
+const TriangleScene* checked_vulkan_scene(const SceneInfo& scene, const std::string& device, int splitting,
+                                          VulkanRendererOptions& options) {
     const LoadedSceneFile* file = loaded_scene_file(scene);
     if (file == nullptr && scene.name != cornell_box_info().name) {
         if (!device.empty()) {
@@ -94,9 +99,8 @@ std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::share
         if (splitting > 1) {
             throw UsageError("--splitting: scene '" + scene.name + "' is an analytic scene; splitting is for the Vulkan scenes");
         }
-        return make_analytic_scene(scene.name, std::move(sampler));
+        return nullptr;
     }
-    VulkanRendererOptions options;
     if (!device.empty()) {
         char* end = nullptr;
         const long index = std::strtol(device.c_str(), &end, 10);
@@ -108,24 +112,57 @@ std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::share
     if (splitting < 0 || splitting > HAB_MAX_SPLITTING) {
         throw UsageError(fmt::format("--splitting: must be 1 to {} light samples, got {}", HAB_MAX_SPLITTING, splitting));
     }
-    TriangleScene triangles = file != nullptr ? file->scene : make_cornell_box();
+    static const TriangleScene cornell = make_cornell_box();
+    const TriangleScene* triangles = file != nullptr ? &file->scene : &cornell;
+    if (splitting > 0) {  // given (0: the scene's own; the built-in Cornell box's is 1)
+        const int64_t total = static_cast<int64_t>(splitting) * static_cast<int64_t>(triangles->lights.size());
+        if (total > HAB_MAX_LIGHT_SAMPLES) {
+            throw UsageError(fmt::format("--splitting: {} light samples for each of the {} lights is more than {} in all",
+                                         splitting, triangles->lights.size(), HAB_MAX_LIGHT_SAMPLES));
+        }
+    }
+    return triangles;
+}
+
+// --hierarchy for a scene with `lights` area lights of its own (0: an analytic scene).
+int hierarchies_for(const std::string& hierarchy, int lights, const std::string& scene_name) {
+    if (hierarchy.empty()) return lights > 1 ? lights : 0;
+    if (hierarchy == "single") return 0;
+    if (hierarchy != "per-light") {
+        throw UsageError("--hierarchy: unknown value '" + hierarchy + "' (known: per-light, single)");
+    }
+    if (lights < 1) {
+        throw UsageError("--hierarchy per-light: scene '" + scene_name + "' has no area lights of its own");
+    }
+    return lights;
+}
+
+}  // namespace
+
+std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
+                                              const std::string& device, int splitting) {
+    VulkanRendererOptions options;
+    const TriangleScene* source = checked_vulkan_scene(scene, device, splitting, options);
+    if (source == nullptr) return make_analytic_scene(scene.name, std::move(sampler));
+    TriangleScene triangles = *source;
     if (splitting > 0) {  // given (0: the scene's own; the built-in Cornell box's is 1)
         int rows = 1;
         for (int a = 1; a * a <= splitting; ++a) {
             if (splitting % a == 0) rows = a;
         }
-        int total = 0;
         for (QuadLight& light : triangles.lights) {
             light.splitting_u = splitting / rows;
             light.splitting_v = rows;
-            total += splitting;
-        }
-        if (total > HAB_MAX_LIGHT_SAMPLES) {
-            throw UsageError(fmt::format("--splitting: {} light samples for each of the {} lights is more than {} in all",
-                                         splitting, triangles.lights.size(), HAB_MAX_LIGHT_SAMPLES));
         }
     }
     return std::make_unique<VulkanRenderer>(std::move(triangles), std::move(sampler), options);
+}
+
+int check_scene_renderer_options(const SceneInfo& scene, const std::string& device, int splitting,
+                                 const std::string& hierarchy) {
+    VulkanRendererOptions options;
+    const TriangleScene* triangles = checked_vulkan_scene(scene, device, splitting, options);
+    return hierarchies_for(hierarchy, triangles != nullptr ? static_cast<int>(triangles->lights.size()) : 0, scene.name);
 }
 
 int splitting_option_value(const CLI::Option* option, int value) {
@@ -138,16 +175,7 @@ int splitting_option_value(const CLI::Option* option, int value) {
 
 int hierarchies_option(const std::string& hierarchy, const Renderer& renderer) {
     const auto* vulkan = dynamic_cast<const VulkanRenderer*>(&renderer);
-    const int lights = vulkan != nullptr ? vulkan->light_count() : 0;
-    if (hierarchy.empty()) return lights > 1 ? lights : 0;
-    if (hierarchy == "single") return 0;
-    if (hierarchy != "per-light") {
-        throw UsageError("--hierarchy: unknown value '" + hierarchy + "' (known: per-light, single)");
-    }
-    if (lights < 1) {
-        throw UsageError("--hierarchy per-light: scene '" + renderer.scene().name + "' has no area lights of its own");
-    }
-    return lights;
+    return hierarchies_for(hierarchy, vulkan != nullptr ? vulkan->light_count() : 0, renderer.scene().name);
 }
 
 std::vector<std::unique_ptr<Renderer>> light_renderers(Renderer& renderer, int lights) {

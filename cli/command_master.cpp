@@ -35,16 +35,46 @@ CLI::App* add_master_command(CLI::App& app, MasterOptions& o) {
     return command;
 }
 
-int run_master(const MasterOptions& options) {
-    if (list_devices_if_asked(options.device)) return kExitSuccess;
-    const uint32_t spp = whole_spp(options.spp, "a master");
-    const AnalyticSceneEntry& scene = scene_option(options.scene);
-    const SamplerKind sampler_kind = sampler_option(options.sampler);
-    const SceneInfo& info = scene.info;
-    const int width = extent_option("--width", options.width_option, options.width, info.default_width);
-    const int height = extent_option("--height", options.height_option, options.height, info.default_height);
+namespace {
+
+// Everything run_master needs, checked before anything is rendered.
+struct MasterPlan {
+    uint32_t spp = 0;
+    const SceneInfo* info = nullptr;
+    SamplerKind sampler = SamplerKind::sobol;
+    int width = 0;
+    int height = 0;
+};
+
+MasterPlan plan_master(const MasterOptions& options) {
+    MasterPlan plan;
+    plan.spp = whole_spp(options.spp, "a master");
+    plan.info = &scene_option(options.scene).info;
+    plan.sampler = sampler_option(options.sampler);
+    plan.width = extent_option("--width", options.width_option, options.width, plan.info->default_width);
+    plan.height = extent_option("--height", options.height_option, options.height, plan.info->default_height);
     check_out_option(options.out);
     if (!options.png.empty()) check_out_option(options.png, "--png");
+    return plan;
+}
+
+}  // namespace
+
+void check_master_options(const MasterOptions& options) {
+    const MasterPlan plan = plan_master(options);
+    scene_sampler(plan.sampler, options.seed, *plan.info);
+    check_scene_renderer_options(*plan.info, options.device,
+                                 splitting_option_value(options.splitting_option, options.splitting), options.hierarchy);
+}
+
+int run_master(const MasterOptions& options) {
+    if (list_devices_if_asked(options.device)) return kExitSuccess;
+    const MasterPlan plan = plan_master(options);
+    const uint32_t spp = plan.spp;
+    const SamplerKind sampler_kind = plan.sampler;
+    const SceneInfo& info = *plan.info;
+    const int width = plan.width;
+    const int height = plan.height;
 
     const auto sampler = scene_sampler(sampler_kind, options.seed, info);
     const std::unique_ptr<Renderer> scene_renderer =

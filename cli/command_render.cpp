@@ -283,6 +283,14 @@ ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& 
     return attributes;
 }
 
+// --dump and --flags-png show one pyramid: not with one hierarchy per light.
+void check_one_pyramid(int hierarchies, const RenderOptions& options) {
+    if (hierarchies > 0 && (!options.dump.empty() || !options.flags_png.empty())) {
+        throw UsageError("--dump and --flags-png show one pyramid; with --hierarchy per-light there is one per light "
+                         "(use --hierarchy single)");
+    }
+}
+
 }  // namespace
 
 CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
@@ -342,10 +350,7 @@ int run_render(const RenderOptions& options) {
             ? expected_hierarchical_samples(*plan.lattice, plan.params)
             : static_cast<uint64_t>(plan.whole_spp) * static_cast<uint64_t>(plan.width) * static_cast<uint64_t>(plan.height);
     const int hierarchies = hierarchies_option(options.hierarchy, *scene_renderer);
-    if (hierarchies > 0 && (!options.dump.empty() || !options.flags_png.empty())) {
-        throw UsageError("--dump and --flags-png show one pyramid; with --hierarchy per-light there is one per light "
-                         "(use --hierarchy single)");
-    }
+    check_one_pyramid(hierarchies, options);
 
     const auto start = std::chrono::steady_clock::now();
     const Outcome outcome = [&] {
@@ -400,6 +405,20 @@ int run_render(const RenderOptions& options) {
         fmt::print("wrote: {}\n", options.flags_png);
     }
     return kExitSuccess;
+}
+
+}  // namespace hab::cli
+
+namespace hab::cli {
+
+void check_render_options(const RenderOptions& options) {
+    const RenderPlan plan = plan_render(options);
+    const SceneInfo& info = plan.scene->info;
+    scene_sampler(plan.sampler, options.seed, info);
+    check_one_pyramid(check_scene_renderer_options(info, options.device,
+                                                   splitting_option_value(options.splitting_option, options.splitting),
+                                                   options.hierarchy),
+                      options);
 }
 
 }  // namespace hab::cli

@@ -362,3 +362,15 @@ int run_sim(const SimOptions& options) {
 }
 
 }  // namespace hab::cli
+
+namespace hab::cli {
+
+void check_sim_options(const SimOptions& options) {
+    const SimPlan plan = plan_sim(options);
+    const SceneInfo& info = plan.scene->info;
+    scene_sampler(plan.sampler, options.seed, info);
+    if (options.view_scale < 0) throw UsageError(fmt::format("--view-scale: must be at least 1, got {}", options.view_scale));
+    check_scene_renderer_options(info, options.device, 0, "");
+}
+
+}  // namespace hab::cli

@@ -123,6 +123,14 @@ double leading_number(const std::string& text) {
     }
 }
 
+// The `hab master` command of half h (0 or 1) of a master.
+std::vector<std::string> master_args(const std::string& scene, int width, int height, const MasterSpec& spec, int h,
+                                     const std::string& out) {
+    return {"master", "--scene", scene, "--width", std::to_string(width), "--height", std::to_string(height),
+            "--sampler", spec.sampler, "--seed", std::to_string(spec.seed + static_cast<uint64_t>(h)), "--spp",
+            std::to_string(spec.spp / 2), "--out", out};
+}
+
 // The master of one scene and size: two independent halves averaged; their difference
 // estimates the master's own RMSE (half the RMSE between the halves).
 struct Master {
@@ -147,11 +155,7 @@ Master ensure_master(const fs::path& cache, const std::string& scene, int width,
     Image halves[2];
     for (int h = 0; h < 2; ++h) {
         const fs::path half = scratch / fmt::format("half{}.exr", h);
-        const Subprocess run = run_hab({"master", "--scene", scene, "--width", std::to_string(width), "--height",
-                                        std::to_string(height), "--sampler", spec.sampler, "--seed",
-                                        std::to_string(spec.seed + static_cast<uint64_t>(h)), "--spp",
-                                        std::to_string(spec.spp / 2), "--out", half.string()},
-                                       scratch);
+        const Subprocess run = run_hab(master_args(scene, width, height, spec, h, half.string()), scratch);
         if (run.exit_code != 0) throw std::runtime_error("making the master failed: " + run.err);
         halves[h] = read_exr(half.string());
         fs::remove(half);
@@ -174,6 +178,86 @@ Master ensure_master(const fs::path& cache, const std::string& scene, int width,
                {"error_estimate", format_number(error)},
                {"version", kHabVersion}});
     return Master{path.string(), error};
+}
+
+// Parses `args` (a subcommand and its options, as run_hab would run them) with the command's
+// own CLI11 definition, as main() does, and runs the command's checks on the options, without
+// running the command.
+template <class Options>
+void check_command(const std::vector<std::string>& args, CLI::App* (*add)(CLI::App&, Options&),
+                   void (*check)(const Options&)) {
+    CLI::App app{"hab"};
+    app.require_subcommand(1);
+    app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+    Options options;
+    add(app, options);
+    std::vector<const char*> argv{"hab"};
+    for (const std::string& a : args) argv.push_back(a.c_str());
+    try {
+        app.parse(static_cast<int>(argv.size()), argv.data());
+    } catch (const CLI::ParseError& error) {
+        throw UsageError(error.what());
+    }
+    check(options);
+}
+
+// "method=accum, spp=-2": a run's grid values.
+std::string describe(const SweepRun& run) {
+    std::string text;
+    for (const auto& [option, value] : run.options) {
+        text += fmt::format("{}{}={}", text.empty() ? "" : ", ", option.substr(2), value.empty() ? "true" : value);
+    }
+    return text;
+}
+
+// The scene and size of a run's master: the run's, else the scene's defaults.
+struct MasterKey {
+    std::string scene;
+    int width = 0, height = 0;
+    std::string text() const { return fmt::format("{}/{}x{}", scene, width, height); }
+};
+MasterKey master_key(const SweepRun& run) {
+    MasterKey key;
+    key.scene = run.value("--scene").empty() ? RenderOptions{}.scene : run.value("--scene");
+    const SceneInfo& info = scene_option(key.scene).info;
+    key.width = run.value("--width").empty() ? info.default_width : std::stoi(run.value("--width"));
+    key.height = run.value("--height").empty() ? info.default_height : std::stoi(run.value("--height"));
+    return key;
+}
+
+// Every run of the grid (every shard's) and every master it needs, checked as the command that
+// will run it checks its options, before anything is rendered or written: a bad value is a
+// UsageError naming the sweep file, the run and its values, and the problem.
+void check_plan(const SweepPlan& plan) {
+    const fs::path probe_dir = fs::temp_directory_path();  // stands in for the runs' scratch directory
+    const std::string out = (probe_dir / fmt::format("hab-sweep-check-{}.exr", ::getpid())).string();
+    std::set<std::string> masters;
+    for (const SweepRun& run : plan.runs) {
+        std::string where = fmt::format("sweep file '{}': run {} ({})", plan.file, run.index, describe(run));
+        try {
+            std::vector<std::string> args = render_args(run);
+            if (is_controller(run)) {
+                args.insert(args.end(), {"--out", out, "--stats", out + ".stats.json"});
+                check_command<SimOptions>(args, add_sim_command, check_sim_options);
+            } else {
+                args.insert(args.end(), {"--out", out});  // --master: made once the grid is checked
+                check_command<RenderOptions>(args, add_render_command, check_render_options);
+            }
+            const MasterKey key = master_key(run);
+            if (masters.insert(key.text()).second) {
+                where = fmt::format("sweep file '{}': the master of run {} (scene {}, {}x{}, master spp={}, sampler={}, "
+                                    "seed={})",
+                                    plan.file, run.index, key.scene, key.width, key.height, plan.master.spp,
+                                    plan.master.sampler, plan.master.seed);
+                check_command<MasterOptions>(master_args(key.scene, key.width, key.height, plan.master, 0, out),
+                                             add_master_command, check_master_options);
+            }
+        } catch (const UsageError& error) {
+            throw UsageError(where + ": " + error.what());
+        } catch (const std::exception& error) {
+            throw std::runtime_error(where + ": " + error.what());
+        }
+    }
 }
 
 // A value as JSON: a number when the text is one, else the text.
@@ -319,6 +403,7 @@ int run_sweep(const SweepOptions& options) {
     if (fs::path(options.out).extension() != ".json") throw UsageError("--out: the results file must end in .json");
     const SweepPlan plan = read_sweep_plan(options.file);
     const Shard shard = parse_shard(options.shard);
+    check_plan(plan);  // before any master is rendered or any file written
     check_out_option(options.out);
     std::error_code ec;
     fs::create_directories(options.cache, ec);
@@ -364,15 +449,11 @@ int run_sweep(const SweepOptions& options) {
                 ++reused;
                 continue;
             }
-            const std::string scene_name = run.value("--scene").empty() ? RenderOptions{}.scene : run.value("--scene");
-            const SceneInfo& info = scene_option(scene_name).info;
-            const int width = run.value("--width").empty() ? info.default_width : std::stoi(run.value("--width"));
-            const int height = run.value("--height").empty() ? info.default_height : std::stoi(run.value("--height"));
-            const std::string master_key = fmt::format("{}/{}x{}", scene_name, width, height);
-            if (!masters.count(master_key)) {
-                masters[master_key] = ensure_master(options.cache, scene_name, width, height, plan.master, scratch);
+            const MasterKey key = master_key(run);
+            if (!masters.count(key.text())) {
+                masters[key.text()] = ensure_master(options.cache, key.scene, key.width, key.height, plan.master, scratch);
             }
-            ordered_json row = run_row(run, masters[master_key], scratch, options.images);
+            ordered_json row = run_row(run, masters[key.text()], scratch, options.images);
             ordered_json line = row;
             line["sweep"] = plan.hash;
             progress << line.dump() << "\n" << std::flush;

@@ -35,7 +35,7 @@ struct UsageError : std::runtime_error {
 };
 
 struct RenderOptions {
-    std::string scene = "softshadow";
+    std::string scene = "cornell";
     std::string method = "hierarchical";
     double spp = 4.0;
     double alpha = 0.3;
@@ -69,7 +69,7 @@ struct RenderOptions {
 };
 
 struct MasterOptions {
-    std::string scene = "softshadow";
+    std::string scene = "cornell";
     double spp = 2500.0;
     std::string sampler = "sobol";
     uint64_t seed = 1000003;  // not render's default, so a master never shares its samples
@@ -97,7 +97,7 @@ struct SweepOptions {
 
 // `hab sim` (cli/command_sim.cpp): the controller's cycle-level model.
 struct SimOptions {
-    std::string scene = "softshadow";
+    std::string scene = "cornell";
     std::string hw;     // empty: the built-in hardware defaults
     std::string stats;  // empty: no statistics file
     std::string schedule = "sample-major";
@@ -169,6 +169,12 @@ CLI::App* add_scenes_command(CLI::App& app);
 
 int run_render(const RenderOptions& options);
 int run_master(const MasterOptions& options);
+// Every check `hab render`, `hab sim` and `hab master` make of their options before they render
+// (UsageError naming the option), without rendering or writing anything: `hab sweep` checks
+// each run of its grid with them before it starts.
+void check_render_options(const RenderOptions& options);
+void check_sim_options(const SimOptions& options);
+void check_master_options(const MasterOptions& options);
 int run_scenes();
 
 // --- Checks and helpers shared by the commands (command_common.cpp) -----------------------
@@ -194,6 +200,10 @@ bool list_devices_if_asked(const std::string& device);
 // 0: the scene's own, as a scene file gives it).
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
                                               const std::string& device, int splitting = 0);
+// Every check make_scene_renderer (the device, the splitting) and hierarchies_option make, for
+// the scene, without making the renderer; returns what hierarchies_option would.
+int check_scene_renderer_options(const SceneInfo& scene, const std::string& device, int splitting,
+                                 const std::string& hierarchy);
 // Lines describing the renderer's own work (the Vulkan device, passes, NaN/Inf replaced); empty
 // for the CPU scenes.
 std::vector<std::string> renderer_report(const Renderer& renderer);

@@ -45,23 +45,33 @@ void memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAcce
     vkCmdPipelineBarrier2(cmd, &dep);
 }
 
-// Where request pixels land in the target: target pixel (a, b) <-> padded pixel
-// (origin + (a, b) * stride).
+// Where request pixels land in the target. The target is always a whole lattice level: target
+// pixel (a, b) <-> padded pixel (a, b) * stride, over level_width x level_height. A lattice
+// level renders all of it; a pixel list (any padded pixels: stride 1, i.e. level m) renders
+// the region of its bounding box of the full-resolution target, with the very projection,
+// viewport and per-pass constants of the whole level-m pass, the rest scissored away. So the
+// rasterization (coverage, depth, the triangle seen) of a listed pixel is the whole pass's,
+// and its value, computed from the pixel's own view ray (scene.frag), the same bits.
 struct Target {
-    int origin_x = 0, origin_y = 0, stride = 1;
-    uint32_t width = 0, height = 0;
+    int stride = 1;
+    uint32_t width = 0, height = 0;            // the whole level's target
+    uint32_t region_x = 0, region_y = 0;       // the rendered region (scissor, readback), target pixels
+    uint32_t region_width = 0, region_height = 0;
     bool masked = false;
-    std::vector<uint32_t> index;  // per request pixel: b * width + a
-    std::vector<uint8_t> listed;  // per target pixel, when masked
-    size_t pixels() const { return static_cast<size_t>(width) * height; }
+    std::vector<uint32_t> index;  // per request pixel: (b - region_y) * region_width + (a - region_x)
+    std::vector<uint8_t> listed;  // per region pixel, when masked
+    size_t pixels() const { return static_cast<size_t>(region_width) * region_height; }  // region pixels
 };
 
 Target make_target(const Lattice& lattice, const PixelSet& set, const std::vector<Pixel>& pixels) {
     Target t;
+    const int level = set.whole_level ? set.level : lattice.levels();
+    t.stride = lattice.stride(level);
+    t.width = static_cast<uint32_t>(lattice.level_width(level));
+    t.height = static_cast<uint32_t>(lattice.level_height(level));
     if (set.whole_level) {
-        t.stride = lattice.stride(set.level);
-        t.width = static_cast<uint32_t>(lattice.level_width(set.level));
-        t.height = static_cast<uint32_t>(lattice.level_height(set.level));
+        t.region_width = t.width;
+        t.region_height = t.height;
         t.index.reserve(pixels.size());
         for (const Pixel& p : pixels) {
             t.index.push_back(static_cast<uint32_t>(p.y / t.stride) * t.width + static_cast<uint32_t>(p.x / t.stride));
@@ -75,15 +85,15 @@ Target make_target(const Lattice& lattice, const PixelSet& set, const std::vecto
         y0 = std::min(y0, p.y);
         y1 = std::max(y1, p.y);
     }
-    t.origin_x = x0;
-    t.origin_y = y0;
-    t.width = static_cast<uint32_t>(x1 - x0 + 1);
-    t.height = static_cast<uint32_t>(y1 - y0 + 1);
+    t.region_x = static_cast<uint32_t>(x0);
+    t.region_y = static_cast<uint32_t>(y0);
+    t.region_width = static_cast<uint32_t>(x1 - x0 + 1);
+    t.region_height = static_cast<uint32_t>(y1 - y0 + 1);
     t.listed.assign(t.pixels(), 0);
     t.index.reserve(pixels.size());
     size_t distinct = 0;
     for (const Pixel& p : pixels) {
-        const uint32_t i = static_cast<uint32_t>(p.y - y0) * t.width + static_cast<uint32_t>(p.x - x0);
+        const uint32_t i = static_cast<uint32_t>(p.y - y0) * t.region_width + static_cast<uint32_t>(p.x - x0);
         t.index.push_back(i);
         if (t.listed[i] == 0) ++distinct;
         t.listed[i] = 1;
@@ -93,10 +103,11 @@ Target make_target(const Lattice& lattice, const PixelSet& set, const std::vecto
 }
 
 // Begins dynamic rendering into one colour attachment (cleared to (clear_red, 0, 0, 0), kept)
-// and one depth attachment (cleared to 1, not kept) over `extent`, with the viewport and the
-// scissor covering it.
+// and one depth attachment (cleared to 1, not kept) over `region`, with the viewport covering
+// `extent` (the whole target: it fixes the window coordinates, hence the rasterization) and
+// the scissor `region` (fragments outside it are never shaded).
 void begin_rendering(VkCommandBuffer cmd, VkImageView color_view, VkImageView depth_view, VkExtent2D extent,
-                     float clear_red) {
+                     VkRect2D region, float clear_red) {
     VkRenderingAttachmentInfo color_att{};
     color_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
     color_att.imageView = color_view;
@@ -113,16 +124,15 @@ void begin_rendering(VkCommandBuffer cmd, VkImageView color_view, VkImageView de
     depth_att.clearValue.depthStencil = {1.0f, 0};
     VkRenderingInfo rendering{};
     rendering.sType = VK_STRUCTURE_TYPE_RENDERING_INFO;
-    rendering.renderArea = {{0, 0}, extent};
+    rendering.renderArea = region;
     rendering.layerCount = 1;
     rendering.colorAttachmentCount = 1;
     rendering.pColorAttachments = &color_att;
     rendering.pDepthAttachment = &depth_att;
     vkCmdBeginRendering(cmd, &rendering);
     const VkViewport viewport{0, 0, static_cast<float>(extent.width), static_cast<float>(extent.height), 0, 1};
-    const VkRect2D scissor{{0, 0}, extent};
     vkCmdSetViewport(cmd, 0, 1, &viewport);
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
+    vkCmdSetScissor(cmd, 0, 1, &region);
 }
 
 }  // namespace
@@ -609,8 +619,11 @@ void VulkanRenderer::Impl::transition_shadow_initially() {
 
 void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch) {
     // Called with nothing in flight.
-    if (color.width() < target.width || color.height() < target.height) {
-        const uint32_t w = std::max(color.width(), target.width), h = std::max(color.height(), target.height);
+    // The attachments reach the region's far corner (the whole target for a lattice level); the
+    // viewport is always the whole target's, and may extend beyond them.
+    const uint32_t need_w = target.region_x + target.region_width, need_h = target.region_y + target.region_height;
+    if (color.width() < need_w || color.height() < need_h) {
+        const uint32_t w = std::max(color.width(), need_w), h = std::max(color.height(), need_h);
         color = VulkanImage(*ctx, w, h, 1, kColorFormat,
                             VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
                             VK_IMAGE_ASPECT_COLOR_BIT);
@@ -699,7 +712,8 @@ gpu::mat4 VulkanRenderer::Impl::jittered_projection(const Lattice& lattice, cons
                                                     double t1, double lens_x, double lens_y) const {
     // clip = (xv / tan_x, -yv / tan_y, (zv - n) f / (f - n), zv) for view coordinates
     // xv = d·right, yv = d·up, zv = d·forward, d = p - eye; then the film -> target affine map:
-    // target pixel centre a + 1/2 <-> film x = origin + a·stride + t0 (and likewise in y).
+    // target pixel centre a + 1/2 <-> film x = a·stride + t0 (and likewise in y). It depends on
+    // the level only (never on a pixel list's region), so a list pass and the whole pass agree.
     // A thin lens (lens_x, lens_y: the lens point along right and up, world units) moves the
     // eye to e' = eye + lens_x·right + lens_y·up and shears: a point at view depth zv seen from
     // e' lands where the pinhole sees it when zv = focus distance F, so the film x of view
@@ -710,8 +724,8 @@ gpu::mat4 VulkanRenderer::Impl::jittered_projection(const Lattice& lattice, cons
     const double s = target.stride;
     const double W = lattice.width(), H = lattice.height();
     const double tw = target.width, th = target.height;
-    const double sx = W / (s * tw), ox = W / (s * tw) + (1.0 - 2.0 * (target.origin_x + t0) / s) / tw - 1.0;
-    const double sy = H / (s * th), oy = H / (s * th) + (1.0 - 2.0 * (target.origin_y + t1) / s) / th - 1.0;
+    const double sx = W / (s * tw), ox = W / (s * tw) + (1.0 - 2.0 * t0 / s) / tw - 1.0;
+    const double sy = H / (s * th), oy = H / (s * th) + (1.0 - 2.0 * t1 / s) / th - 1.0;
     Vec3f eye = c.eye;
     double shear_x = ox, shear_y = oy;
     if (c.thin_lens()) {
@@ -748,8 +762,9 @@ void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::P
     const uint32_t layers = HAB_SHADOW_FACES * static_cast<uint32_t>(k);
     const uint32_t skip_first = 3 * range.first_triangle, skip_end = 3 * (range.first_triangle + range.triangles);
     for (uint32_t layer = first_layer; layer < first_layer + layers; ++layer) {
-        begin_rendering(cmd, shadow_color.layer_view(layer), shadow_depth.layer_view(layer),
-                        {options.shadow_resolution, options.shadow_resolution}, kShadowFar * 2.0f);
+        const VkExtent2D face{options.shadow_resolution, options.shadow_resolution};
+        begin_rendering(cmd, shadow_color.layer_view(layer), shadow_depth.layer_view(layer), face, {{0, 0}, face},
+                        kShadowFar * 2.0f);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, shadow_pipeline);
         gpu::PassConstants face_pc = pc;
         const int32_t local = static_cast<int32_t>(layer - first_layer);
@@ -783,8 +798,9 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
     for (uint32_t b = 0; b < slot.count; ++b) {
         const uint32_t i = slot.first + b;
         gpu::PassConstants pc{};
-        pc.target = {target.origin_x, target.origin_y, target.stride, static_cast<int32_t>(target.width)};
-        pc.control = {static_cast<int32_t>(target.height), flags, static_cast<int32_t>(b * target_pixels), 0};
+        pc.target = {static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y), target.stride,
+                     static_cast<int32_t>(target.region_width)};
+        pc.control = {static_cast<int32_t>(target.region_height), flags, static_cast<int32_t>(b * target_pixels), 0};
         pc.eye = vec4_of(scene.camera.eye, 0.0);
         if (!raycast) {
             double lens_x = 0.0, lens_y = 0.0;
@@ -797,8 +813,11 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                 for (int k = 0; k < 3; ++k) eye[k] += lens_x * scene.camera.right[k] + lens_y * scene.camera.up[k];
                 pc.eye = vec4_of(eye, 0.0);
             }
-            pc.clip_from_world = jittered_projection(lattice, target, sampler->sample(i, 0, shared_stream),
-                                                     sampler->sample(i, 1, shared_stream), lens_x, lens_y);
+            const float t0 = sampler->sample(i, 0, shared_stream), t1 = sampler->sample(i, 1, shared_stream);
+            pc.clip_from_world = jittered_projection(lattice, target, t0, t1, lens_x, lens_y);
+            // The film offset of the pass for the fragment shader's view ray (scene.frag).
+            pc.pass_sample.w = t0;
+            pc.eye.w = t1;
             if (layout.time >= 0) pc.pass_sample.z = sampler->sample(i, layout.time, shared_stream);
         }
         if (shadow) {
@@ -832,7 +851,9 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                       VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
                       VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
-        begin_rendering(cmd, color.view(), depth.view(), {target.width, target.height}, 0.0f);
+        const VkRect2D region{{static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y)},
+                              {target.region_width, target.region_height}};
+        begin_rendering(cmd, color.view(), depth.view(), {target.width, target.height}, region, 0.0f);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, raycast ? raycast_pipeline : raster_pipeline);
         vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(pc), &pc);
@@ -842,12 +863,13 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                       VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
                       VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
                       VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-        VkBufferImageCopy region{};
-        region.bufferOffset = static_cast<VkDeviceSize>(b) * target_pixels * 16;
-        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        region.imageExtent = {target.width, target.height, 1};
+        VkBufferImageCopy copy{};
+        copy.bufferOffset = static_cast<VkDeviceSize>(b) * target_pixels * 16;
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageOffset = {region.offset.x, region.offset.y, 0};
+        copy.imageExtent = {target.region_width, target.region_height, 1};
         vkCmdCopyImageToBuffer(cmd, color.image(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.readback.buffer(), 1,
-                               &region);
+                               &copy);
         ++stats.passes;
     }
     memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
@@ -952,11 +974,10 @@ void VulkanRenderer::Impl::shade(int light, const Lattice& lattice, const ShadeR
     if (raycast) {
         for (size_t k = 0; k < target.pixels(); ++k) {
             if (target.masked && target.listed[k] == 0) continue;
-            const int a = static_cast<int>(k % target.width), b = static_cast<int>(k / target.width);
+            const int a = static_cast<int>(target.region_x + k % target.region_width);
+            const int b = static_cast<int>(target.region_y + k / target.region_width);
             shaded_targets.push_back(static_cast<uint32_t>(k));
-            streams.push_back(per_pixel ? pixel_stream(target.origin_x + a * target.stride,
-                                                       target.origin_y + b * target.stride)
-                                        : 0);
+            streams.push_back(per_pixel ? pixel_stream(a * target.stride, b * target.stride) : 0);
         }
     }
 

@@ -1,13 +1,20 @@
 #pragma once
 // The Vulkan renderer behind the renderer interface (hw_model/renderer.hpp).
 //
-// Shared stream: sample i over a target (a lattice level, or the bounding box of a pixel list)
-// is one raster pass of the target's size, its projection jittered so that target pixel (a, b)
-// is exactly the view ray of film point (origin + (a, b)·stride + (t_i[0], t_i[1])) of the
-// unpadded W x H camera (the padding widens the frustum). A pixel list shades only its pixels
-// (a mask buffer; the other fragments are discarded first). Visibility of the light sample
-// (t_i[2], t_i[3]) comes from a shadow cube rendered from that light point in the same
-// submission.
+// Shared stream: sample i over a lattice level is one raster pass of the level's size, its
+// projection jittered so that target pixel (a, b) is exactly the view ray of film point
+// ((a, b)·stride + (t_i[0], t_i[1])) of the unpadded W x H camera (the padding widens the
+// frustum). A pixel list is a part of the full-resolution (level m) pass: the same target,
+// projection, viewport and pass constants (lens point, time, light samples), the render area
+// and scissor its bounding box (only that is cleared, shaded and read back) and a mask buffer
+// over the box (unlisted fragments are discarded before any shading; only listed pixels are
+// work). So pixel-list passes are bit-identical to whole-level passes: a listed pixel has the
+// very rasterization and arithmetic of the whole pass, whatever the list. The rasterization
+// only picks the triangle a pixel sees; the fragment shader takes the surface point (and uv)
+// where the pixel's own view ray meets that triangle's plane, so a lattice-level pass gives the
+// full-resolution pass's bits too, except where its other rasterization (another target size)
+// gives a sample on an edge another triangle. Visibility of the light sample (t_i[2], t_i[3])
+// comes from a shadow cube rendered from that light point in the same submission.
 //
 // Per-pixel stream: every pixel has its own t_i, which no projection jitter can give a whole
 // pass, so those passes are ray-cast passes: a full-target triangle whose fragment shader reads

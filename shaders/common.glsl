@@ -133,9 +133,45 @@ vec3 surface_albedo(vec3 albedo, int tex, vec2 uv) {
     return albedo * texture_albedo(tex, uv);
 }
 
+// Index of a target pixel inside the rendered region (pc.target.xy, pc.target.w wide): the
+// per-pass mask and per-pixel t entries are per region pixel.
+int region_index(ivec2 target_pixel) { return (target_pixel.y - pc.target.y) * pc.target.w + (target_pixel.x - pc.target.x); }
+
 bool masked_out(ivec2 target_pixel) {
     if ((pc.control.y & HAB_FLAG_MASK) == 0) return false;
-    return pixel_mask[target_pixel.y * pc.target.w + target_pixel.x] == 0u;
+    return pixel_mask[region_index(target_pixel)] == 0u;
+}
+
+// The film point of a target pixel: padded pixel target_pixel · stride plus the offset t.
+vec2 film_point(ivec2 target_pixel, vec2 t) { return vec2(target_pixel * pc.target.z) + t; }
+
+// The view ray through film point `film` from `origin` (the eye, or a point on the lens: then
+// through the pinhole ray's point on the focus plane). The same arithmetic in the raster and
+// the ray-cast pass, and independent of the target the pixel is rendered in.
+vec3 view_direction(vec2 film, vec3 origin) {
+    if (scene.lens.x > 0.0) {
+        vec3 focus = scene.eye.xyz + scene.lens.y * film_ray(film);
+        return normalize(focus - origin);
+    }
+    return film_direction(film);
+}
+
+// Möller–Trumbore without the inside tests: the ray parameter of the triangle's plane and the
+// barycentrics (b1, b2) of corners 1 and 2; false when the ray is (nearly) parallel to it.
+bool ray_plane_of_triangle(vec3 o, vec3 d, vec3 p0, vec3 p1, vec3 p2, out float t, out vec2 bary) {
+    vec3 e1 = p1 - p0;
+    vec3 e2 = p2 - p0;
+    vec3 pv = cross(d, e2);
+    float det = dot(e1, pv);
+    t = 0.0;
+    bary = vec2(0.0);
+    if (abs(det) < 1e-12) return false;
+    float inv = 1.0 / det;
+    vec3 tv = o - p0;
+    vec3 qv = cross(tv, e1);
+    bary = vec2(dot(tv, pv) * inv, dot(d, qv) * inv);
+    t = dot(e2, qv) * inv;
+    return true;
 }
 
 #endif

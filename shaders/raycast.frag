@@ -87,7 +87,7 @@ bool occluded(int l, vec3 o, vec3 d, float t_min, float t_max) {
 void main() {
     ivec2 target_pixel = ivec2(gl_FragCoord.xy);
     if (masked_out(target_pixel)) discard;
-    int entry = (pc.control.z + target_pixel.y * pc.target.w + target_pixel.x) * scene.counts.w;
+    int entry = (pc.control.z + region_index(target_pixel)) * scene.counts.w;
     vec4 t = pixel_t[entry];
     if ((pc.control.y & HAB_FLAG_DEBUG_T) != 0) {
         out_radiance_depth = t;
@@ -100,18 +100,14 @@ void main() {
             object_pose(k, tau, g_pose_m[k], nm, g_pose_t[k]);
         }
     }
-    vec2 film = vec2(pc.target.xy + target_pixel * pc.target.z) + t.xy;
+    vec2 film = film_point(target_pixel, t.xy);
     vec3 o = scene.eye.xyz;
-    vec3 d;
     if (scene.lens.x > 0.0) {
         // Thin lens: from the lens point through the pinhole ray's point on the focus plane.
         vec2 disk = scene.lens.x * concentric_disk(vec2(sample_t(entry, scene.dims.y), sample_t(entry, scene.dims.y + 1)));
-        vec3 focus = scene.eye.xyz + scene.lens.y * film_ray(film);
         o = scene.eye.xyz + disk.x * scene.right.xyz + disk.y * scene.up.xyz;
-        d = normalize(focus - o);
-    } else {
-        d = film_direction(film);
     }
+    vec3 d = view_direction(film, o);
     float t_hit;
     vec2 bary;
     int tri = trace_nearest(o, d, 0.0, 1e30, t_hit, bary);

@@ -1,7 +1,12 @@
 #version 460
 // Raster pass: direct illumination of the visible surface from this pass's light samples (k
 // per light with splitting, summed over the lights), each with visibility from the shadow cube
-// rendered from it.
+// rendered from it. The rasterizer only says which triangle the pixel sees: the surface point
+// (and its texture coordinates) is where the pixel's own view ray meets that triangle's plane,
+// computed from the film point (padded pixel + t_i[0..1]) and the pass's eye, never from
+// interpolated attributes. So a pixel's value is the same bits in a whole-level pass and in any
+// pixel-list pass (the same rasterization, scissored), and in a pass of another level too
+// unless the rasterizations of the two targets give it another triangle (at an edge).
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
 
@@ -12,6 +17,11 @@ layout(location = 1) flat in vec3 in_normal;
 layout(location = 2) flat in vec4 in_albedo;
 layout(location = 3) in vec2 in_uv;
 layout(location = 4) flat in ivec2 in_info;
+layout(location = 5) flat in vec3 in_corner0;
+layout(location = 6) flat in vec3 in_corner1;
+layout(location = 7) flat in vec3 in_corner2;
+layout(location = 8) flat in vec4 in_uv01;
+layout(location = 9) flat in vec2 in_uv2;
 layout(location = 0) out vec4 out_radiance_depth;  // rgb radiance, a = view depth
 
 float light_visibility(vec3 p, vec3 n, vec3 y, int layer) {
@@ -33,6 +43,18 @@ void main() {
     ivec2 target_pixel = ivec2(gl_FragCoord.xy);
     if (masked_out(target_pixel)) discard;
     vec3 p = in_position;
+    vec2 uv = in_uv;
+    {
+        vec3 o = pc.eye.xyz;
+        vec3 d = view_direction(film_point(target_pixel, vec2(pc.pass_sample.w, pc.eye.w)), o);
+        float t_hit;
+        vec2 bary;
+        // (Parallel to the ray, or behind the eye: only a degenerate sliver; keep the interpolants.)
+        if (ray_plane_of_triangle(o, d, in_corner0, in_corner1, in_corner2, t_hit, bary) && t_hit > 0.0) {
+            p = o + t_hit * d;
+            uv = (1.0 - bary.x - bary.y) * in_uv01.xy + bary.x * in_uv01.zw + bary.y * in_uv2;
+        }
+    }
     vec3 n = in_normal;
     vec3 radiance = vec3(0.0);
     vec3 to_eye = pc.eye.xyz - p;
@@ -40,7 +62,7 @@ void main() {
         radiance += scene.lights[in_info.y].radiance.rgb;
     }
     if ((pc.control.y & HAB_FLAG_LIGHT) != 0 && in_albedo.w < 0.5) {
-        vec3 albedo = surface_albedo(in_albedo.rgb, in_info.x, in_uv);
+        vec3 albedo = surface_albedo(in_albedo.rgb, in_info.x, uv);
         for (int l = 0; l < scene.counts.x; ++l) {
             if (!light_selected(l)) continue;
             int k = light_splitting(l);

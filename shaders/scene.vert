@@ -1,6 +1,7 @@
 #version 460
 // Raster pass: the scene through the jittered projection of this target (vertex pulling);
-// animated objects at this pass's time tau.
+// animated objects at this pass's time tau. The rasterization only decides which triangle a
+// pixel sees; scene.frag computes the point from the pixel's view ray.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
 
@@ -9,6 +10,12 @@ layout(location = 1) flat out vec3 out_normal;
 layout(location = 2) flat out vec4 out_albedo;
 layout(location = 3) out vec2 out_uv;
 layout(location = 4) flat out ivec2 out_info;  // texture, light of an emitter
+// The whole triangle, posed (flat: the provoking vertex's), for the fragment shader's ray test.
+layout(location = 5) flat out vec3 out_corner0;
+layout(location = 6) flat out vec3 out_corner1;
+layout(location = 7) flat out vec3 out_corner2;
+layout(location = 8) flat out vec4 out_uv01;
+layout(location = 9) flat out vec2 out_uv2;
 
 void main() {
     Vertex v = vertices[gl_VertexIndex];
@@ -26,5 +33,20 @@ void main() {
     out_albedo = v.albedo;
     out_uv = v.uv.xy;
     out_info = ivec2(v.info.x, v.info.z);
+    // The triangle's corners under the same pose (they do not depend on the projection).
+    int first = 3 * (gl_VertexIndex / 3);
+    vec3 c[3];
+    for (int k = 0; k < 3; ++k) c[k] = vertices[first + k].position.xyz;
+    if (v.info.y >= 0) {
+        mat3 m, nm;
+        vec3 t;
+        object_pose(v.info.y, pc.pass_sample.z, m, nm, t);
+        for (int k = 0; k < 3; ++k) c[k] = t + m * c[k];
+    }
+    out_corner0 = c[0];
+    out_corner1 = c[1];
+    out_corner2 = c[2];
+    out_uv01 = vec4(vertices[first].uv.xy, vertices[first + 1].uv.xy);
+    out_uv2 = vertices[first + 2].uv.xy;
     gl_Position = pc.clip_from_world * vec4(p, 1.0);
 }

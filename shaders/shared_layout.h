@@ -70,17 +70,20 @@ struct SceneUniforms {
     ivec4 textures[HAB_MAX_TEXTURES];  // first float in the texel buffer, width, height, 0
 };
 
-// Per pass: target pixel (a, b) is the view ray of film point
-// (origin.x + a * stride + t0, origin.y + b * stride + t1) of the W x H camera.
+// Per pass: target pixel (a, b) of a lattice level's target is the view ray of film point
+// (a * stride + t0, b * stride + t1) of the W x H camera. The pass renders the region
+// (region x, region y) + [0, region width) x [0, region height) of it: the whole target for a
+// lattice level, the bounding box of a pixel list (of the level-m target) otherwise; the
+// projection never depends on the region.
 struct PassConstants {
-    mat4 clip_from_world;  // raster passes: the jittered (and, with a lens, sheared) projection of this target
-    vec4 pass_sample;      // raster passes: light sample (t_i[2], t_i[3]), time tau, 0
-    vec4 eye;              // raster passes: this pass's point on the lens (the eye without a lens), w = 0
-    ivec4 target;          // origin x, origin y, stride, target width; shadow passes: light, light sample, face, 0
-    ivec4 control;         // target height, HAB_FLAG_* bits, first entry in the per-pixel t buffer, shadow layer
+    mat4 clip_from_world;  // raster passes: the jittered (and, with a lens, sheared) projection of this level
+    vec4 pass_sample;      // raster passes: light sample (t_i[2], t_i[3]), time tau, t0 (= t_i[0])
+    vec4 eye;              // raster passes: this pass's point on the lens (the eye without a lens), w = t1 (= t_i[1])
+    ivec4 target;          // region x, region y, stride, region width; shadow passes: light, light sample, face, 0
+    ivec4 control;         // region height, HAB_FLAG_* bits, first entry in the per-pixel t buffer, shadow layer
 };
 
-#define HAB_FLAG_MASK 1       // pixel list: shade only target pixels whose mask entry is non-zero
+#define HAB_FLAG_MASK 1       // pixel list: shade only region pixels whose mask entry is non-zero
 #define HAB_FLAG_LIGHT 2      // the scene has at least one area light
 #define HAB_FLAG_DEBUG_T 4    // ray-cast pass: write t_0..t_3 of the pixel instead of radiance
 #define HAB_FLAG_DEBUG_NAN 8  // NaN radiance at surfaces seen by target pixels with odd a + b (tests)

@@ -40,10 +40,6 @@ def case(id, args, code, *parts, env=None, xfail=None):
     return pytest.param(c, id=id, marks=pytest.mark.xfail(strict=True, reason=xfail)) if xfail else c
 
 
-SWEEP_LATE = ("hab sweep checks the grid's values only when a run fails (after rendering the master): exit 1, "
-              "no file name in the message, the master cache left behind")
-
-
 def hab(args, cwd, env=None):
     return subprocess.run([HAB, *args], cwd=cwd, capture_output=True, text=True, timeout=300, env=env)
 
@@ -152,7 +148,7 @@ CASES = [
     case("render-sampler-unknown", f"render {TINY} --sampler dice", USAGE, "--sampler", "dice"),
     case("render-precision-unknown", f"render {TINY} --precision fp16", USAGE, "--precision", "fp16"),
     case("render-accum-fractional-spp", f"render {TINY} --method accum --spp 2.5", USAGE, "--spp", "2.5", "whole"),
-    case("render-device-for-cpu-scene", f"render {TINY} --device 3", USAGE, "--device", "analytic"),
+    case("render-device-for-cpu-scene", f"render --scene softshadow {TINY} --device 3", USAGE, "--device", "analytic"),
     case("render-splitting-out-of-range", "render --scene cornell --width 8 --height 8 --splitting 99", USAGE,
          "--splitting", "99"),
     case("render-image-too-large", "render --width 100000 --height 100000", FAILURE, "100000x100000", "GiB"),
@@ -260,13 +256,14 @@ CASES = [
     case("sweep-missing", "sweep {dir}/missing.json", FAILURE, "missing.json", "cannot be read"),
     case("sweep-truncated", "sweep {dir}/sweep_trunc.json", USAGE, "sweep_trunc.json", "not valid JSON"),
     case("sweep-unknown-key", "sweep {dir}/sweep_unknown.json", USAGE, "sweep_unknown.json", "bogus", "unknown key"),
-    # A value out of range inside the grid is found only when its run fails, after the master
-    # was rendered: exit 1, the message names the run (not the file), and the master cache and
-    # progress file stay (by design, for resuming). Strict xfail: they pass once hab sweep
-    # checks every run's values before rendering (reported to the lead).
-    case("sweep-spp-negative", "sweep {dir}/sweep_range.json", USAGE, "sweep_range.json", "spp", "-2", xfail=SWEEP_LATE),
-    case("sweep-scene-unknown", "sweep {dir}/sweep_scene.json", USAGE, "sweep_scene.json", "teapot", xfail=SWEEP_LATE),
-    case("sweep-method-unknown", "sweep {dir}/sweep_method.json", USAGE, "sweep_method.json", "magic", xfail=SWEEP_LATE),
+    # A bad value inside the grid: every run is checked as its command checks its options before
+    # anything is rendered, so no master cache, results or progress file is made.
+    case("sweep-spp-negative", "sweep {dir}/sweep_range.json", USAGE, "sweep_range.json", "run 0", "spp=-2",
+         "--spp: must be a positive number"),
+    case("sweep-scene-unknown", "sweep {dir}/sweep_scene.json", USAGE, "sweep_scene.json", "run 0", "scene=teapot",
+         "--scene: unknown scene 'teapot'"),
+    case("sweep-method-unknown", "sweep {dir}/sweep_method.json", USAGE, "sweep_method.json", "run 0", "method=magic",
+         "--method: unknown method 'magic'"),
     case("sweep-shard-out-of-range", "sweep {dir}/sweep_ok.json --shard 3/2", USAGE, "--shard", "3/2"),
     case("sweep-shard-malformed", "sweep {dir}/sweep_ok.json --shard x", USAGE, "--shard", "x"),
     case("sweep-out-missing-directory", "sweep {dir}/sweep_ok.json --out nodir/r.json", FAILURE, "--out", "nodir"),
@@ -363,7 +360,7 @@ FULL_DISK_CASES = [
                     "--out", "{full}/r.exr", "--png", "{full}/r.png"], ["{full}"], []),
     ("master-out", ["master", *BIG, "--out", "{full}/m.exr"], ["m.exr", "No space left on device"], []),
     # the statistics are written (and fit) before the image that does not: they stay, whole
-    ("sim-out-and-stats", ["sim", "--width", "100", "--height", "80", "--out", "{full}/s.exr", "--stats", "{full}/s.json"],
+    ("sim-out-and-stats", ["sim", "--scene", "softshadow", "--width", "100", "--height", "80", "--out", "{full}/s.exr", "--stats", "{full}/s.json"],
      ["s.exr", "No space left on device"], ["s.json"]),
     ("sim-trace", ["sim", "--width", "64", "--height", "48", "--out", "{full}/s.exr", "--trace", "{full}/t.vcd",
                    "--trace-window", "0:1000000"], ["t.vcd"], []),

@@ -134,8 +134,8 @@ std::vector<std::string> concat(std::vector<std::string> a, const std::vector<st
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
-const std::vector<std::string> kTinyRender = {"render", "--width", "17", "--height", "9", "--spp", "2", "--out", "out.exr"};
-const std::vector<std::string> kTinyMaster = {"master", "--width", "17", "--height", "9", "--spp", "4", "--out", "m.exr"};
+const std::vector<std::string> kTinyRender = {"render", "--scene", "softshadow", "--width", "17", "--height", "9", "--spp", "2", "--out", "out.exr"};
+const std::vector<std::string> kTinyMaster = {"master", "--scene", "softshadow", "--width", "17", "--height", "9", "--spp", "4", "--out", "m.exr"};
 
 // What every bad-argument sandbox holds before hab runs.
 const std::set<std::string> kPrepared = {"a-directory", "corrupt.exr", "small.exr", "read-only"};
@@ -397,6 +397,13 @@ TEST_CASE("defaults: the scene's size, hab-render.exr and hab-master.exr in the 
     CHECK(hab::read_exr(box.path("hab-master.exr")).width == scanline.default_width);
     CHECK(attribute(box.path("hab-master.exr"), "seed") == "1000003");
     CHECK(box.entries() == std::set<std::string>{"hab-master.exr", "hab-render.exr"});
+
+    // Without --scene: Mitsuba 3's Cornell box (issue 3), rendered by Vulkan.
+    const Run cornell = box.hab({"render", "--width", "8", "--height", "8", "--spp", "1", "--out", "cornell.exr"});
+    INFO(cornell.out << cornell.err);
+    REQUIRE(cornell.exit_code == 0);
+    CHECK(output_line(cornell.out, "scene: ") == "cornell");
+    CHECK(attribute(box.path("cornell.exr"), "scene") == "cornell");
 }
 
 TEST_CASE("the same seed gives byte-identical files, another seed different pixels") {

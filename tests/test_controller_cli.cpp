@@ -38,7 +38,7 @@ struct Sandbox : hab::test::TemporaryDirectory {
     Run hab(const std::vector<std::string>& args) const { return hab::test::run_hab(work, root, args); }
 };
 
-const std::vector<std::string> kTiny = {"sim", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4"};
+const std::vector<std::string> kTiny = {"sim", "--scene", "softshadow", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4"};
 
 std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
     a.insert(a.end(), b.begin(), b.end());
@@ -81,7 +81,7 @@ TEST_CASE("hab sim's image equals hab render --precision fp32 bit for bit", "[co
     for (const std::string schedule : {"sample-major", "level-major"}) {
         const Run sim = box.hab(with(kTiny, {"--schedule", schedule, "--out", "sim.exr"}));
         REQUIRE(sim.exit_code == 0);
-        const Run render = box.hab({"render", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4", "--precision",
+        const Run render = box.hab({"render", "--scene", "softshadow", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4", "--precision",
                                     "fp32", "--out", "render.exr"});
         REQUIRE(render.exit_code == 0);
         CHECK(hab::read_exr(box.path("sim.exr")) == hab::read_exr(box.path("render.exr")));
@@ -91,7 +91,7 @@ TEST_CASE("hab sim's image equals hab render --precision fp32 bit for bit", "[co
 TEST_CASE("hab sim --dump writes the per-level layout; at the end it equals hab render --dump (fp32)", "[controller][cli][dump]") {
     Sandbox box;
     REQUIRE(box.hab(with(kTiny, {"--dump", "sim-dump.exr", "--out", "sim.exr"})).exit_code == 0);
-    REQUIRE(box.hab({"render", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4", "--precision", "fp32",
+    REQUIRE(box.hab({"render", "--scene", "softshadow", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4", "--precision", "fp32",
                      "--dump", "render-dump.exr", "--out", "render.exr"})
                 .exit_code == 0);
     const hab::PyramidSnapshot sim = hab::read_level_dump(box.path("sim-dump.exr"));

@@ -112,21 +112,19 @@ def test_stats_hold_timing_only_under_host(tmp_path):
     assert a["stats"] == b["stats"]
 
 
-# With the analytic (CPU) scenes a point's samples are the same bits whatever the pass, so the
-# schedules agree exactly. The Vulkan renderer's pixel-list passes (level-major's Δ_l) and its
-# lattice-level passes (sample-major) agree only within the tolerance
-# tests/test_vulkan_renderer.cpp allows (docs/design.md, "Determinism"): for the Cornell box
-# the flags and sample counts must still agree exactly, the values to RTOL.
-EXACT_ACROSS_SCHEDULES = {"softshadow"}
-RTOL = 1e-5
+# A point's samples are the same bits whatever the pass. With the analytic (CPU) scenes that is
+# so by construction; the Vulkan renderer's pixel-list passes (level-major's Δ_l) are regions
+# of the full-resolution pass (its projection, scissored and masked: bit-identical to it), and
+# its lattice-level passes (sample-major) compute a pixel's value from the pixel's own view ray,
+# so they differ only where another rasterization gives a sample another triangle, at an edge
+# (coarse levels snap vertices to a coarser grid), which this Cornell box run (32x32, 3 levels,
+# 4 spp) does not meet; other sizes can (docs/design.md, "Determinism"). So both scenes are
+# compared byte for byte: the final image, every channel of the dump, the flags and counts.
 
 
-def assert_agree(a, b, exact, what):
-    if exact:
-        assert a.tobytes() == b.tobytes(), f"{what} differs between the schedules"
-    else:
-        assert a.shape == b.shape
-        assert np.allclose(a, b, rtol=RTOL, atol=RTOL), f"{what}: max difference {np.max(np.abs(a - b))}"
+def assert_agree(a, b, what):
+    assert a.shape == b.shape, what
+    assert a.tobytes() == b.tobytes(), f"{what} differs between the schedules (max difference {np.max(np.abs(a - b))})"
 
 
 def dump_parts(path):
@@ -154,20 +152,18 @@ def test_the_two_schedules_agree_on_the_image_the_pyramid_and_the_flags(tmp_path
              "--stats", "s.json", "--dump", "d.exr", "--flags-png", "f.png"], d)
         out[schedule] = d
     sm, lm = out["sample-major"], out["level-major"]
-    exact = scene in EXACT_ACROSS_SCHEDULES
     # The final image: the same pixels (the files themselves differ in their hab.schedule attribute).
     images = [OpenEXR.File(str(d / "s.exr"), separate_channels=True) for d in (sm, lm)]
     for name in ("R", "G", "B"):
         a, b = (im.channels()[name].pixels for im in images)
-        assert_agree(a, b, exact, f"final image {name}")
+        assert_agree(a, b, f"final image {name}")
     assert filecmp.cmp(sm / "f.png", lm / "f.png", shallow=False), "the localization maps differ"
     pa, pb = dump_parts(sm / "d.exr"), dump_parts(lm / "d.exr")
     assert [p[0] for p in pa] == [p[0] for p in pb]
     for (name, ca, aa), (_, cb, ab) in zip(pa, pb):
         assert ca.keys() == cb.keys(), name
         for channel in ca:
-            whole = channel in ("samples", "flag")  # counts and flags: always exactly
-            assert_agree(ca[channel], cb[channel], exact or whole, f"{name} {channel}")
+            assert_agree(ca[channel], cb[channel], f"{name} {channel}")
     sa, sb = (json.loads((d / "s.json").read_text())["stats"] for d in (sm, lm))
     compared = [k for k in sa if k.startswith(SAME_ACROSS_SCHEDULES)]
     assert any(k.startswith("points.") for k in compared) and "samples.shaded" in compared, sorted(sa)

@@ -41,7 +41,7 @@ def test_render_is_a_float32_rgb_exr_with_hab_attributes(tmp_path):
     assert header["compression"] == OpenEXR.ZIP_COMPRESSION
     assert header["type"] == OpenEXR.scanlineimage
 
-    assert header["hab.scene"] == "softshadow"
+    assert header["hab.scene"] == "cornell"  # the default scene
     assert header["hab.method"] == "hierarchical"
     assert header["hab.spp_requested"] == "4"
     assert 0.0 < float(header["hab.spp_shaded"])
@@ -57,7 +57,7 @@ def test_render_is_a_float32_rgb_exr_with_hab_attributes(tmp_path):
 
 
 def test_accumulation_buffer_mean_is_close_to_the_master_mean(tmp_path):
-    size = ["--width", "48", "--height", "32"]
+    size = ["--scene", "softshadow", "--width", "48", "--height", "32"]
     hab("master", *size, "--spp", "64", "--out", "master.exr", cwd=tmp_path)
     hab("render", *size, "--method", "accum", "--spp", "2", "--out", "accum.exr", cwd=tmp_path)
 

@@ -27,7 +27,7 @@ def test_python_openexr_reads_every_level(tmp_path):
             assert part.header["displayWindow"][1].tolist() == [40, 24]
             assert part.header["dataWindow"][1].tolist() == [w - 1, h - 1]
             assert int(part.header["hab.N_l"]) == n_l[level]
-            assert part.header["hab.scene"] == "softshadow"
+            assert part.header["hab.scene"] == "cornell"  # the default scene
             ch = part.channels
             assert ch["L.R"].pixels.shape == (h, w) and ch["L.R"].pixels.dtype == np.float32
             assert ch["flag"].pixels.dtype == np.uint32 and ch["flag"].pixels.max() < 5
@@ -38,7 +38,7 @@ def test_python_openexr_reads_every_level(tmp_path):
 
 
 def test_inspect_summarizes_and_exports_a_level(tmp_path):
-    assert hab("render", "--dump", "d.exr", "--out", "r.exr", cwd=tmp_path).returncode == 0
+    assert hab("render", "--scene", "softshadow", "--dump", "d.exr", "--out", "r.exr", cwd=tmp_path).returncode == 0
     run = hab("inspect", "d.exr", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     lines = [l for l in run.stdout.splitlines() if l.startswith("level ")]

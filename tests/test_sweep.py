@@ -143,12 +143,55 @@ def test_a_sweep_file_that_is_not_json_is_refused(tmp_path):
     assert "bad.json" in run.stderr and "not valid JSON" in run.stderr
 
 
-def test_a_failing_run_stops_the_sweep_with_its_command(tmp_path):
-    write_sweep(tmp_path, {"method": "accum", "spp": [2.5], "width": 8, "height": 8, "master": {"spp": 8}})
+def test_a_run_its_command_would_refuse_stops_the_sweep_before_it_starts(tmp_path):
+    write_sweep(tmp_path, {"scene": "softshadow", "method": "accum", "spp": [2.5], "width": 8, "height": 8,
+                           "master": {"spp": 8}})
     run = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
-    assert run.returncode == 1
-    assert "run 0 failed" in run.stderr and "--spp 2.5" in run.stderr
-    assert not (tmp_path / "r.json").exists()
+    assert run.returncode == 2, run.stderr
+    assert "sweep file 'sweep.json': run 0 (scene=softshadow, width=8, height=8, method=accum, spp=2.5)" \
+        in run.stderr
+    assert "--spp: method accum takes a whole number" in run.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.json"]
+
+
+def test_one_bad_run_in_the_middle_of_the_grid_renders_nothing(tmp_path):
+    # The master (the scene's default size, many samples) would take minutes: the bad run
+    # (hierarchical, alpha -1: runs 4 and 5 of 8) must be found before it is rendered.
+    write_sweep(tmp_path, {"scene": "softshadow", "method": ["accum", "hierarchical"], "alpha": [0.3, -1, 0.7],
+                           "spp": [2, 4], "master": {"spp": 100000}})
+    start = time.monotonic()
+    run = hab("sweep", "sweep.json", "--out", "r.json", "--cache", "masters", "--keep-images", "images", cwd=tmp_path)
+    elapsed = time.monotonic() - start
+    assert run.returncode == 2, run.stderr
+    assert "sweep file 'sweep.json': run 4 (scene=softshadow, method=hierarchical, alpha=-1, spp=2): --alpha: must be" \
+        in run.stderr
+    assert run.stdout == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.json"]  # no cache, images, results or progress
+    assert elapsed < 30, f"the sweep took {elapsed:.1f} s to refuse its grid"
+    # every shard checks the whole grid: the sweep its rows belong to is refused
+    shard = hab("sweep", "sweep.json", "--out", "r.json", "--shard", "1/2", cwd=tmp_path)
+    assert shard.returncode == 2 and "run 4 (" in shard.stderr, shard.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.json"]
+
+
+@pytest.mark.parametrize("doc, words", [
+    ({"method": "controller", "schedule": ["sample-major", "sideways"], "spp": 2}, ["run 1", "--schedule"]),
+    ({"method": "controller", "hw": "missing-hw.json", "spp": 2}, ["run 0", "--hw", "missing-hw.json"]),
+    ({"method": "accum", "width": ["wide"], "spp": 2}, ["run 0", "width=wide", "--width"]),
+    ({"method": "hierarchical", "levels": [2, 99], "spp": 2}, ["run 1", "--levels"]),
+    ({"method": "accum", "sampler": "sobol", "spp": 2, "master": {"sampler": "bogus"}},
+     ["the master of run 0 (scene softshadow, 8x8", "--sampler", "bogus"]),
+    ({"method": "accum", "splitting": [1, 4], "spp": 2}, ["run 1", "--splitting", "analytic"]),
+])
+def test_every_run_and_master_is_checked_as_its_command_checks_it(tmp_path, doc, words):
+    write_sweep(tmp_path, {"scene": "softshadow", "width": 8, "height": 8, **doc})
+    run = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
+    assert run.returncode in (1, 2), run.stderr
+    assert run.returncode == (1 if "--hw" in words else 2), run.stderr  # a missing file is not a usage error
+    assert "hab sweep: error: sweep file 'sweep.json'" in run.stderr
+    for w in words:
+        assert w in run.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.json"]
 
 
 def test_masters_are_cached_with_their_error_estimate(tmp_path):

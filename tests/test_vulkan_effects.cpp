@@ -379,6 +379,9 @@ TEST_CASE("effects: with an open lens the focus plane stays sharp and the rest b
 }
 
 TEST_CASE("effects: depth of field: lattice and pixel-list passes equal the same pixels of a full pass") {
+    // A lattice pass is another rasterization (of a target of another resolution): at a sample
+    // on an edge it may see another triangle, so there only the tolerance (the value given the
+    // triangle comes from the pixel's view ray and the pass's lens point: the same bits).
     const TriangleScene scene = cornell_lens();
     VulkanRenderer r(scene, sobol(7, 6), test_options());
     const Lattice lattice(40, 24, 3);
@@ -389,17 +392,19 @@ TEST_CASE("effects: depth of field: lattice and pixel-list passes equal the same
         INFO("level " << level << ": " << a.compared << " entries, " << a.identical << " identical, " << a.close
                       << " within tolerance, " << a.different << " different");
         CHECK(a.different * 500 <= a.compared);
-        CHECK(a.identical * 2 >= a.compared);
+        CHECK(a.identical * 100 >= a.compared * 99);
     }
     std::mt19937 rng(5);
     std::vector<Pixel> pixels;
     for (int k = 0; k < 60; ++k) {
         pixels.push_back({static_cast<int32_t>(rng() % 41), static_cast<int32_t>(rng() % 25)});
     }
+    // A pixel list is a scissored, masked region of the full pass (the same projection, lens
+    // point and pass constants): bit for bit.
     const ShadeResult list = shade(r, lattice, PixelSet::list(pixels), 3, 7);
     const Agreement a = agreement(lattice, list, full);
     INFO("list: " << a.compared << " entries, " << a.identical << " identical, " << a.different << " different");
-    CHECK(a.different * 100 <= a.compared);
+    CHECK(a.identical == a.compared);
     // Ray-cast passes: the pixel's own t_i, whatever the target: identical.
     const ShadeResult full_pp = shade(r, lattice, PixelSet::lattice_level(lattice.levels()), 0, 3, SampleStream::per_pixel);
     const ShadeResult list_pp = shade(r, lattice, PixelSet::list(pixels), 0, 3, SampleStream::per_pixel);
@@ -408,15 +413,10 @@ TEST_CASE("effects: depth of field: lattice and pixel-list passes equal the same
     require_validation_clean(r);
 }
 
-TEST_CASE("effects: the raster pass agrees with the ray-cast pass for DOF, motion, textures and two lights") {
-    // The same shared t_i through both passes, 64x64, 16 samples, 256^2 shadow faces. As for the
-    // plain Cornell box (tests/test_vulkan_renderer.cpp) they differ at edges (here also each
-    // pass's lens point and pose, computed in double on the host or in float per pixel) and at
-    // shadow-map boundaries.
-    struct Case {
-        const char* name;
-        TriangleScene scene;
-    };
+namespace {
+
+// Depth of field, motion, a texture and two lights at once.
+TriangleScene cornell_everything() {
     TriangleScene everything = cornell_two_lights();
     everything.camera.aperture_radius = 0.05;
     everything.camera.focus_distance = 3.9;
@@ -430,6 +430,66 @@ TEST_CASE("effects: the raster pass agrees with the ray-cast pass for DOF, motio
         }
     }
     finish(everything);
+    return everything;
+}
+
+}  // namespace
+
+TEST_CASE("effects: pixel-list passes are bit-identical to the whole pass for DOF, motion, textures and lights") {
+    // Whatever the list and its bounding box: the region of the full-resolution pass, with its
+    // projection, lens point, time and light samples; raster and ray-cast, both streams.
+    struct Case {
+        const char* name;
+        TriangleScene scene;
+    };
+    const std::vector<Case> cases = {{"dof", cornell_lens()},
+                                     {"motion", cornell_moving()},
+                                     {"texture", cornell_textured()},
+                                     {"two lights", cornell_two_lights()},
+                                     {"all four", cornell_everything()}};
+    const Lattice lattice(40, 24, 3);  // padded 41 x 25
+    std::mt19937 rng(9);
+    std::vector<Pixel> scattered;
+    for (int k = 0; k < 50; ++k) scattered.push_back({static_cast<int32_t>(rng() % 41), static_cast<int32_t>(rng() % 25)});
+    std::vector<Pixel> block;
+    for (int y = 3; y < 9; ++y) {
+        for (int x = 12; x < 20; ++x) block.push_back({x, y});
+    }
+    const std::vector<std::vector<Pixel>> lists = {scattered, block, {{40, 24}}, {{17, 11}, {18, 11}},
+                                                   lattice.new_points(3)};
+    for (const Case& c : cases) {
+        for (const bool raycast : {false, true}) {
+            VulkanRendererOptions o = test_options();
+            o.raycast_shared_stream = raycast;
+            VulkanRenderer r(c.scene, sobol(7, c.scene.info.sample_dimensions), o);
+            for (const SampleStream stream : {SampleStream::shared, SampleStream::per_pixel}) {
+                if (raycast && stream == SampleStream::per_pixel) continue;  // the same passes as without
+                const ShadeResult full = shade(r, lattice, PixelSet::lattice_level(lattice.levels()), 1, 5, stream);
+                for (size_t n = 0; n < lists.size(); ++n) {
+                    const ShadeResult list = shade(r, lattice, PixelSet::list(lists[n]), 1, 5, stream);
+                    const Agreement a = agreement(lattice, list, full);
+                    INFO(c.name << (raycast ? ", ray-cast" : ", raster")
+                                << (stream == SampleStream::shared ? ", shared" : ", per pixel") << ", list " << n << ": "
+                                << a.compared << " entries, " << a.identical << " identical");
+                    CHECK(a.identical == a.compared);
+                    CHECK(a.compared == lists[n].size() * 4);
+                }
+            }
+            require_validation_clean(r);
+        }
+    }
+}
+
+TEST_CASE("effects: the raster pass agrees with the ray-cast pass for DOF, motion, textures and two lights") {
+    // The same shared t_i through both passes, 64x64, 16 samples, 256^2 shadow faces. As for the
+    // plain Cornell box (tests/test_vulkan_renderer.cpp) they differ at edges (here also each
+    // pass's lens point and pose, computed in double on the host or in float per pixel) and at
+    // shadow-map boundaries.
+    struct Case {
+        const char* name;
+        TriangleScene scene;
+    };
+    const TriangleScene everything = cornell_everything();
     REQUIRE(everything.info.sample_dimensions == 7);
     std::vector<Case> cases = {{"dof", cornell_lens()},
                                {"motion", cornell_moving()},

@@ -105,6 +105,21 @@ Agreement compare(const TriangleScene& scene, const Lattice& lattice, const Samp
     return a;
 }
 
+// Entries (k, i) of `part` whose radiance or depth bits differ from the same pixel and sample
+// of the full-resolution (level m) result `full`.
+size_t bit_differences(const Lattice& lattice, const ShadeResult& part, const ShadeResult& full) {
+    size_t n = 0;
+    for (size_t k = 0; k < part.pixels.size(); ++k) {
+        const size_t f = full_index(lattice, part.pixels[k]);
+        for (uint32_t i = part.first_sample; i < part.first_sample + part.sample_count; ++i) {
+            const bool same = std::memcmp(&part.radiance[part.index(k, i)], &full.radiance[full.index(f, i)], sizeof(Rgb)) == 0 &&
+                              std::memcmp(&part.depth[part.index(k, i)], &full.depth[full.index(f, i)], sizeof(float)) == 0;
+            n += same ? 0 : 1;
+        }
+    }
+    return n;
+}
+
 }  // namespace
 
 TEST_CASE("vulkan: the shaders are embedded SPIR-V; an unknown one is an error naming it") {
@@ -133,10 +148,17 @@ TEST_CASE("vulkan context: lists devices, chooses a suitable one, validation on 
 }
 
 TEST_CASE("vulkan: a lattice pass equals the same pixels of a full-resolution pass") {
-    // Different targets mean different (scaled, translated) projection matrices, so a value may
-    // differ in its last bits: radiance within 1e-4 relative, depth 1e-5. Beyond that (another
-    // surface, or the neighbouring shadow-map texel) only at samples within 1e-3 pixels of a
-    // projected edge, and at most 0.2% of the entries.
+    // Not bit for bit in general, and it cannot be: a lattice pass is another rasterization, of
+    // a target of another resolution (lavapipe snaps vertices to 1/256 of a target pixel, i.e.
+    // stride/256 of a film pixel, and interpolates depth over its own grid), so at a sample
+    // near a projected edge it may find another triangle than the full-resolution pass (other
+    // sizes and samples than these show it: at 33x17, stride 8, about 1% of the entries). The
+    // value of a pixel given its triangle is computed from the pixel's own view ray
+    // (scene.frag), the same bits in both; so the entries that differ at all are those with
+    // another triangle: another surface (beyond 1e-4 relative), near an edge, or the coplanar
+    // neighbour across a shared edge (within 1e-4 relative). Here (measured: every entry
+    // identical) at most 0.2% may differ, within 1e-3 pixels of a projected edge.
+    // (Pixel-list passes are bit-identical to the whole pass: the next test.)
     auto r = cornell();
     const TriangleScene scene = make_cornell_box();
     const auto sampler = make_sampler(SamplerKind::sobol, 7, 4);
@@ -153,7 +175,7 @@ TEST_CASE("vulkan: a lattice pass equals the same pixels of a full-resolution pa
                       << a.max_edge_distance_of_different << " px)");
         CHECK(a.different_far_from_edges == 0);
         CHECK(a.different * 500 <= a.compared);
-        CHECK(a.identical * 2 >= a.compared);
+        CHECK(a.identical * 100 >= a.compared * 99);
     }
     // Padding widens the frustum: the unpadded 40x24 image's pixels are the same view rays in
     // the padded 41x25 pass.
@@ -167,39 +189,57 @@ TEST_CASE("vulkan: a lattice pass equals the same pixels of a full-resolution pa
     require_validation_clean(*r);
 }
 
-TEST_CASE("vulkan: a pixel-list pass equals the same pixels of a full pass, and only they are work") {
-    auto r = cornell();
-    const TriangleScene scene = make_cornell_box();
-    const auto sampler = make_sampler(SamplerKind::sobol, 7, 4);
+TEST_CASE("vulkan: a pixel-list pass equals the same pixels of a full pass bit for bit, and only they are work") {
+    // A pixel list is rendered as the region of its bounding box of the full-resolution pass:
+    // the same projection, viewport and pass constants, scissored to the box and masked to the
+    // list, so every listed pixel has the very rasterization and arithmetic of the whole pass.
     const Lattice lattice(37, 29, 2);  // padded 37 x 29
     std::mt19937 rng(5);
-    std::vector<Pixel> pixels;
+    std::vector<Pixel> scattered;
     for (int k = 0; k < 60; ++k) {
-        pixels.push_back(Pixel{static_cast<int32_t>(rng() % static_cast<unsigned>(lattice.padded_width())),
-                               static_cast<int32_t>(rng() % static_cast<unsigned>(lattice.padded_height()))});
+        scattered.push_back(Pixel{static_cast<int32_t>(rng() % static_cast<unsigned>(lattice.padded_width())),
+                                  static_cast<int32_t>(rng() % static_cast<unsigned>(lattice.padded_height()))});
     }
-    pixels.push_back(pixels[3]);  // a repeated pixel gets the same values twice
-    for (const SampleStream stream : {SampleStream::shared, SampleStream::per_pixel}) {
-        const ShadeResult full = shade(*r, lattice, PixelSet::lattice_level(lattice.levels()), 2, 6, stream);
-        const uint64_t before = r->stats().shaded_samples;
-        const ShadeResult list = shade(*r, lattice, PixelSet::list(pixels), 2, 6, stream);
-        CHECK(r->stats().shaded_samples - before == pixels.size() * 4);
-        REQUIRE(list.pixels == pixels);
-        if (stream == SampleStream::per_pixel) {
-            // Ray-cast passes: the pixel's own t_i and the same arithmetic, whatever the target.
-            for (size_t k = 0; k < pixels.size(); ++k) {
-                for (uint32_t i = 2; i < 6; ++i) {
-                    CHECK(list.radiance[list.index(k, i)] == full.radiance[full.index(full_index(lattice, pixels[k]), i)]);
-                    CHECK(list.depth[list.index(k, i)] == full.depth[full.index(full_index(lattice, pixels[k]), i)]);
-                }
+    scattered.push_back(scattered[3]);  // a repeated pixel gets the same values twice
+    std::vector<Pixel> row, column, block, corners;
+    for (int x = 0; x < lattice.padded_width(); ++x) row.push_back({x, 17});
+    for (int y = 0; y < lattice.padded_height(); ++y) column.push_back({23, y});
+    for (int y = 9; y < 14; ++y) {
+        for (int x = 30; x < 37; ++x) block.push_back({x, y});  // a full box: no mask
+    }
+    corners = {{36, 28}, {0, 0}, {36, 0}, {0, 28}};
+    const std::vector<std::vector<Pixel>> lists = {scattered, row, column, block, corners, {{12, 13}}, {{36, 28}},
+                                                   lattice.new_points(1), lattice.new_points(2)};
+    for (const bool raycast : {false, true}) {
+        VulkanRendererOptions o = test_options();
+        o.raycast_shared_stream = raycast;
+        auto r = cornell(o);
+        for (const SampleStream stream : {SampleStream::shared, SampleStream::per_pixel}) {
+            const ShadeResult full = shade(*r, lattice, PixelSet::lattice_level(lattice.levels()), 2, 6, stream);
+            for (size_t n = 0; n < lists.size(); ++n) {
+                const std::vector<Pixel>& pixels = lists[n];
+                const uint64_t before = r->stats().shaded_samples;
+                const ShadeResult list = shade(*r, lattice, PixelSet::list(pixels), 2, 6, stream);
+                CHECK(r->stats().shaded_samples - before == pixels.size() * 4);
+                REQUIRE(list.pixels == pixels);
+                INFO((raycast ? "ray-cast" : "raster") << (stream == SampleStream::shared ? ", shared" : ", per pixel")
+                                                       << ", list " << n);
+                CHECK(bit_differences(lattice, list, full) == 0);
             }
-        } else {
-            const Agreement a = compare(scene, lattice, *sampler, list, full, 1e-3);
-            INFO(a.compared << " entries, " << a.identical << " identical, " << a.within_tolerance
-                            << " within tolerance, " << a.different << " different");
-            CHECK(a.different_far_from_edges == 0);
-            CHECK(a.different * 500 <= a.compared);
         }
+        require_validation_clean(*r);
+    }
+    // Lists first, on a fresh renderer: its attachments only reach the far corner of the boxes
+    // rendered so far (the viewport, the whole target's, extends beyond them); the full pass last.
+    auto r = cornell();
+    std::vector<ShadeResult> firsts;
+    for (const std::vector<Pixel>& pixels : {std::vector<Pixel>{{12, 13}}, block, row, scattered}) {
+        firsts.push_back(shade(*r, lattice, PixelSet::list(pixels), 2, 6));
+    }
+    const ShadeResult full = shade(*r, lattice, PixelSet::lattice_level(lattice.levels()), 2, 6);
+    for (size_t n = 0; n < firsts.size(); ++n) {
+        INFO("list " << n << " before the full pass");
+        CHECK(bit_differences(lattice, firsts[n], full) == 0);
     }
     require_validation_clean(*r);
 }
