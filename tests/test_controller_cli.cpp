@@ -166,3 +166,20 @@ TEST_CASE("hab sim: usage errors exit 2, runtime errors exit 1, and leave no fil
         CHECK(box.entries() == before);
     }
 }
+
+TEST_CASE("a final scan-out frame longer than the watchdog is movement, not a hang", "[controller][cli][watchdog]") {
+    // 256x256: the final frame takes about 550,000 cycles after every other unit is done, with
+    // the scan-out's reads in flight in the memory all along; a 100,000-cycle watchdog used to
+    // fire there.
+    Sandbox box;
+    nlohmann::json config = nlohmann::json::parse(read_text(fs::path(HAB_SOURCE_DIR) / "hw_model/controller/default_config.json"));
+    config["watchdog_cycles"] = 100000;
+    box.write("hw.json", config.dump());
+    const Run sim = box.hab({"sim", "--scene", "softshadow", "--width", "256", "--height", "256", "--spp", "1", "--hw",
+                             "hw.json", "--out", "sim.exr"});
+    INFO(sim.out << sim.err);
+    CHECK(sim.exit_code == 0);
+    CHECK_FALSE(contains(sim.err, "watchdog"));
+    const std::string cycles = sim.out.substr(sim.out.find("cycles: "));
+    CHECK(contains(cycles, "with the final scan-out frame"));
+}

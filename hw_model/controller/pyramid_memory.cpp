@@ -151,6 +151,14 @@ void PyramidMemory::skip(uint64_t n) {
     }
 }
 
+bool PyramidMemory::done() const {
+    for (const InFlight& f : in_flight_) {
+        const Unit* client = clients_[f.client].requests->producer();
+        if (client == nullptr || !client->free_running()) return false;
+    }
+    return true;
+}
+
 std::string PyramidMemory::waiting_on() const {
     if (in_flight_.empty()) return "requests from its clients";
     return std::to_string(in_flight_.size()) + " access(es) in flight, next completes at cycle " +

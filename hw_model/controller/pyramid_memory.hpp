@@ -36,7 +36,9 @@ public:
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
-    bool done() const override { return in_flight_.empty(); }
+    // Accesses in flight for a free-running client (the scan-out's display reads) are not
+    // unfinished work: the watchdog then counts that client's progress as movement.
+    bool done() const override;
     Quiet quiet(uint64_t from) override;
     void skip(uint64_t cycles) override;
 
