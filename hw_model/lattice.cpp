@@ -29,12 +29,6 @@ Lattice::Lattice(int width, int height, int levels) : width_(width), height_(hei
     padded_height_ = padded_extent(height, levels);
 }
 
-int Lattice::stride(int level) const { return 1 << (m_ - level); }
-
-int Lattice::level_width(int level) const { return (padded_width_ - 1) / stride(level) + 1; }
-
-int Lattice::level_height(int level) const { return (padded_height_ - 1) / stride(level) + 1; }
-
 int64_t Lattice::points(int level) const {
     return static_cast<int64_t>(level_width(level)) * static_cast<int64_t>(level_height(level));
 }
@@ -44,18 +38,12 @@ bool Lattice::in_lattice(Pixel p, int level) const {
     return contains(p) && p.x % s == 0 && p.y % s == 0;
 }
 
-int Lattice::level_of(Pixel p) const {
-    for (int l = 0; l <= m_; ++l) {
-        if (in_lattice(p, l)) return l;
-    }
+void Lattice::throw_outside(Pixel p) {
     throw std::out_of_range("pixel (" + std::to_string(p.x) + ", " + std::to_string(p.y) +
                             ") is outside the padded image");
 }
 
-size_t Lattice::level_index(Pixel p, int level) const {
-    const int s = stride(level);
-    return static_cast<size_t>(p.y / s) * static_cast<size_t>(level_width(level)) + static_cast<size_t>(p.x / s);
-}
+void Lattice::throw_no_neighbours() { throw std::logic_error("a point of Δ_0 has no neighbours"); }
 
 std::vector<Pixel> Lattice::lattice_points(int level) const {
     std::vector<Pixel> out;
@@ -80,29 +68,5 @@ std::vector<Pixel> Lattice::new_points(int level) const {
     return out;
 }
 
-Neighbours Lattice::neighbours(Pixel p) const {
-    const int l = level_of(p);
-    if (l == 0) throw std::logic_error("a point of Δ_0 has no neighbours");
-    const int s = stride(l);
-    const bool a_odd = (p.x / s) % 2 == 1;
-    const bool b_odd = (p.y / s) % 2 == 1;
-    Neighbours n;
-    if (a_odd && !b_odd) {
-        n.count = 2;
-        n.q[0] = {p.x - s, p.y};
-        n.q[1] = {p.x + s, p.y};
-    } else if (!a_odd && b_odd) {
-        n.count = 2;
-        n.q[0] = {p.x, p.y - s};
-        n.q[1] = {p.x, p.y + s};
-    } else {
-        n.count = 4;
-        n.q[0] = {p.x - s, p.y - s};
-        n.q[1] = {p.x + s, p.y - s};
-        n.q[2] = {p.x - s, p.y + s};
-        n.q[3] = {p.x + s, p.y + s};
-    }
-    return n;
-}
 
 }  // namespace hab

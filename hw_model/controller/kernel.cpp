@@ -52,7 +52,7 @@ void LinkBase::bind_consumer(const Unit& unit, bool* asleep, uint64_t* wake) {
         fail("a second consumer '" + unit.name() + "' (already consumed by '" + consumer_->name() + "')");
     }
     consumer_ = &unit;
-    consumer_asleep_ = asleep;
+    consumer_asleep_ = asleep != nullptr ? asleep : &no_sleeper_;
     consumer_wake_ = wake;
 }
 
@@ -110,10 +110,18 @@ void Simulator::start() {
             throw std::logic_error("link '" + link->name() + "' has no consumer (producer '" + link->producer()->name() + "')");
         }
     }
+    static_assert(static_cast<int>(UnitState::idle) == 0 && static_cast<int>(UnitState::busy) == 1 &&
+                  static_cast<int>(UnitState::stalled) == 2);
     for (const auto& unit : units_) {
-        unit_counters_.push_back(UnitCounters{&stats_.add_counter("unit." + unit->name() + ".busy_cycles"),
-                                              &stats_.add_counter("unit." + unit->name() + ".stall_cycles"),
-                                              &stats_.add_counter("unit." + unit->name() + ".idle_cycles")});
+        UnitCounters counters{&stats_.add_counter("unit." + unit->name() + ".busy_cycles"),
+                              &stats_.add_counter("unit." + unit->name() + ".stall_cycles"),
+                              &stats_.add_counter("unit." + unit->name() + ".idle_cycles")};
+        unit_counters_.push_back(counters);
+        unit->state_counters_[static_cast<int>(UnitState::idle)] = counters.idle;
+        unit->state_counters_[static_cast<int>(UnitState::busy)] = counters.busy;
+        unit->state_counters_[static_cast<int>(UnitState::stalled)] = counters.stalled;
+        unit->free_running_ = unit->free_running();
+        ticked_.push_back(unit.get());
     }
     cycles_counter_ = &stats_.add_counter("cycles.total");
     for (const auto& link : links_) link->set_clock(&clock_);
@@ -126,26 +134,17 @@ void Simulator::start() {
 }
 
 bool Simulator::others_done() const {
-    for (const auto& unit : units_) {
-        if (!unit->free_running() && !unit->done()) return false;
+    for (const Unit* unit : ticked_) {
+        if (!unit->free_running_ && !unit->done()) return false;
     }
     return true;
 }
 
-void Simulator::count(size_t i, UnitState state, uint64_t cycles) {
-    switch (state) {
-        case UnitState::busy: *unit_counters_[i].busy += cycles; break;
-        case UnitState::stalled: *unit_counters_[i].stalled += cycles; break;
-        case UnitState::idle: *unit_counters_[i].idle += cycles; break;
-    }
-}
-
-void Simulator::wake(size_t i, uint64_t c) {
-    Unit& unit = *units_[i];
+void Simulator::wake(Unit& unit, uint64_t c) {
     const uint64_t n = c - unit.sleep_from_;
     const uint64_t before = activity_;
     unit.skip(n);
-    count(i, unit.quiet_.state, n);
+    *unit.state_counters_[static_cast<int>(unit.quiet_.state)] += n;
     // Progress of the quiet cycles was movement in those cycles (progressing_sleepers_), not now.
     last_activity_ += activity_ - before;
     if (unit.quiet_.progress) --progressing_sleepers_;
@@ -155,26 +154,38 @@ void Simulator::wake(size_t i, uint64_t c) {
 
 void Simulator::step() {
     if (!started_) start();
+    step_cycle();
+}
+
+[[gnu::always_inline]] inline void Simulator::step_cycle() {
     const uint64_t c = cycle_;
     clock_ = c;  // every link reads it: links advance first
-    all_quiet_ = true;
-    for (size_t i = units_.size(); i-- > 0;) {
-        Unit& unit = *units_[i];
+    bool all_quiet = true;
+    Unit* const* const units = ticked_.data();
+    for (size_t i = ticked_.size(); i-- > 0;) {
+        Unit& unit = *units[i];
         if (unit.asleep_) {  // done, idle, nothing pushed to it since: ticking would do nothing
-            ++*unit_counters_[i].idle;
+            ++*unit.state_counters_[static_cast<int>(UnitState::idle)];
             continue;
         }
         if (unit.wake_ > c) continue;  // quiet (fast-forward): its cycles are counted when it wakes
-        if (unit.sleeping_) wake(i, c);
+        if (unit.sleeping_) wake(unit, c);
         unit.tick(c);
-        count(i, unit.state(), 1);
-        if (unit.state() == UnitState::idle) {
+        const UnitState state = unit.state_;
+        ++*unit.state_counters_[static_cast<int>(state)];
+        if (state == UnitState::idle) {
             bool inputs_empty = true;
             for (const LinkBase* link : unit.inputs_) inputs_empty = inputs_empty && link->occupancy() == 0;
             if (inputs_empty && unit.done()) {
+                unit.stay_awake_ = false;
                 unit.asleep_ = true;
                 continue;
             }
+        }
+        if (unit.stay_awake_) {  // its next tick is not quiet (the unit's own hint): no need to ask
+            unit.stay_awake_ = false;
+            all_quiet = false;
+            continue;
         }
         if (sleep_enabled_) {
             clock_ = c + 1;  // as the unit's next tick will see its links
@@ -196,16 +207,17 @@ void Simulator::step() {
                 continue;
             }
         }
-        all_quiet_ = false;
+        all_quiet = false;
     }
+    all_quiet_ = all_quiet;
     ++cycle_;
     ++*cycles_counter_;
     if (on_cycle_end) on_cycle_end(c);
 }
 
 void Simulator::wake_all() {
-    for (size_t i = 0; i < units_.size(); ++i) {
-        if (units_[i]->sleeping_) wake(i, cycle_);
+    for (Unit* unit : ticked_) {
+        if (unit->sleeping_) wake(*unit, cycle_);
     }
 }
 
@@ -256,7 +268,7 @@ uint64_t Simulator::run(const std::function<bool()>& finished, uint64_t max_cycl
                     skipped_cycles_ += n;
                 }
             } else {
-                step();
+                step_cycle();
             }
             // Movement: any push, pop or progress of a watched unit (a quiet unit that notes
             // progress every cycle moves every cycle); a free-running unit's only counts once

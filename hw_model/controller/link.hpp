@@ -48,9 +48,9 @@ public:
     // The cycle from which the oldest item is visible (UINT64_MAX when empty): every item
     // behind it becomes visible no earlier (fast-forward, Simulator::run).
     uint64_t head_ready_cycle() const { return head_ready_; }
-    uint64_t pushes() const { return pushes_; }
+    uint64_t pushes() const { return pops_ + size_; }
     uint64_t pops() const { return pops_; }
-    uint64_t activity() const { return pushes_ + pops_; }
+    uint64_t activity() const { return pushes() + pops_; }
     // Set by Simulator::start(): a counter bumped on every push and pop (the watchdog's).
     void set_activity_counter(uint64_t* counter) { activity_counter_ = counter; }
     uint64_t peak_occupancy() const { return peak_; }
@@ -74,8 +74,8 @@ protected:
     LinkParams params_;
     const Unit* producer_ = nullptr;
     const Unit* consumer_ = nullptr;
-    bool* consumer_asleep_ = nullptr;
     bool no_sleeper_ = false;
+    bool* consumer_asleep_ = &no_sleeper_;
     uint64_t no_wake_ = 0;
     uint64_t* producer_wake_ = &no_wake_;
     uint64_t* consumer_wake_ = &no_wake_;
@@ -83,7 +83,6 @@ protected:
     const uint64_t* clock_ = &own_clock_;
     uint64_t push_cycle_ = UINT64_MAX;  // the cycle pushed_in_cycle_ counts for
     uint32_t pushed_in_cycle_ = 0;
-    uint64_t pushes_ = 0;
     uint64_t pops_ = 0;
     uint64_t peak_ = 0;
     uint64_t scratch_activity_ = 0;
@@ -101,25 +100,25 @@ public:
         return size_ < params_.capacity && (push_cycle_ != now() || pushed_in_cycle_ < params_.items_per_cycle);
     }
     void push(T item) {
-        if (size_ >= params_.capacity) fail_full();
+        const size_t size = size_;
+        if (size >= params_.capacity) fail_full();
         const uint64_t cycle = now();
-        if (push_cycle_ != cycle) {
-            push_cycle_ = cycle;
-            pushed_in_cycle_ = 0;
-        }
-        if (pushed_in_cycle_ >= params_.items_per_cycle) fail_bandwidth();
-        if (size_ == ring_.size()) grow();
-        Entry& slot = ring_[(head_ + size_) & mask_];
-        slot.ready_cycle = cycle + params_.latency_cycles;
+        uint32_t pushed = push_cycle_ == cycle ? pushed_in_cycle_ : 0;
+        if (pushed >= params_.items_per_cycle) fail_bandwidth();
+        if (size == ring_size_) grow();
+        const uint64_t ready = cycle + params_.latency_cycles;
+        Entry& slot = ring_[(head_ + size) & mask_];
+        slot.ready_cycle = ready;
         slot.item = std::move(item);
-        if (size_ == 0) head_ready_ = slot.ready_cycle;
-        if (slot.ready_cycle < *consumer_wake_) *consumer_wake_ = slot.ready_cycle;
-        ++size_;
-        ++pushed_in_cycle_;
-        ++pushes_;
+        if (size == 0) head_ready_ = ready;
+        size_ = size + 1;
+        push_cycle_ = cycle;
+        pushed_in_cycle_ = pushed + 1;
+        if (size + 1 > peak_) peak_ = size + 1;
+        // The stores through pointers last (they may alias anything).
+        if (ready < *consumer_wake_) *consumer_wake_ = ready;
         ++*activity_counter_;
-        *(consumer_asleep_ != nullptr ? consumer_asleep_ : &no_sleeper_) = false;
-        if (size_ > peak_) peak_ = size_;
+        *consumer_asleep_ = false;
     }
     bool can_pop() const { return head_ready_ <= now(); }
     const T& front() const {
@@ -128,12 +127,16 @@ public:
     }
     T pop() {
         if (!can_pop()) fail_empty("pop()");
-        T item = std::move(ring_[head_].item);
-        head_ = (head_ + 1) & mask_;
-        --size_;
-        head_ready_ = size_ == 0 ? UINT64_MAX : ring_[head_].ready_cycle;
-        if (now() < *producer_wake_) *producer_wake_ = now();
+        const uint64_t cycle = now();
+        const size_t head = head_;
+        T item = std::move(ring_[head].item);
+        const size_t next = (head + 1) & mask_;
+        const size_t size = size_ - 1;
+        head_ = next;
+        size_ = size;
+        head_ready_ = size == 0 ? UINT64_MAX : ring_[next].ready_cycle;
         ++pops_;
+        if (cycle < *producer_wake_) *producer_wake_ = cycle;
         ++*activity_counter_;
         return item;
     }
@@ -154,11 +157,13 @@ private:
         std::vector<Entry> bigger(n);
         for (size_t i = 0; i < size_; ++i) bigger[i] = std::move(ring_[(head_ + i) & mask_]);
         ring_ = std::move(bigger);
+        ring_size_ = n;
         head_ = 0;
         mask_ = n - 1;
     }
 
     std::vector<Entry> ring_;
+    size_t ring_size_ = 0;
     size_t head_ = 0;
     size_t mask_ = 0;
 };

@@ -27,87 +27,115 @@ PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::
     for (const Client& c : clients_) {
         consumes(*c.requests);
         produces(*c.responses);
+        requests_.push_back(c.requests);
+        responses_.push_back(c.responses);
         client_counters_.push_back(ClientCounters{&stats.add_counter("memory." + c.name + ".reads"),
                                                   &stats.add_counter("memory." + c.name + ".writes"),
                                                   &stats.add_counter("memory." + c.name + ".bank_conflict_cycles")});
     }
 }
 
+void PyramidMemory::grow_in_flight() {
+    std::vector<InFlight> bigger(in_flight_.empty() ? 64 : in_flight_.size() * 2);
+    for (size_t i = 0; i < size_; ++i) bigger[i] = in_flight_[(head_ + i) & mask_];
+    in_flight_ = std::move(bigger);
+    head_ = 0;
+    mask_ = in_flight_.size() - 1;
+}
+
 void PyramidMemory::tick(uint64_t cycle) {
-    if (in_flight_.empty() && bus_free_ <= cycle) {
-        bool requests = false;
-        for (const Client& c : clients_) requests = requests || c.requests->occupancy() > 0;
-        if (!requests) {
-            set_state(UnitState::idle);
-            return;
+    if (client_free_running_.empty()) {  // the clients are bound by now (Simulator::start())
+        for (const Client& c : clients_) {
+            const Unit* producer = c.requests->producer();
+            client_free_running_.push_back(producer != nullptr && producer->free_running() ? 1 : 0);
         }
     }
     bool worked = false;
     bool stalled = false;
-    // Responses due now, in order of completion.
-    while (!in_flight_.empty() && in_flight_.front().complete_cycle <= cycle) {
-        InFlight& f = in_flight_.front();
-        Link<MemResponse>& out = *clients_[f.client].responses;
-        if (!out.can_push()) {
-            ++response_stall_cycles_;
-            stalled = true;
-            break;
-        }
-        out.push(f.response);
-        in_flight_.pop_front();
-        worked = true;
-    }
-    if (bus_free_ > cycle) ++bus_busy_cycles_;
-    // Start at most one request: the bus carries one beat per cycle.
-    if (bus_free_ <= cycle) {
-        for (size_t k = 0; k < clients_.size(); ++k) {
-            size_t c = next_client_ + k;
-            if (c >= clients_.size()) c -= clients_.size();
-            Link<MemRequest>& in = *clients_[c].requests;
-            if (!in.can_pop()) continue;
-            const MemRequest& r = in.front();
-            const uint32_t bank = bank_of(r.address);
-            if (bank_free_[bank] > cycle) {
-                ++bank_conflict_cycles_;
-                ++*client_counters_[c].bank_conflict_cycles;
+    // Responses due now, in order of completion. (Locals: the stores through the links' and
+    // the statistics' pointers do not force them to be reloaded.)
+    size_t size = size_;
+    if (size > 0) {
+        size_t head = head_;
+        const size_t mask = mask_;
+        const InFlight* const ring = in_flight_.data();
+        while (size > 0) {
+            const InFlight& f = ring[head];
+            if (f.complete_cycle > cycle) break;
+            Link<MemResponse>& out = *responses_[f.client];
+            if (!out.can_push()) {
+                ++response_stall_cycles_;
                 stalled = true;
-                continue;
+                break;
             }
-            const MemRequest request = in.pop();
-            const uint32_t bytes = std::max<uint32_t>(request.bytes, 1);
-            const uint64_t beats = (bytes + config_.bytes_per_cycle - 1) / config_.bytes_per_cycle;
-            bus_free_ = cycle + beats;
-            bank_free_[bank] = cycle + std::max<uint64_t>(config_.bank_busy_cycles, beats);
-            in_flight_.push_back(InFlight{cycle + config_.latency_cycles + beats - 1, c, MemResponse{request.op, request.tag}});
-            if (request.op == MemOp::read) {
-                ++reads_;
-                read_bytes_ += request.bytes;
-                ++*client_counters_[c].reads;
-            } else {
-                ++writes_;
-                write_bytes_ += request.bytes;
-                ++*client_counters_[c].writes;
-            }
-            next_client_ = c + 1 == clients_.size() ? 0 : c + 1;
+            out.push(f.response);
+            watched_in_flight_ -= client_free_running_[f.client] ^ 1;
+            head = (head + 1) & mask;
+            --size;
             worked = true;
-            stalled = false;
-            break;
         }
-    } else {
-        worked = true;
+        head_ = head;
+        size_ = size;
     }
-    set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : in_flight_.empty() ? UnitState::idle : UnitState::busy);
+    // Start at most one request: the bus carries one beat per cycle.
+    if (bus_free_ > cycle) {
+        ++bus_busy_cycles_;
+        worked = true;
+    } else {
+        const size_t n = requests_.size();
+        size_t c = next_client_;
+        for (size_t k = 0; k < n; ++k) {
+            Link<MemRequest>& in = *requests_[c];
+            if (in.head_ready_cycle() <= cycle) {  // can_pop()
+                const uint32_t bank = bank_of(in.front().address);
+                if (bank_free_[bank] > cycle) {
+                    ++bank_conflict_cycles_;
+                    ++*client_counters_[c].bank_conflict_cycles;
+                    stalled = true;
+                } else {
+                    const MemRequest request = in.pop();
+                    const uint64_t beats = beats_of(request.bytes);
+                    bus_free_ = cycle + beats;
+                    bank_free_[bank] = cycle + std::max<uint64_t>(config_.bank_busy_cycles, beats);
+                    push_in_flight(InFlight{cycle + config_.latency_cycles + beats - 1, static_cast<uint32_t>(c),
+                                            MemResponse{request.op, request.tag}});
+                    watched_in_flight_ += client_free_running_[c] ^ 1;
+                    const ClientCounters& counters = client_counters_[c];
+                    if (request.op == MemOp::read) {
+                        ++reads_;
+                        read_bytes_ += request.bytes;
+                        ++*counters.reads;
+                    } else {
+                        ++writes_;
+                        write_bytes_ += request.bytes;
+                        ++*counters.writes;
+                    }
+                    next_client_ = c + 1 == n ? 0 : c + 1;
+                    worked = true;
+                    stalled = false;
+                    break;
+                }
+            }
+            if (++c == n) c = 0;
+        }
+    }
+    set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : size_ == 0 ? UnitState::idle : UnitState::busy);
+    // The common case of a busy memory: a response due next cycle with room for it.
+    if (size_ > 0) {
+        const InFlight& f = in_flight_[head_];
+        if (f.complete_cycle <= cycle + 1 && !responses_[f.client]->full()) stay_awake();
+    }
 }
 
 PyramidMemory::Examined PyramidMemory::examine(uint64_t cycle) const {
     Examined q;
     q.until = UINT64_MAX;
     const auto bound = [&](uint64_t c) { q.until = std::min(q.until, c); };
-    if (!in_flight_.empty()) {
-        const InFlight& f = in_flight_.front();
+    if (size_ > 0) {
+        const InFlight& f = front();
         if (f.complete_cycle > cycle) {
             bound(f.complete_cycle);
-        } else if (!clients_[f.client].responses->full()) {
+        } else if (!responses_[f.client]->full()) {
             q.until = cycle;  // a response to push
             return q;
         } else {
@@ -118,8 +146,8 @@ PyramidMemory::Examined PyramidMemory::examine(uint64_t cycle) const {
         q.bus_busy = true;
         bound(bus_free_);
     } else {
-        for (size_t c = 0; c < clients_.size(); ++c) {
-            const Link<MemRequest>& in = *clients_[c].requests;
+        for (size_t c = 0; c < requests_.size(); ++c) {
+            const Link<MemRequest>& in = *requests_[c];
             if (!in.can_pop()) continue;
             const uint64_t bank_free = bank_free_[bank_of(in.front().address)];
             if (bank_free <= cycle) {
@@ -131,7 +159,7 @@ PyramidMemory::Examined PyramidMemory::examine(uint64_t cycle) const {
         }
     }
     const bool stalled = q.response_stall || q.blocked != 0;
-    q.state = q.bus_busy ? UnitState::busy : stalled ? UnitState::stalled : in_flight_.empty() ? UnitState::idle : UnitState::busy;
+    q.state = q.bus_busy ? UnitState::busy : stalled ? UnitState::stalled : size_ == 0 ? UnitState::idle : UnitState::busy;
     return q;
 }
 
@@ -144,25 +172,18 @@ void PyramidMemory::skip(uint64_t n) {
     const Examined& q = quiet_;
     if (q.response_stall) response_stall_cycles_ += n;
     if (q.bus_busy) bus_busy_cycles_ += n;
-    for (size_t c = 0; c < clients_.size(); ++c) {
+    for (size_t c = 0; c < client_counters_.size(); ++c) {
         if ((q.blocked >> c & 1) == 0) continue;
         bank_conflict_cycles_ += n;
         *client_counters_[c].bank_conflict_cycles += n;
     }
 }
 
-bool PyramidMemory::done() const {
-    for (const InFlight& f : in_flight_) {
-        const Unit* client = clients_[f.client].requests->producer();
-        if (client == nullptr || !client->free_running()) return false;
-    }
-    return true;
-}
+bool PyramidMemory::done() const { return watched_in_flight_ == 0; }
 
 std::string PyramidMemory::waiting_on() const {
-    if (in_flight_.empty()) return "requests from its clients";
-    return std::to_string(in_flight_.size()) + " access(es) in flight, next completes at cycle " +
-           std::to_string(in_flight_.front().complete_cycle);
+    if (size_ == 0) return "requests from its clients";
+    return std::to_string(size_) + " access(es) in flight, next completes at cycle " + std::to_string(front().complete_cycle);
 }
 
 }  // namespace hab::ctl

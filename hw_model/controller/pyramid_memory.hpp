@@ -13,7 +13,7 @@
 //   the cycle the memory sees it to the cycle it pushes the response, and the peak rate is
 //   one beat, bytes_per_cycle bytes, per cycle.
 #include <cstdint>
-#include <deque>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -50,7 +50,7 @@ public:
 private:
     struct InFlight {
         uint64_t complete_cycle;
-        size_t client;
+        uint32_t client;
         MemResponse response;
     };
     struct ClientCounters {
@@ -70,14 +70,41 @@ private:
     Examined examine(uint64_t cycle) const;
     Examined quiet_;  // of the current quiet stretch
 
+    uint64_t beats_of(uint32_t bytes) {
+        if (bytes != last_bytes_) {
+            last_bytes_ = bytes;
+            last_beats_ = (uint64_t{std::max<uint32_t>(bytes, 1)} + config_.bytes_per_cycle - 1) / config_.bytes_per_cycle;
+        }
+        return last_beats_;
+    }
+    // The accesses in flight: a ring of preallocated entries (a power of two), in order of
+    // completion (complete_cycle is non-decreasing, see above), grown by doubling.
+    const InFlight& front() const { return in_flight_[head_]; }
+    void push_in_flight(const InFlight& f) {
+        if (size_ == in_flight_.size()) grow_in_flight();
+        in_flight_[(head_ + size_) & mask_] = f;
+        ++size_;
+    }
+    void grow_in_flight();
+
     MemoryConfig config_;
     bool power_of_two_ = false;  // banks and interleave powers of two: shifts instead of divisions
     int interleave_shift_ = 0;
     std::vector<Client> clients_;
+    // Per client, for the tick: its links, whether it is free-running, its counters.
+    std::vector<Link<MemRequest>*> requests_;
+    std::vector<Link<MemResponse>*> responses_;
+    std::vector<uint8_t> client_free_running_;
     std::vector<uint64_t> bank_free_;
     uint64_t bus_free_ = 0;
     size_t next_client_ = 0;
-    std::deque<InFlight> in_flight_;  // complete_cycle is non-decreasing (see above)
+    std::vector<InFlight> in_flight_;
+    size_t head_ = 0;
+    size_t size_ = 0;
+    size_t mask_ = 0;
+    size_t watched_in_flight_ = 0;  // accesses in flight for clients that are not free-running
+    uint32_t last_bytes_ = UINT32_MAX;
+    uint64_t last_beats_ = 0;
 
     uint64_t& reads_;
     uint64_t& writes_;

@@ -8,6 +8,9 @@ PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, con
                            uint32_t n_fail)
     : lattice_(lattice),
       format_(format),
+      padded_width_(static_cast<size_t>(lattice.padded_width())),
+      record_bytes_(4 + 9 * format.bytes() + 8),
+      value_bytes_(3 * format.bytes() + 1),
       n_(n_per_level),
       running_(static_cast<size_t>(lattice.padded_pixels())),
       level_(n_per_level.size()),
@@ -35,19 +38,22 @@ PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, con
 
 uint32_t PyramidStore::accumulate(Pixel p, const Rgb& radiance, float depth) {
     PointRecord& r = running(p);
-    bool saturated[kChannels * 3] = {};
+    const bool first = r.count == 0;
+    uint32_t saturated = 0;
     for (int c = 0; c < kChannels; ++c) {
         // The sample enters in the word format; the sum is rounded to it after the add (for
         // fp32 the double add rounded to float equals the float add: 53 >= 2*24 + 2).
-        const float v = format_.quantize(static_cast<double>(radiance[c]), saturated[c]);
-        r.sum[c] = format_.quantize(static_cast<double>(r.sum[c]) + static_cast<double>(v), saturated[kChannels + c]);
-        r.min[c] = r.count == 0 ? v : std::min(r.min[c], v);
-        r.max[c] = r.count == 0 ? v : std::max(r.max[c], v);
+        bool sample_saturated = false, sum_saturated = false;
+        const float v = format_.quantize(static_cast<double>(radiance[c]), sample_saturated);
+        r.sum[c] = format_.quantize(static_cast<double>(r.sum[c]) + static_cast<double>(v), sum_saturated);
+        r.min[c] = first ? v : std::min(r.min[c], v);
+        r.max[c] = first ? v : std::max(r.max[c], v);
+        saturated += static_cast<uint32_t>(sample_saturated) + static_cast<uint32_t>(sum_saturated);
     }
-    r.depth_min = r.count == 0 ? depth : std::min(r.depth_min, depth);
-    r.depth_max = r.count == 0 ? depth : std::max(r.depth_max, depth);
+    r.depth_min = first ? depth : std::min(r.depth_min, depth);
+    r.depth_max = first ? depth : std::max(r.depth_max, depth);
     ++r.count;
-    return static_cast<uint32_t>(std::count(std::begin(saturated), std::end(saturated), true));
+    return saturated;
 }
 
 Rgb PyramidStore::quantize(const RgbT<float>& v, uint64_t& saturations) const {

@@ -43,12 +43,18 @@ public:
     // Returns the number of words that saturated.
     uint32_t accumulate(Pixel p, const Rgb& radiance, float depth);
 
+    int level_of(Pixel p) const { return lattice_.level_of(p); }
+    size_t level_index(Pixel p, int level) const { return lattice_.level_index(p, level); }
+    size_t padded_index(Pixel p) const {
+        return static_cast<size_t>(p.y) * padded_width_ + static_cast<size_t>(p.x);
+    }
+
+    Neighbours neighbours(Pixel p) const { return lattice_.neighbours(p); }
+
     PointRecord& running(Pixel p) { return running_[lattice_.padded_index(p)]; }
     const PointRecord& running(Pixel p) const { return running_[lattice_.padded_index(p)]; }
-    PointRecord& at_level(Pixel p, int level) { return level_[static_cast<size_t>(level)][lattice_.level_index(p, level)]; }
-    const PointRecord& at_level(Pixel p, int level) const {
-        return level_[static_cast<size_t>(level)][lattice_.level_index(p, level)];
-    }
+    PointRecord& at_level(Pixel p, int level) { return level_[static_cast<size_t>(level)][level_index(p, level)]; }
+    const PointRecord& at_level(Pixel p, int level) const { return level_[static_cast<size_t>(level)][level_index(p, level)]; }
     bool has_level_store(int level) const { return !level_[static_cast<size_t>(level)].empty(); }
     PointRecord& localized(Pixel p) { return localized_[lattice_.padded_index(p)]; }
     const PointRecord& localized(Pixel p) const { return localized_[lattice_.padded_index(p)]; }
@@ -66,14 +72,14 @@ public:
 
     // Address map (bytes): running records, then the level stores, the localized records, the
     // values L̂ (three words and a flag byte each).
-    uint32_t record_bytes() const { return 4 + 9 * format_.bytes() + 8; }
-    uint32_t value_bytes() const { return 3 * format_.bytes() + 1; }
-    uint64_t running_address(Pixel p) const { return lattice_.padded_index(p) * uint64_t{record_bytes()}; }
+    uint32_t record_bytes() const { return record_bytes_; }  // 4 + 9 w + 8
+    uint32_t value_bytes() const { return value_bytes_; }    // 3 w + 1
+    uint64_t running_address(Pixel p) const { return padded_index(p) * uint64_t{record_bytes_}; }
     uint64_t level_address(Pixel p, int level) const {
-        return level_base_[static_cast<size_t>(level)] + lattice_.level_index(p, level) * uint64_t{record_bytes()};
+        return level_base_[static_cast<size_t>(level)] + level_index(p, level) * uint64_t{record_bytes_};
     }
-    uint64_t localized_address(Pixel p) const { return localized_base_ + lattice_.padded_index(p) * uint64_t{record_bytes()}; }
-    uint64_t value_address(Pixel p) const { return value_base_ + lattice_.padded_index(p) * uint64_t{value_bytes()}; }
+    uint64_t localized_address(Pixel p) const { return localized_base_ + padded_index(p) * uint64_t{record_bytes_}; }
+    uint64_t value_address(Pixel p) const { return value_base_ + padded_index(p) * uint64_t{value_bytes_}; }
     uint64_t footprint_bytes() const { return end_; }
 
     const std::vector<Rgb>& values() const { return value_; }
@@ -88,6 +94,9 @@ public:
 private:
     Lattice lattice_;
     WordFormat format_;
+    size_t padded_width_;
+    uint32_t record_bytes_;
+    uint32_t value_bytes_;
     std::vector<uint32_t> n_;
     std::vector<uint32_t> localized_count_;
     std::vector<PointRecord> running_;

@@ -75,7 +75,7 @@ void Refiner::start_context(uint32_t tag, Pixel p) {
     } else if (l == 0) {
         read(store_.level_address(p, 0), store_.record_bytes());
     } else {
-        const Neighbours nb = store_.lattice().neighbours(p);
+        const Neighbours nb = store_.neighbours(p);
         const bool estimates = store_.n_per_level()[static_cast<size_t>(l)] > 0;
         if (estimates) read(store_.level_address(p, l), store_.record_bytes());
         for (int j = 0; j < nb.count; ++j) {
@@ -95,7 +95,7 @@ void Refiner::decide(Pixel p) {
         return;
     }
     const uint32_t n_l = store_.n_per_level()[static_cast<size_t>(l)];
-    const Neighbours nb = store_.lattice().neighbours(p);
+    const Neighbours nb = store_.neighbours(p);
     RgbT<float> neighbour_values[4];
     for (int j = 0; j < nb.count; ++j) neighbour_values[j] = store_.value(nb.q[j]);
     const RgbT<float> pred = predictor(neighbour_values, nb.count);
@@ -267,6 +267,7 @@ void Refiner::tick(uint64_t cycle) {
         if (active_) stalled = true;
     }
     set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : UnitState::busy);
+    if (responses_.head_ready_cycle() <= cycle + 1) stay_awake();  // a response to take next cycle
 }
 
 Unit::Quiet Refiner::quiet(uint64_t from) {

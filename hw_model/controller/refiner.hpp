@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "hw_model/controller/config.hpp"
+#include "hw_model/controller/fifo.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/pyramid_store.hpp"
 #include "hw_model/controller/stats.hpp"
@@ -74,11 +75,11 @@ private:
     uint32_t computing_ = 0;  // contexts in Stage::computing
     // Their (ready cycle, tag) in the order they started computing: the ready cycles are
     // non-decreasing (one latency for all), so the due ones are a prefix.
-    std::deque<std::pair<uint64_t, uint32_t>> computing_order_;
+    Fifo<std::pair<uint64_t, uint32_t>> computing_order_;
     std::vector<uint32_t> due_;  // scratch: the tags due this cycle
     std::vector<uint32_t> free_contexts_;
-    std::deque<MemRequest> queue_;
-    std::deque<LocalizedPoint> localized_queue_;
+    Fifo<MemRequest> queue_;
+    Fifo<LocalizedPoint> localized_queue_;
     std::vector<std::vector<Pixel>> localized_;  // per level
     bool end_sent_ = false;
     bool done_sent_[2] = {false, false};

@@ -46,13 +46,13 @@ void SampleAccumulator::on_read(uint32_t tag) {
     if (r.count != f.sample) throw std::logic_error("accumulator: samples of a point must arrive in index order");
     saturations_ += store_.accumulate(f.pixel, radiance, depth);
     ++samples_;
-    const Lattice& lattice = store_.lattice();
-    const int own = lattice.level_of(f.pixel);
+    const int own = store_.level_of(f.pixel);
     const std::vector<uint32_t>& n = store_.n_per_level();
     const uint32_t count = r.count;
     uint32_t writes = 1;
     writes_.push_back(MemRequest{MemOp::write, store_.running_address(f.pixel), store_.record_bytes(), tag});
-    for (int l = own; l <= lattice.levels(); ++l) {
+    const int levels = static_cast<int>(n.size()) - 1;
+    for (int l = own; l <= levels; ++l) {
         if (n[static_cast<size_t>(l)] != count) continue;
         store_.at_level(f.pixel, l) = r;
         writes_.push_back(MemRequest{MemOp::write, store_.level_address(f.pixel, l), store_.record_bytes(), tag});
@@ -72,7 +72,7 @@ void SampleAccumulator::on_write(uint32_t tag) {
     Slot& slot = slots_[tag];
     if (--slot.pending_writes > 0) return;
     const Fragment& f = slot.fragment;
-    locked_[store_.lattice().padded_index(f.pixel)] = 0;
+    locked_[store_.padded_index(f.pixel)] = 0;
     PassProgress& progress = pass(f.pass_id);
     ++progress.retired;
     if (progress.last_seen && progress.retired == progress.received) {
@@ -83,7 +83,7 @@ void SampleAccumulator::on_write(uint32_t tag) {
     free_.push_back(tag);
 }
 
-void SampleAccumulator::tick(uint64_t) {
+void SampleAccumulator::tick(uint64_t cycle) {
     bool worked = false;
     while (responses_.can_pop()) {
         const MemResponse response = responses_.pop();
@@ -100,22 +100,19 @@ void SampleAccumulator::tick(uint64_t) {
         worked = true;
     }
     bool memory_stall = false;
-    while (writes_head_ < writes_.size()) {
+    while (!writes_.empty()) {
         if (!requests_.can_push()) {
             memory_stall = true;
             break;
         }
-        requests_.push(writes_[writes_head_++]);
+        requests_.push(writes_.front());
+        writes_.pop_front();
         worked = true;
-    }
-    if (writes_head_ == writes_.size()) {
-        writes_.clear();
-        writes_head_ = 0;
     }
     hazard_ = false;
     while (writes_.empty() && fragments_.can_pop() && !free_.empty()) {
         const Fragment& f = fragments_.front();
-        const size_t index = store_.lattice().padded_index(f.pixel);
+        const size_t index = store_.padded_index(f.pixel);
         if (locked_[index]) {
             hazard_ = true;
             break;
@@ -144,6 +141,7 @@ void SampleAccumulator::tick(uint64_t) {
     const bool waiting = hazard_ || memory_stall || (fragments_.can_pop() && free_.empty());
     set_state(worked ? UnitState::busy : waiting ? UnitState::stalled
                                                  : (free_.size() == slots_.size() ? UnitState::idle : UnitState::busy));
+    if (responses_.head_ready_cycle() <= cycle + 1) stay_awake();  // a response to take next cycle
 }
 
 Unit::Quiet SampleAccumulator::quiet(uint64_t from) {
@@ -155,7 +153,7 @@ Unit::Quiet SampleAccumulator::quiet(uint64_t from) {
         if (!requests_.full()) return active;
         memory_stall = true;
     } else if (fragments_.can_pop() && !free_.empty()) {
-        hazard = locked_[store_.lattice().padded_index(fragments_.front().pixel)] != 0;
+        hazard = locked_[store_.padded_index(fragments_.front().pixel)] != 0;
         if (!hazard && !requests_.full()) return active;
         memory_stall = !hazard;
     }
@@ -173,7 +171,7 @@ void SampleAccumulator::skip(uint64_t n) {
 
 std::string SampleAccumulator::waiting_on() const {
     if (!writes_.empty()) {
-        return "room in link '" + requests_.name() + "' for " + std::to_string(writes_.size() - writes_head_) + " write(s)";
+        return "room in link '" + requests_.name() + "' for " + std::to_string(writes_.size()) + " write(s)";
     }
     if (hazard_) return "a read-modify-write in flight to the same pixel (hazard)";
     if (free_.size() < slots_.size()) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "hw_model/controller/config.hpp"
+#include "hw_model/controller/fifo.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/pyramid_store.hpp"
 #include "hw_model/controller/stats.hpp"
@@ -62,8 +63,7 @@ private:
         return passes_[id];
     }
 
-    std::vector<MemRequest> writes_;  // writes_[writes_head_ ..] wait for the request link
-    size_t writes_head_ = 0;
+    Fifo<MemRequest> writes_;  // writes waiting for the request link
     std::vector<PassProgress> passes_;  // by pass id (ids are dense: the plan's, then failsafe)
     size_t open_passes_ = 0;
     std::deque<PassDone> done_queue_;

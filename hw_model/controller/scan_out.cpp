@@ -31,7 +31,7 @@ ScanOut::ScanOut(std::string name, const ScanOutConfig& config, double clock_mhz
 Rgb ScanOut::display_pixel(int x, int y) const {
     const int s = stride_;
     const int lw = level_width_;
-    const int x0 = x / s, y0 = y / s, fx = x % s, fy = y % s;
+    const int x0 = x >> shift_, y0 = y >> shift_, fx = x & (s - 1), fy = y & (s - 1);  // x / s, x % s (x >= 0)
     auto v = [&](int a, int b) { return values_[static_cast<size_t>(b) * static_cast<size_t>(lw) + static_cast<size_t>(a)]; };
     if (fx == 0 && fy == 0) return v(x0, y0);
     const int x1 = fx == 0 ? x0 : x0 + 1, y1 = fy == 0 ? y0 : y0 + 1;
@@ -47,11 +47,9 @@ Rgb ScanOut::display_pixel(int x, int y) const {
 }
 
 bool ScanOut::next_pixel_ready() const {
-    const Lattice& lattice = store_.lattice();
-    const auto w = static_cast<size_t>(lattice.width());
-    const int x = static_cast<int>(emitted_ % w), y = static_cast<int>(emitted_ / w);
     const int s = stride_;
-    const auto needed = static_cast<size_t>((y + s - 1) / s) * static_cast<size_t>(level_width_) + static_cast<size_t>((x + s - 1) / s);
+    const auto needed = static_cast<size_t>((emit_y_ + s - 1) >> shift_) * static_cast<size_t>(level_width_) +
+                        static_cast<size_t>((emit_x_ + s - 1) >> shift_);
     return received_ > needed;
 }
 
@@ -82,6 +80,8 @@ void ScanOut::tick(uint64_t cycle) {
         frame_level_ = finest_complete_;
         points_ = lattice.lattice_points(frame_level_);
         stride_ = lattice.stride(frame_level_);
+        shift_ = lattice.levels() - frame_level_;
+        emit_x_ = emit_y_ = 0;
         level_width_ = lattice.level_width(frame_level_);
         values_.assign(points_.size(), Rgb{});
         issued_ = received_ = emitted_ = 0;
@@ -102,9 +102,12 @@ void ScanOut::tick(uint64_t cycle) {
             underrun = true;
             break;
         }
-        const int x = static_cast<int>(emitted_ % static_cast<size_t>(w)), y = static_cast<int>(emitted_ / static_cast<size_t>(w));
-        frame_.at(x, y) = display_pixel(x, y);
+        frame_.at(emit_x_, emit_y_) = display_pixel(emit_x_, emit_y_);
         ++emitted_;
+        if (++emit_x_ == w) {
+            emit_x_ = 0;
+            ++emit_y_;
+        }
         ++pixels_;
         budget_ -= 1.0;
         worked = true;
@@ -128,6 +131,7 @@ void ScanOut::tick(uint64_t cycle) {
 
 Unit::Quiet ScanOut::quiet(uint64_t from) {
     quiet_underrun_ = false;
+    quiet_cycles_ = 0;
     if (level_done_.can_pop() || responses_.can_pop()) return Quiet{from, state(), false};
     if (!config_.enabled || final_frame_done_) return Quiet{UINT64_MAX, UnitState::idle, false};
     if (!frame_active_) return Quiet{finest_complete_ < 0 ? UINT64_MAX : from, UnitState::idle, false};
@@ -142,13 +146,19 @@ Unit::Quiet ScanOut::quiet(uint64_t from) {
         return Quiet{UINT64_MAX, UnitState::stalled, false};
     }
     uint64_t k = 1;
-    for (; (budget = next_budget(budget)) < 1.0; ++k) {
-    }
+    double after = budget;  // the budget after the k quiet ticks
+    for (; (budget = next_budget(budget)) < 1.0; ++k) after = budget;
+    quiet_cycles_ = k;
+    quiet_budget_ = after;
     return Quiet{from + k, UnitState::busy, false};
 }
 
 void ScanOut::skip(uint64_t n) {
     if (!config_.enabled || final_frame_done_ || !frame_active_) return;
+    if (n > 0 && n == quiet_cycles_) {  // the whole stretch: the budget quiet() reached by the same adds
+        budget_ = quiet_budget_;
+        return;
+    }
     for (uint64_t i = 0; i < n; ++i) {
         const double b = next_budget(budget_);
         if (b == budget_) break;  // at the cap: it stays there

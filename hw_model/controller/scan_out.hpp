@@ -66,6 +66,10 @@ private:
     size_t issued_ = 0;
     size_t received_ = 0;
     size_t emitted_ = 0;
+    int emit_x_ = 0, emit_y_ = 0;  // display pixel emitted_ (raster order)
+    int shift_ = 0;                // log2(stride_)
+    uint64_t quiet_cycles_ = 0;    // of the current quiet stretch on the pixel clock (0: none) ...
+    double quiet_budget_ = 0.0;    // ... and the budget after all of them
     double budget_ = 0.0;
     Image frame_;
     Image last_frame_;

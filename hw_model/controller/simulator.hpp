@@ -80,12 +80,13 @@ private:
     void check_new_link(const std::string& name, const LinkParams& params) const;
     void add_unit_ptr(std::unique_ptr<Unit> unit);
     bool others_done() const;
-    void count(size_t unit, UnitState state, uint64_t cycles);
-    void wake(size_t unit, uint64_t cycle);  // applies its quiet cycles up to `cycle`
+    void wake(Unit& unit, uint64_t cycle);  // applies its quiet cycles up to `cycle`
+    void step_cycle();  // step() once started
     void wake_all();
 
     uint64_t watchdog_cycles_;
     std::vector<std::unique_ptr<Unit>> units_;
+    std::vector<Unit*> ticked_;  // units_ (set by start())
     std::vector<std::unique_ptr<LinkBase>> links_;
     StatsRegistry stats_;
     struct UnitCounters {

@@ -56,6 +56,10 @@ public:
 
 protected:
     void set_state(UnitState state) { state_ = state; }
+    // A hint from tick(): the next tick (the next cycle) is certainly not quiet, so the
+    // Simulator need not ask quiet() after this tick. Only a hint: a unit that is ticked when
+    // it could have been skipped computes the same (fast-forward is exact either way).
+    void stay_awake() { stay_awake_ = true; }
     void note_progress(uint64_t times = 1) {
         progress_ += times;
         *progress_counter_ += times;
@@ -77,7 +81,11 @@ private:
     uint64_t wake_ = 0;
     uint64_t sleep_from_ = 0;
     bool sleeping_ = false;
+    bool stay_awake_ = false;
     Quiet quiet_{0, UnitState::idle, false};
+    // unit.<name>.{busy,stall,idle}_cycles by UnitState (set by Simulator::start()).
+    uint64_t* state_counters_[3] = {nullptr, nullptr, nullptr};
+    bool free_running_ = false;  // free_running(), cached by Simulator::start()
     std::vector<LinkBase*> inputs_;
     std::string name_;
     UnitState state_ = UnitState::idle;

@@ -60,7 +60,7 @@ double round_to_float_grid(double v, int significand_bits, int min_exponent) {
 
 }  // namespace
 
-float WordFormat::quantize(double v, bool& saturated) const {
+float WordFormat::quantize_general(double v, bool& saturated) const {
     if (kind == WordKind::fp32) {  // the common case: a finite float is the answer (NaN, Inf and overflow below)
         const float f = static_cast<float>(v);
         if (std::isfinite(f)) return f;

@@ -7,6 +7,7 @@
 //
 // Values are held in float: every format here is a subset of float (fixed point is limited to
 // integer_bits + fraction_bits <= 24), so holding them in float loses nothing.
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -32,7 +33,14 @@ struct WordFormat {
 
     // v rounded to the format; sets `saturated` (leaves it alone otherwise) when |v| was
     // beyond max_value() (also for an infinite v). NaN becomes 0 and counts as saturated.
-    float quantize(double v, bool& saturated) const;
+    float quantize(double v, bool& saturated) const {
+        if (kind == WordKind::fp32) {  // the common case, inline: a finite float is the answer
+            const float f = static_cast<float>(v);
+            if (std::isfinite(f)) return f;
+        }
+        return quantize_general(v, saturated);
+    }
+    float quantize_general(double v, bool& saturated) const;  // every case
 
     friend bool operator==(const WordFormat&, const WordFormat&) = default;
 };
