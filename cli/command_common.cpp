@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <bit>
 #include <cstdlib>
 #include <limits>
 #include <map>
@@ -84,13 +85,25 @@ const LoadedSceneFile* loaded_scene_file(const SceneInfo& scene) {
 
 bool is_scene_file(const std::string& scene) { return scene.size() > 5 && scene.ends_with(".json"); }
 
+bool is_vulkan_scene(const SceneInfo& scene) {
+    return loaded_scene_file(scene) != nullptr || scene.name == cornell_box_info().name;
+}
+
+int resolved_shadow_resolution(const SceneInfo& scene, int given, int width, int height) {
+    if (given != 0 || !is_vulkan_scene(scene)) return given;  // given for an analytic scene: make_scene_renderer refuses it
+    const auto side = static_cast<uint32_t>(std::clamp(std::max(width, height), 64, kMaxShadowResolution));
+    return static_cast<int>(std::bit_ceil(side));
+}
+
 namespace {
 
 // What make_scene_renderer checks before it makes anything (the device and the splitting for
 // the scene): nullptr for an analytic scene, else the triangle scene to draw, with the device
 // chosen in `options`.
-const TriangleScene* checked_vulkan_scene(const SceneInfo& scene, const std::string& device, int splitting,
+const TriangleScene* checked_vulkan_scene(const SceneInfo& scene, const SceneRendererOptions& given,
                                           VulkanRendererOptions& options) {
+    const std::string& device = given.device;
+    const int splitting = given.splitting;
     const LoadedSceneFile* file = loaded_scene_file(scene);
     if (file == nullptr && scene.name != cornell_box_info().name) {
         if (!device.empty()) {
@@ -99,8 +112,17 @@ const TriangleScene* checked_vulkan_scene(const SceneInfo& scene, const std::str
         if (splitting > 1) {
             throw UsageError("--splitting: scene '" + scene.name + "' is an analytic scene; splitting is for the Vulkan scenes");
         }
+        if (given.shadow_resolution != 0) {
+            throw UsageError("--shadow-resolution: scene '" + scene.name +
+                             "' is an analytic scene; shadow maps are for the Vulkan scenes");
+        }
         return nullptr;
     }
+    if (given.shadow_resolution < 0 || given.shadow_resolution > kMaxShadowResolution) {
+        throw UsageError(fmt::format("--shadow-resolution: must be 1 to {} texels, got {}", kMaxShadowResolution,
+                                     given.shadow_resolution));
+    }
+    if (given.shadow_resolution > 0) options.shadow_resolution = static_cast<uint32_t>(given.shadow_resolution);
     if (!device.empty()) {
         char* end = nullptr;
         const long index = std::strtol(device.c_str(), &end, 10);
@@ -139,10 +161,28 @@ int hierarchies_for(const std::string& hierarchy, int lights, const std::string&
 
 }  // namespace
 
+void add_shadow_resolution_option(CLI::App* command, int& value) {
+    const CLI::Validator in_range(
+        [](std::string& text) {
+            char* end = nullptr;
+            const long v = std::strtol(text.c_str(), &end, 10);
+            const bool ok = end != text.c_str() && *end == '\0' && v >= 1 && v <= kMaxShadowResolution;
+            return ok ? std::string() : fmt::format("must be 1 to {} texels, got {}", kMaxShadowResolution, text);
+        },
+        "1.." + std::to_string(kMaxShadowResolution));
+    command->add_option("--shadow-resolution", value,
+                        fmt::format("Vulkan scenes: texels per side of each shadow cube face, 1 to {} (a shadow "
+                                    "pass costs about its square) [default: the image's larger side rounded up to "
+                                    "a power of two, 64 to {}]",
+                                    kMaxShadowResolution, kMaxShadowResolution))
+        ->check(in_range);
+}
+
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
-                                              const std::string& device, int splitting) {
+                                              const SceneRendererOptions& given) {
     VulkanRendererOptions options;
-    const TriangleScene* source = checked_vulkan_scene(scene, device, splitting, options);
+    const TriangleScene* source = checked_vulkan_scene(scene, given, options);
+    const int splitting = given.splitting;
     if (source == nullptr) return make_analytic_scene(scene.name, std::move(sampler));
     TriangleScene triangles = *source;
     if (splitting > 0) {  // given (0: the scene's own; the built-in Cornell box's is 1)
@@ -158,10 +198,10 @@ std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::share
     return std::make_unique<VulkanRenderer>(std::move(triangles), std::move(sampler), options);
 }
 
-int check_scene_renderer_options(const SceneInfo& scene, const std::string& device, int splitting,
+int check_scene_renderer_options(const SceneInfo& scene, const SceneRendererOptions& given,
                                  const std::string& hierarchy) {
     VulkanRendererOptions options;
-    const TriangleScene* triangles = checked_vulkan_scene(scene, device, splitting, options);
+    const TriangleScene* triangles = checked_vulkan_scene(scene, given, options);
     return hierarchies_for(hierarchy, triangles != nullptr ? static_cast<int>(triangles->lights.size()) : 0, scene.name);
 }
 
@@ -217,7 +257,9 @@ std::vector<std::string> renderer_report(const Renderer& renderer) {
     std::vector<std::string> lines = {fmt::format("vulkan device: {} ({}, device {})", d.name, d.type, d.index),
             fmt::format("vulkan passes: {} ({} shadow cubes, {} submissions)", s.passes, s.shadow_passes,
                         s.submissions),
-            fmt::format("vulkan shadow cubes per light: {}", fmt::join(s.shadow_passes_per_light, " ")),
+            fmt::format("vulkan shadow cubes per light: {} (faces of {}x{} texels)",
+                        fmt::join(s.shadow_passes_per_light, " "), vulkan->shadow_resolution(),
+                        vulkan->shadow_resolution()),
             fmt::format("non-finite samples replaced by 0: {}", s.nonfinite_samples)};
     if (vulkan->context().validation_enabled()) {
         const std::vector<std::string> messages = vulkan->context().validation_messages();

@@ -63,8 +63,9 @@ MasterPlan plan_master(const MasterOptions& options) {
 void check_master_options(const MasterOptions& options) {
     const MasterPlan plan = plan_master(options);
     scene_sampler(plan.sampler, options.seed, *plan.info);
-    check_scene_renderer_options(*plan.info, options.device,
-                                 splitting_option_value(options.splitting_option, options.splitting), options.hierarchy);
+    check_scene_renderer_options(*plan.info,
+                                 {options.device, splitting_option_value(options.splitting_option, options.splitting)},
+                                 options.hierarchy);
 }
 
 int run_master(const MasterOptions& options) {
@@ -78,8 +79,8 @@ int run_master(const MasterOptions& options) {
 
     const auto sampler = scene_sampler(sampler_kind, options.seed, info);
     const std::unique_ptr<Renderer> scene_renderer =
-        make_scene_renderer(info, sampler, options.device,
-                            splitting_option_value(options.splitting_option, options.splitting));
+        make_scene_renderer(info, sampler,
+                            {options.device, splitting_option_value(options.splitting_option, options.splitting)});
     const uint64_t expected_samples =
         static_cast<uint64_t>(spp) * static_cast<uint64_t>(width) * static_cast<uint64_t>(height);
     // --hierarchy per-light: one master per light (ALGORITHM.md §7), summed.

@@ -251,6 +251,19 @@ Outcome run_baseline(Renderer& renderer, const RenderPlan& plan) {
     return outcome;
 }
 
+// The Vulkan renderer's options. Shadow maps serve the shared-stream methods only: the
+// per-pixel ones (independent, adaptive) ray-cast their shadows.
+SceneRendererOptions scene_renderer_options(const RenderOptions& options, const RenderPlan& plan) {
+    const bool shadow_maps = plan.method == Method::hierarchical || plan.method == Method::accum;
+    if (options.shadow_resolution != 0 && !shadow_maps) {
+        throw UsageError("--shadow-resolution: method '" + options.method +
+                         "' casts shadow rays (each pixel its own samples); shadow maps serve hierarchical and accum");
+    }
+    return {options.device, splitting_option_value(options.splitting_option, options.splitting),
+            shadow_maps ? resolved_shadow_resolution(plan.scene->info, options.shadow_resolution, plan.width, plan.height)
+                        : 0};
+}
+
 ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& plan, const Outcome& outcome) {
     ExrAttributes attributes = {
         {"scene", plan.scene->info.name},
@@ -276,6 +289,9 @@ ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& 
         attributes.emplace_back("thresholds", format_thresholds(params.thresholds));
     }
     if (options.splitting != 1) attributes.emplace_back("splitting", std::to_string(options.splitting));
+    if (const int shadow = scene_renderer_options(options, plan).shadow_resolution; shadow != 0) {
+        attributes.emplace_back("shadow_resolution", std::to_string(shadow));
+    }
     if (!options.hierarchy.empty()) attributes.emplace_back("hierarchy", options.hierarchy);
     attributes.emplace_back("width", std::to_string(plan.width));
     attributes.emplace_back("height", std::to_string(plan.height));
@@ -324,6 +340,7 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
     o.splitting_option =
         command->add_option("--splitting", o.splitting,
                             "Vulkan scenes: stratified light samples per sample (splitting) [default: 1, or the scene file's]");
+    add_shadow_resolution_option(command, o.shadow_resolution);
     command->add_option("--hierarchy", o.hierarchy,
                         "per-light (one hierarchy per area light, images summed: ALGORITHM.md 7) | single "
                         "[default: per-light when the scene has more than one light]");
@@ -342,8 +359,7 @@ int run_render(const RenderOptions& options) {
     const SceneInfo& info = plan.scene->info;
     const auto sampler = scene_sampler(plan.sampler, options.seed, info);
     const std::unique_ptr<Renderer> scene_renderer =
-        make_scene_renderer(info, sampler, options.device,
-                            splitting_option_value(options.splitting_option, options.splitting));
+        make_scene_renderer(info, sampler, scene_renderer_options(options, plan));
 
     const uint64_t expected_samples =
         plan.method == Method::hierarchical
@@ -407,17 +423,11 @@ int run_render(const RenderOptions& options) {
     return kExitSuccess;
 }
 
-}  // namespace hab::cli
-
-namespace hab::cli {
-
 void check_render_options(const RenderOptions& options) {
     const RenderPlan plan = plan_render(options);
     const SceneInfo& info = plan.scene->info;
     scene_sampler(plan.sampler, options.seed, info);
-    check_one_pyramid(check_scene_renderer_options(info, options.device,
-                                                   splitting_option_value(options.splitting_option, options.splitting),
-                                                   options.hierarchy),
+    check_one_pyramid(check_scene_renderer_options(info, scene_renderer_options(options, plan), options.hierarchy),
                       options);
 }
 

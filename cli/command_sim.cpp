@@ -180,6 +180,7 @@ CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
     o.width_option = command->add_option("--width", o.width, "Image width [default: the scene's]");
     o.height_option = command->add_option("--height", o.height, "Image height [default: the scene's]");
     command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list'");
+    add_shadow_resolution_option(command, o.shadow_resolution);
     command->add_option("--out", o.out, "Output EXR (float32 RGB): the final image")->capture_default_str();
     command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the final image");
     command->add_option("--flags-png", o.flags_png, "Write the localization map as a PNG (the paper's figure 5 colours)");
@@ -208,7 +209,9 @@ int run_sim(const SimOptions& options) {
         const int scale = options.view_scale > 0 ? options.view_scale : default_view_scale(plan.width, plan.height);
         window = std::make_unique<DisplayWindow>("hab sim", plan.width * scale, plan.height * scale, window_options);
     }
-    const std::unique_ptr<Renderer> scene_renderer = make_scene_renderer(info, sampler, options.device);
+    const int shadow_resolution = resolved_shadow_resolution(info, options.shadow_resolution, plan.width, plan.height);
+    const std::unique_ptr<Renderer> scene_renderer =
+        make_scene_renderer(info, sampler, SceneRendererOptions{options.device, 0, shadow_resolution});
     ProgressRenderer counted(*scene_renderer, 0, "hab sim", nullptr);  // counts the samples shaded so far
     Renderer* renderer = &counted;
 
@@ -223,6 +226,7 @@ int run_sim(const SimOptions& options) {
           {"sampler", std::string(to_string(plan.sampler))},
           {"seed", options.seed}}},
     };
+    if (shadow_resolution != 0) configuration["run"]["shadow_resolution"] = shadow_resolution;  // Vulkan scenes
     const std::string hash = ctl::config_hash(configuration);
 
     ctl::Controller controller(*renderer, *plan.lattice, plan.params, plan.hardware, plan.schedule);
@@ -310,7 +314,7 @@ int run_sim(const SimOptions& options) {
         write_text_file(options.stats, report.dump(2) + "\n");
         fmt::print("wrote: {}\n", options.stats);
     }
-    const ExrAttributes attributes = {
+    ExrAttributes attributes = {
         {"scene", info.name},
         {"method", "sim"},
         {"spp_requested", format_number(options.spp)},
@@ -333,6 +337,7 @@ int run_sim(const SimOptions& options) {
         {"height", std::to_string(plan.height)},
         {"version", kHabVersion},
     };
+    if (shadow_resolution != 0) attributes.emplace_back("shadow_resolution", std::to_string(shadow_resolution));
     write_exr(options.out, r.cropped(), attributes);
     if (!options.png.empty()) {
         write_png_tonemapped(options.png, r.cropped());
@@ -361,16 +366,16 @@ int run_sim(const SimOptions& options) {
     return kExitSuccess;
 }
 
-}  // namespace hab::cli
-
-namespace hab::cli {
-
 void check_sim_options(const SimOptions& options) {
     const SimPlan plan = plan_sim(options);
     const SceneInfo& info = plan.scene->info;
     scene_sampler(plan.sampler, options.seed, info);
     if (options.view_scale < 0) throw UsageError(fmt::format("--view-scale: must be at least 1, got {}", options.view_scale));
-    check_scene_renderer_options(info, options.device, 0, "");
+    check_scene_renderer_options(
+        info,
+        SceneRendererOptions{options.device, 0,
+                             resolved_shadow_resolution(info, options.shadow_resolution, plan.width, plan.height)},
+        "");
 }
 
 }  // namespace hab::cli

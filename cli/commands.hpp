@@ -56,6 +56,7 @@ struct RenderOptions {
     std::string device;  // Vulkan scenes: empty chooses, "list" lists the devices, N picks device N
     int splitting = 1;   // Vulkan scenes: light samples per primary sample (stratified)
     CLI::Option* splitting_option = nullptr;  // given? (else the scene's own splitting)
+    int shadow_resolution = 0;  // Vulkan scenes: 0 (not given) is the renderer's default
     std::string hierarchy;  // "per-light" | "single"; empty: per-light when the scene has several lights
     std::string png;        // empty: no tone-mapped PNG
     std::string flags_png;  // empty: no localization map (hierarchical only)
@@ -115,6 +116,7 @@ struct SimOptions {
     int width = 0;
     int height = 0;
     std::string device;
+    int shadow_resolution = 0;  // as RenderOptions::shadow_resolution
     std::string out = "hab-sim.exr";
     std::string png;        // empty: no tone-mapped PNG of the final image
     std::string flags_png;  // empty: no localization map
@@ -165,7 +167,7 @@ CLI::App* add_view_command(CLI::App& app, ViewOptions& options);
 int run_view(const ViewOptions& options);
 int run_sweep(const SweepOptions& options);
 CLI::App* add_master_command(CLI::App& app, MasterOptions& options);
-CLI::App* add_scenes_command(CLI::App& app);
+CLI::App* add_scenes_command(CLI::App& app, std::vector<std::string>& files);
 
 int run_render(const RenderOptions& options);
 int run_master(const MasterOptions& options);
@@ -175,7 +177,7 @@ int run_master(const MasterOptions& options);
 void check_render_options(const RenderOptions& options);
 void check_sim_options(const SimOptions& options);
 void check_master_options(const MasterOptions& options);
-int run_scenes();
+int run_scenes(const std::vector<std::string>& files);
 
 // --- Checks and helpers shared by the commands (command_common.cpp) -----------------------
 
@@ -193,17 +195,36 @@ bool is_scene_file(const std::string& scene);
 std::vector<const AnalyticSceneEntry*> all_scenes();
 // --device: "list" prints the Vulkan devices (index, name, type, whether usable) and returns true.
 bool list_devices_if_asked(const std::string& device);
-// The scene's renderer: the CPU integrand of an analytic scene, or the Vulkan renderer on the
-// device `device` names ("" chooses; a device for an analytic scene is a usage error), with
-// `splitting` stratified light samples per primary sample (a grid of a x b = splitting, a the
-// largest divisor <= sqrt(splitting), for every light; other than 1 only for the Vulkan scenes;
-// 0: the scene's own, as a scene file gives it).
+// What the commands that render a scene pass on to the Vulkan renderer (each only for the
+// Vulkan scenes; given for an analytic scene, a usage error).
+struct SceneRendererOptions {
+    std::string device;  // --device: "" chooses, else a device index
+    // --splitting: stratified light samples per primary sample (a grid of a x b = splitting, a
+    // the largest divisor <= sqrt(splitting), for every light); 0: the scene's own, as a scene
+    // file gives it (the built-in Cornell box's is 1).
+    int splitting = 0;
+    // --shadow-resolution: texels per side of a shadow cube face, 1 to kMaxShadowResolution;
+    // 0: the renderer's default (VulkanRendererOptions::shadow_resolution).
+    int shadow_resolution = 0;
+};
+inline constexpr int kMaxShadowResolution = 4096;
+// What render and sim give the Vulkan renderer for --shadow-resolution: the value when given
+// (`given` > 0), else the image's larger side rounded up to a power of two, at least 64 and at
+// most kMaxShadowResolution (a face texel then spans about what an image pixel does: the
+// trade-off study in docs/results.md measured no RMSE gained beyond it); 0 for an analytic
+// scene when not given (no shadow maps).
+int resolved_shadow_resolution(const SceneInfo& scene, int given, int width, int height);
+// The scene's renderer: the CPU integrand of an analytic scene, or the Vulkan renderer.
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
-                                              const std::string& device, int splitting = 0);
-// Every check make_scene_renderer (the device, the splitting) and hierarchies_option make, for
-// the scene, without making the renderer; returns what hierarchies_option would.
-int check_scene_renderer_options(const SceneInfo& scene, const std::string& device, int splitting,
+                                              const SceneRendererOptions& options = {});
+// Every check make_scene_renderer and hierarchies_option make, for the scene, without making
+// the renderer; returns what hierarchies_option would.
+int check_scene_renderer_options(const SceneInfo& scene, const SceneRendererOptions& options,
                                  const std::string& hierarchy);
+// --shadow-resolution on `command` into `value` (0 when not given).
+void add_shadow_resolution_option(CLI::App* command, int& value);
+// Whether the Vulkan renderer draws the scene (the Cornell box, a scene file).
+bool is_vulkan_scene(const SceneInfo& scene);
 // Lines describing the renderer's own work (the Vulkan device, passes, NaN/Inf replaced); empty
 // for the CPU scenes.
 std::vector<std::string> renderer_report(const Renderer& renderer);

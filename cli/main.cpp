@@ -37,7 +37,8 @@ int main(int argc, char** argv) {
         MasterOptions master_options;
         CLI::App* render = add_render_command(app, render_options);
         CLI::App* master = add_master_command(app, master_options);
-        CLI::App* scenes = add_scenes_command(app);
+        std::vector<std::string> scene_files;
+        CLI::App* scenes = add_scenes_command(app, scene_files);
         SweepOptions sweep_options;
         CLI::App* sweep = add_sweep_command(app, sweep_options);
         InspectOptions inspect_options;
@@ -91,7 +92,7 @@ int main(int argc, char** argv) {
             }
             if (scenes->parsed()) {
                 command = "hab scenes";
-                return run_scenes();
+                return run_scenes(scene_files);
             }
         } catch (const UsageError& error) {
             report_error(command, error.what());

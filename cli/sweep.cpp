@@ -30,6 +30,7 @@ const std::vector<KeySpec>& grid_keys() {
         {"method", {}},
         // "controller": the hierarchical method run through the cycle-level model (`hab sim`).
         {"splitting", {"hierarchical", "accum", "independent", "adaptive"}},
+        {"shadow-resolution", {"hierarchical", "accum", "controller"}},  // the shared-stream methods
         {"alpha", {"hierarchical", "controller"}},
         {"levels", {"hierarchical", "controller"}},
         {"nfail", {"hierarchical", "controller"}},

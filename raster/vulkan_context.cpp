@@ -158,6 +158,7 @@ VulkanDeviceInfo describe(VkPhysicalDevice device, uint32_t index) {
     features.pNext = &f13;
     vkGetPhysicalDeviceFeatures2(device, &features);
     if (!f13.dynamicRendering) info.unsuitable_because = "no dynamic rendering";
+    else if (!features.features.shaderClipDistance) info.unsuitable_because = "no shader clip distance";
     else if (!f13.synchronization2) info.unsuitable_because = "no synchronization2";
     else if (graphics_family(device) < 0) info.unsuitable_because = "no graphics queue";
     else info.suitable = true;
@@ -264,9 +265,13 @@ VulkanContext::VulkanContext(const VulkanContextOptions& options) {
         f13.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES;
         f13.dynamicRendering = VK_TRUE;
         f13.synchronization2 = VK_TRUE;
+        VkPhysicalDeviceFeatures2 features{};
+        features.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+        features.pNext = &f13;
+        features.features.shaderClipDistance = VK_TRUE;  // the shadow pass clips at the light's plane
         VkDeviceCreateInfo device_create{};
         device_create.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
-        device_create.pNext = &f13;
+        device_create.pNext = &features;
         device_create.queueCreateInfoCount = 1;
         device_create.pQueueCreateInfos = &queue_info;
         std::vector<const char*> device_extensions;
@@ -411,7 +416,7 @@ void VulkanBuffer::reset() {
 // --- VulkanImage ----------------------------------------------------------------------------
 
 VulkanImage::VulkanImage(const VulkanContext& context, uint32_t width, uint32_t height, uint32_t layers,
-                         VkFormat format, VkImageUsageFlags usage, VkImageAspectFlags aspect)
+                         VkFormat format, VkImageUsageFlags usage, VkImageAspectFlags aspect, bool array)
     : device_(context.device()), width_(width), height_(height), layers_(layers), aspect_(aspect) {
     try {
         VkImageCreateInfo info{};
@@ -438,11 +443,12 @@ VulkanImage::VulkanImage(const VulkanContext& context, uint32_t width, uint32_t 
         VkImageViewCreateInfo view{};
         view.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO;
         view.image = image_;
-        view.viewType = layers > 1 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D;
+        array = array || layers > 1;
+        view.viewType = array ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D;
         view.format = format;
         view.subresourceRange = {aspect, 0, 1, 0, layers};
         vk_check(vkCreateImageView(device_, &view, nullptr, &view_), "vkCreateImageView");
-        for (uint32_t layer = 0; layers > 1 && layer < layers; ++layer) {
+        for (uint32_t layer = 0; array && layer < layers; ++layer) {
             view.viewType = VK_IMAGE_VIEW_TYPE_2D;
             view.subresourceRange = {aspect, 0, 1, layer, 1};
             VkImageView layer_view = VK_NULL_HANDLE;

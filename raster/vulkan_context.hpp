@@ -114,12 +114,12 @@ private:
 };
 
 // A 2D (array) image in device memory with one view over all its layers and, for an array,
-// one view per layer.
+// one view per layer. `array` makes a one-layer image an array too (its shaders index layers).
 class VulkanImage {
 public:
     VulkanImage() = default;
     VulkanImage(const VulkanContext& context, uint32_t width, uint32_t height, uint32_t layers, VkFormat format,
-                VkImageUsageFlags usage, VkImageAspectFlags aspect);
+                VkImageUsageFlags usage, VkImageAspectFlags aspect, bool array = false);
     ~VulkanImage() { reset(); }
     VulkanImage(VulkanImage&& other) noexcept { *this = std::move(other); }
     VulkanImage& operator=(VulkanImage&& other) noexcept;

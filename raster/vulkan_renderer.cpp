@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "hw_model/golden_model.hpp"
 #include "raster/vulkan_shaders.hpp"
 #include "shaders/shared_layout.h"
 
@@ -18,9 +19,8 @@ namespace {
 
 constexpr VkFormat kColorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
 constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
-constexpr VkFormat kShadowFormat = VK_FORMAT_R32_SFLOAT;
 constexpr VkDeviceSize kMaxReadbackBytes = VkDeviceSize{32} << 20;  // per ring slot
-constexpr float kShadowFar = 100.0f;
+constexpr float kShadowNear = 1e-3f;
 
 gpu::vec4 vec4_of(const Vec3f& v, double w) {
     return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]), static_cast<float>(w)};
@@ -102,12 +102,13 @@ Target make_target(const Lattice& lattice, const PixelSet& set, const std::vecto
     return t;
 }
 
-// Begins dynamic rendering into one colour attachment (cleared to (clear_red, 0, 0, 0), kept)
-// and one depth attachment (cleared to 1, not kept) over `region`, with the viewport covering
-// `extent` (the whole target: it fixes the window coordinates, hence the rasterization) and
-// the scissor `region` (fragments outside it are never shaded).
+// Begins dynamic rendering into one colour attachment (cleared to (clear_red, 0, 0, 0), kept;
+// none when `color_view` is null) and one depth attachment (cleared to `depth_clear`, kept only
+// when `keep_depth`) over `region`, with the viewport covering `extent` (the whole target: it
+// fixes the window coordinates, hence the rasterization) and the scissor `region` (fragments
+// outside it are never shaded).
 void begin_rendering(VkCommandBuffer cmd, VkImageView color_view, VkImageView depth_view, VkExtent2D extent,
-                     VkRect2D region, float clear_red) {
+                     VkRect2D region, float clear_red, float depth_clear = 1.0f, bool keep_depth = false) {
     VkRenderingAttachmentInfo color_att{};
     color_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
     color_att.imageView = color_view;
@@ -120,19 +121,47 @@ void begin_rendering(VkCommandBuffer cmd, VkImageView color_view, VkImageView de
     depth_att.imageView = depth_view;
     depth_att.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
     depth_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-    depth_att.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-    depth_att.clearValue.depthStencil = {1.0f, 0};
+    depth_att.storeOp = keep_depth ? VK_ATTACHMENT_STORE_OP_STORE : VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    depth_att.clearValue.depthStencil = {depth_clear, 0};
     VkRenderingInfo rendering{};
     rendering.sType = VK_STRUCTURE_TYPE_RENDERING_INFO;
     rendering.renderArea = region;
     rendering.layerCount = 1;
-    rendering.colorAttachmentCount = 1;
-    rendering.pColorAttachments = &color_att;
+    rendering.colorAttachmentCount = color_view != VK_NULL_HANDLE ? 1 : 0;
+    rendering.pColorAttachments = color_view != VK_NULL_HANDLE ? &color_att : nullptr;
     rendering.pDepthAttachment = &depth_att;
     vkCmdBeginRendering(cmd, &rendering);
     const VkViewport viewport{0, 0, static_cast<float>(extent.width), static_cast<float>(extent.height), 0, 1};
     vkCmdSetViewport(cmd, 0, 1, &viewport);
     vkCmdSetScissor(cmd, 0, 1, &region);
+}
+
+uint32_t total_light_samples_of(const TriangleScene& scene) {
+    uint32_t k = 0;
+    for (const QuadLight& light : scene.lights) k += static_cast<uint32_t>(light.splitting());
+    return k;
+}
+
+// The faces of a light point's shadow cube that can hold an occluder of a lit point: a face
+// whose whole 90-degree frustum lies on or behind the light's plane sees only points that the
+// one-sided light does not illuminate (cos theta' <= 0), so it is never rendered. Bit f for face
+// f (axis f / 2, +axis for even f), the mapping of shadow_face_clip in shaders/common.glsl.
+uint32_t shadow_faces_in_front(const Vec3f& light_normal) {
+    uint32_t faces = 0;
+    for (int face = 0; face < HAB_SHADOW_FACES; ++face) {
+        const int axis = face / 2;
+        const double sign = face % 2 == 0 ? 1.0 : -1.0;
+        bool in_front = false;
+        for (int corner = 0; corner < 4 && !in_front; ++corner) {
+            Vec3f d{};
+            d[axis] = sign;
+            d[(axis + 1) % 3] = (corner & 1) != 0 ? 1.0 : -1.0;
+            d[(axis + 2) % 3] = (corner & 2) != 0 ? 1.0 : -1.0;
+            in_front = dot3(d, light_normal) > 0.0;
+        }
+        if (in_front) faces |= 1u << face;
+    }
+    return faces;
 }
 
 }  // namespace
@@ -149,6 +178,7 @@ struct VulkanRenderer::Impl {
     struct LightRange {
         uint32_t first_triangle = 0, triangles = 0;  // its emitter triangles (after the occluders)
         uint32_t first_sample = 0;                   // its first light sample: shadow layers 6 first ...
+        uint32_t faces = 0;                          // shadow_faces_in_front of its normal
     };
     std::vector<LightRange> light_ranges;
     uint32_t total_light_samples = 0;  // all lights' k together
@@ -159,7 +189,7 @@ struct VulkanRenderer::Impl {
     VulkanBuffer uniforms;
     VulkanBuffer mask;
     VulkanBuffer texels;  // rgb floats of every texture, one after the other (a dummy when none)
-    VulkanImage color, depth, shadow_color, shadow_depth;
+    VulkanImage color, depth, shadow_depth;  // shadow_depth: the cube faces, sampled by scene.frag
     VkSampler shadow_sampler = VK_NULL_HANDLE;
     VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
     VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
@@ -201,7 +231,6 @@ struct VulkanRenderer::Impl {
         if (set_layout != VK_NULL_HANDLE) vkDestroyDescriptorSetLayout(d, set_layout, nullptr);
         if (shadow_sampler != VK_NULL_HANDLE) vkDestroySampler(d, shadow_sampler, nullptr);
         shadow_depth.reset();
-        shadow_color.reset();
         depth.reset();
         color.reset();
         mask.reset();
@@ -211,14 +240,15 @@ struct VulkanRenderer::Impl {
     }
 
     bool has_light() const { return !scene.lights.empty(); }
-    uint32_t shadow_layers() const { return HAB_SHADOW_FACES * std::max<uint32_t>(total_light_samples, 1); }
+    // One layer per light sample: its cube's faces side by side (shadow_face_tile).
+    uint32_t shadow_layers() const { return std::max<uint32_t>(total_light_samples, 1); }
     void check_scene() const;
 
     void init();
     void upload_scene();
     void create_pipelines();
     VkPipeline create_pipeline(const char* vert, const char* frag, VkFormat color_format, bool depth_test,
-                               uint32_t view_mask);
+                               VkCompareOp depth_compare);
     void transition_shadow_initially();
     void ensure_capacity(const Target& target, uint32_t batch);
     void update_slot_descriptors(Slot& slot);
@@ -342,6 +372,26 @@ void VulkanRenderer::Impl::init() {
         throw std::invalid_argument("Vulkan renderer: ring size, samples per submission and shadow resolution must be >= 1");
     }
     ctx = std::make_unique<VulkanContext>(options.context);
+    const uint64_t atlas_width = uint64_t{HAB_SHADOW_TILES_X} * options.shadow_resolution;
+    if (has_light() && atlas_width > ctx->limits().maxImageDimension2D) {
+        throw std::invalid_argument("Vulkan renderer: shadow resolution " + std::to_string(options.shadow_resolution) +
+                                    " too large: its atlas of " + std::to_string(HAB_SHADOW_TILES_X) +
+                                    " faces side by side would be " + std::to_string(atlas_width) +
+                                    " texels wide, beyond the device's " +
+                                    std::to_string(ctx->limits().maxImageDimension2D));
+    }
+    if (has_light()) {
+        const uint64_t atlas_bytes = uint64_t{HAB_SHADOW_TILES_Y} * atlas_width * options.shadow_resolution * 4 *
+                                     std::max<uint64_t>(total_light_samples_of(scene), 1);
+        const uint64_t limit = physical_memory_bytes() / 2;
+        if (limit > 0 && atlas_bytes > limit) {
+            throw std::invalid_argument(
+                "Vulkan renderer: shadow resolution " + std::to_string(options.shadow_resolution) + " needs " +
+                std::to_string(atlas_bytes >> 20) + " MiB of shadow maps (" +
+                std::to_string(total_light_samples_of(scene)) + " light samples per pass), more than half of this "
+                "machine's " + std::to_string(physical_memory_bytes() >> 20) + " MiB");
+        }
+    }
     upload_scene();
     create_pipelines();
 
@@ -401,6 +451,7 @@ void VulkanRenderer::Impl::upload_scene() {
         }
         range.triangles = static_cast<uint32_t>(data.size() / 3) - range.first_triangle;
         range.first_sample = total_light_samples;
+        range.faces = shadow_faces_in_front(scene.lights[j].normal);
         total_light_samples += static_cast<uint32_t>(scene.lights[j].splitting());
     }
     vertex_count = static_cast<uint32_t>(data.size());
@@ -414,11 +465,11 @@ void VulkanRenderer::Impl::upload_scene() {
     std::memcpy(vertices.mapped(), data.data(), data.size() * sizeof(gpu::Vertex));
     vertices.flush();
     uniforms = VulkanBuffer(*ctx, sizeof(gpu::SceneUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
-    shadow_color = VulkanImage(*ctx, options.shadow_resolution, options.shadow_resolution, shadow_layers(),
-                               kShadowFormat, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
-                               VK_IMAGE_ASPECT_COLOR_BIT);
-    shadow_depth = VulkanImage(*ctx, options.shadow_resolution, options.shadow_resolution, shadow_layers(),
-                               kDepthFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
+    shadow_depth = VulkanImage(*ctx, HAB_SHADOW_TILES_X * options.shadow_resolution,
+                               HAB_SHADOW_TILES_Y * options.shadow_resolution, shadow_layers(), kDepthFormat,
+                               VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT |
+                                   VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                               VK_IMAGE_ASPECT_DEPTH_BIT, true);
     VkSamplerCreateInfo s{};
     s.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO;
     s.magFilter = VK_FILTER_NEAREST;
@@ -431,14 +482,17 @@ void VulkanRenderer::Impl::upload_scene() {
     vk_check(vkCreateSampler(ctx->device(), &s, nullptr, &shadow_sampler), "vkCreateSampler");
 }
 
+// frag null: no fragment shader (a depth-only pass); color_format VK_FORMAT_UNDEFINED: no
+// colour attachment.
 VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* frag, VkFormat color_format,
-                                                 bool depth_test, uint32_t view_mask) {
+                                                 bool depth_test, VkCompareOp depth_compare) {
     const VkDevice d = ctx->device();
     VkShaderModule modules[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
     const char* names[2] = {vert, frag};
     VkPipeline pipeline = VK_NULL_HANDLE;
     try {
-        for (int k = 0; k < 2; ++k) {
+        const uint32_t stage_count = frag != nullptr ? 2 : 1;
+        for (uint32_t k = 0; k < stage_count; ++k) {
             const std::span<const uint32_t> code = embedded_shader(names[k]);
             VkShaderModuleCreateInfo info{};
             info.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
@@ -450,7 +504,7 @@ VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* f
             }
         }
         VkPipelineShaderStageCreateInfo stages[2]{};
-        for (int k = 0; k < 2; ++k) {
+        for (uint32_t k = 0; k < stage_count; ++k) {
             stages[k].sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
             stages[k].stage = k == 0 ? VK_SHADER_STAGE_VERTEX_BIT : VK_SHADER_STAGE_FRAGMENT_BIT;
             stages[k].module = modules[k];
@@ -478,16 +532,15 @@ VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* f
         depth_state.sType = VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO;
         depth_state.depthTestEnable = depth_test ? VK_TRUE : VK_FALSE;
         depth_state.depthWriteEnable = depth_test ? VK_TRUE : VK_FALSE;
-        depth_state.depthCompareOp = VK_COMPARE_OP_LESS;
+        depth_state.depthCompareOp = depth_compare;
+        const bool has_color = color_format != VK_FORMAT_UNDEFINED;
         VkPipelineColorBlendAttachmentState blend_attachment{};
-        blend_attachment.colorWriteMask = color_format == kShadowFormat
-                                              ? VK_COLOR_COMPONENT_R_BIT
-                                              : VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
-                                                    VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+        blend_attachment.colorWriteMask =
+            VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
         VkPipelineColorBlendStateCreateInfo blend{};
         blend.sType = VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO;
-        blend.attachmentCount = 1;
-        blend.pAttachments = &blend_attachment;
+        blend.attachmentCount = has_color ? 1 : 0;
+        blend.pAttachments = has_color ? &blend_attachment : nullptr;
         const VkDynamicState dynamic_states[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
         VkPipelineDynamicStateCreateInfo dynamic{};
         dynamic.sType = VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO;
@@ -495,14 +548,13 @@ VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* f
         dynamic.pDynamicStates = dynamic_states;
         VkPipelineRenderingCreateInfo rendering{};
         rendering.sType = VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO;
-        rendering.viewMask = view_mask;
-        rendering.colorAttachmentCount = 1;
-        rendering.pColorAttachmentFormats = &color_format;
+        rendering.colorAttachmentCount = has_color ? 1 : 0;
+        rendering.pColorAttachmentFormats = has_color ? &color_format : nullptr;
         rendering.depthAttachmentFormat = kDepthFormat;
         VkGraphicsPipelineCreateInfo info{};
         info.sType = VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO;
         info.pNext = &rendering;
-        info.stageCount = 2;
+        info.stageCount = stage_count;
         info.pStages = stages;
         info.pVertexInputState = &vertex_input;
         info.pInputAssemblyState = &assembly;
@@ -514,7 +566,7 @@ VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* f
         info.pDynamicState = &dynamic;
         info.layout = pipeline_layout;
         vk_check(vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline),
-                 (std::string("vkCreateGraphicsPipelines (") + vert + ", " + frag + ")").c_str());
+                 (std::string("vkCreateGraphicsPipelines (") + vert + ", " + (frag != nullptr ? frag : "depth only") + ")").c_str());
     } catch (...) {
         for (VkShaderModule m : modules) {
             if (m != VK_NULL_HANDLE) vkDestroyShaderModule(d, m, nullptr);
@@ -562,15 +614,16 @@ void VulkanRenderer::Impl::create_pipelines() {
     pool_info.pPoolSizes = sizes;
     vk_check(vkCreateDescriptorPool(d, &pool_info, nullptr, &descriptor_pool), "vkCreateDescriptorPool");
 
-    raster_pipeline = create_pipeline("scene.vert", "scene.frag", kColorFormat, true, 0);
-    shadow_pipeline = create_pipeline("shadow.vert", "shadow.frag", kShadowFormat, true, 0);
-    raycast_pipeline = create_pipeline("fullscreen.vert", "raycast.frag", kColorFormat, false, 0);
+    raster_pipeline = create_pipeline("scene.vert", "scene.frag", kColorFormat, true, VK_COMPARE_OP_LESS);
+    // Depth only, reversed (z = near / w, cleared to 0 = nothing there): the nearest occluder wins.
+    shadow_pipeline = create_pipeline("shadow.vert", nullptr, VK_FORMAT_UNDEFINED, true, VK_COMPARE_OP_GREATER);
+    raycast_pipeline = create_pipeline("fullscreen.vert", "raycast.frag", kColorFormat, false, VK_COMPARE_OP_LESS);
 }
 
 void VulkanRenderer::Impl::update_slot_descriptors(Slot& slot) {
     const VkDescriptorBufferInfo vertex_info{vertices.buffer(), 0, VK_WHOLE_SIZE};
     const VkDescriptorBufferInfo uniform_info{uniforms.buffer(), 0, VK_WHOLE_SIZE};
-    const VkDescriptorImageInfo shadow_info{shadow_sampler, shadow_color.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    const VkDescriptorImageInfo shadow_info{shadow_sampler, shadow_depth.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     const VkDescriptorBufferInfo t_info{slot.pixel_t.buffer(), 0, VK_WHOLE_SIZE};
     const VkDescriptorBufferInfo mask_info{mask.buffer(), 0, VK_WHOLE_SIZE};
     const VkDescriptorBufferInfo texel_info{texels.buffer(), 0, VK_WHOLE_SIZE};
@@ -597,16 +650,26 @@ void VulkanRenderer::Impl::update_slot_descriptors(Slot& slot) {
 }
 
 void VulkanRenderer::Impl::transition_shadow_initially() {
-    // The raster pass's shader reads the shadow cube through a descriptor in
-    // SHADER_READ_ONLY_OPTIMAL; it is kept in that layout between shadow passes.
+    // The raster pass's shader reads the shadow cubes through a descriptor in
+    // SHADER_READ_ONLY_OPTIMAL; they are kept in that layout between shadow passes. Every layer
+    // starts cleared to 0 (no occluder), which the faces never rendered (shadow_faces_in_front)
+    // keep.
     Slot& slot = slots[0];
     VkCommandBufferBeginInfo begin{};
     begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
     begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vk_check(vkBeginCommandBuffer(slot.cmd, &begin), "vkBeginCommandBuffer");
-    image_barrier(slot.cmd, shadow_color.image(), VK_IMAGE_ASPECT_COLOR_BIT, shadow_layers(), VK_PIPELINE_STAGE_2_NONE,
-                  VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
-                  VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    image_barrier(slot.cmd, shadow_depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, shadow_layers(), VK_PIPELINE_STAGE_2_NONE,
+                  VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                  VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+    const VkClearDepthStencilValue nothing{0.0f, 0};
+    const VkImageSubresourceRange all_layers{VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, shadow_layers()};
+    vkCmdClearDepthStencilImage(slot.cmd, shadow_depth.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &nothing, 1,
+                                &all_layers);
+    image_barrier(slot.cmd, shadow_depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, shadow_layers(), VK_PIPELINE_STAGE_2_CLEAR_BIT,
+                  VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                  VK_ACCESS_2_SHADER_SAMPLED_READ_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                  VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
     vk_check(vkEndCommandBuffer(slot.cmd), "vkEndCommandBuffer");
     VkSubmitInfo submit{};
     submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
@@ -703,7 +766,7 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
     u.counts = {static_cast<int32_t>(scene.lights.size()), static_cast<int32_t>(scene.animated.size()), light,
                 static_cast<int32_t>(t_stride)};
     u.dims = {layout.light, layout.lens, layout.time, layout.dimensions};
-    u.shadow = {1e-3f, kShadowFar, 1.5f, static_cast<float>(options.shadow_resolution)};
+    u.shadow = {kShadowNear, 0.0f, 1.5f, static_cast<float>(options.shadow_resolution)};
     std::memcpy(uniforms.mapped(), &u, sizeof(u));
     uniforms.flush();
 }
@@ -754,26 +817,35 @@ gpu::mat4 VulkanRenderer::Impl::jittered_projection(const Lattice& lattice, cons
 }
 
 void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light) {
-    // The six faces of each of the light's k light samples (layers 6 (first_sample + j) + face),
-    // one dynamic rendering each; everything but the light's own emitter occludes.
+    // Each of the light's k light samples: one depth-only dynamic rendering into its layer
+    // (first_sample + j) of the shadow atlas, one draw per face in front of the light
+    // (range.faces) into the face's tile; everything but the light's own emitter occludes.
     const LightRange& range = light_ranges[static_cast<size_t>(light)];
     const int k = scene.lights[static_cast<size_t>(light)].splitting();
-    const uint32_t first_layer = HAB_SHADOW_FACES * range.first_sample;
-    const uint32_t layers = HAB_SHADOW_FACES * static_cast<uint32_t>(k);
     const uint32_t skip_first = 3 * range.first_triangle, skip_end = 3 * (range.first_triangle + range.triangles);
-    for (uint32_t layer = first_layer; layer < first_layer + layers; ++layer) {
-        const VkExtent2D face{options.shadow_resolution, options.shadow_resolution};
-        begin_rendering(cmd, shadow_color.layer_view(layer), shadow_depth.layer_view(layer), face, {{0, 0}, face},
-                        kShadowFar * 2.0f);
+    const uint32_t res = options.shadow_resolution;
+    const VkExtent2D atlas{HAB_SHADOW_TILES_X * res, HAB_SHADOW_TILES_Y * res};
+    for (int j = 0; j < k; ++j) {
+        const uint32_t layer = range.first_sample + static_cast<uint32_t>(j);
+        begin_rendering(cmd, VK_NULL_HANDLE, shadow_depth.layer_view(layer), atlas, {{0, 0}, atlas}, 0.0f, 0.0f, true);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, shadow_pipeline);
-        gpu::PassConstants face_pc = pc;
-        const int32_t local = static_cast<int32_t>(layer - first_layer);
-        face_pc.target = {light, local / HAB_SHADOW_FACES, local % HAB_SHADOW_FACES, 0};
-        face_pc.control.w = static_cast<int32_t>(layer);
-        vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
-                           sizeof(face_pc), &face_pc);
-        if (skip_first > 0) vkCmdDraw(cmd, skip_first, 1, 0, 0);
-        if (skip_end < vertex_count) vkCmdDraw(cmd, vertex_count - skip_end, 1, skip_end, 0);
+        for (int face = 0; face < HAB_SHADOW_FACES; ++face) {
+            if ((range.faces >> face & 1) == 0) continue;
+            const VkRect2D tile{{static_cast<int32_t>((face % HAB_SHADOW_TILES_X) * res),
+                                 static_cast<int32_t>((face / HAB_SHADOW_TILES_X) * res)},
+                                {res, res}};
+            const VkViewport viewport{static_cast<float>(tile.offset.x), static_cast<float>(tile.offset.y),
+                                      static_cast<float>(res), static_cast<float>(res), 0.0f, 1.0f};
+            vkCmdSetViewport(cmd, 0, 1, &viewport);
+            vkCmdSetScissor(cmd, 0, 1, &tile);
+            gpu::PassConstants face_pc = pc;
+            face_pc.target = {light, j, face, 0};
+            face_pc.control.w = static_cast<int32_t>(layer);
+            vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                               sizeof(face_pc), &face_pc);
+            if (skip_first > 0) vkCmdDraw(cmd, skip_first, 1, 0, 0);
+            if (skip_end < vertex_count) vkCmdDraw(cmd, vertex_count - skip_end, 1, skip_end, 0);
+        }
         vkCmdEndRendering(cmd);
     }
     stats.shadow_passes += static_cast<uint64_t>(k);
@@ -824,22 +896,19 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
             pc.pass_sample.x = sampler->sample(i, layout.light, shared_stream);
             pc.pass_sample.y = sampler->sample(i, layout.light + 1, shared_stream);
 
-            image_barrier(cmd, shadow_color.image(), VK_IMAGE_ASPECT_COLOR_BIT, shadow_layers(),
-                          VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_NONE,
-                          VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                          VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
+            // Kept (not UNDEFINED): the faces not rendered keep their initial "no occluder".
             image_barrier(cmd, shadow_depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, shadow_layers(),
-                          VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                          VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
                           VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
-                          VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
+                          VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
             for (int j = 0; j < static_cast<int>(scene.lights.size()); ++j) {
                 if (light < 0 || light == j) record_shadow_cubes(cmd, pc, j);
             }
-            image_barrier(cmd, shadow_color.image(), VK_IMAGE_ASPECT_COLOR_BIT, shadow_layers(),
-                          VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+            image_barrier(cmd, shadow_depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, shadow_layers(),
+                          VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
                           VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
-                          VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+                          VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
         }
 
         image_barrier(cmd, color.image(), VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT,
@@ -919,6 +988,8 @@ VulkanRenderer::VulkanRenderer(TriangleScene scene, std::shared_ptr<const Sample
 VulkanRenderer::~VulkanRenderer() = default;
 
 const SceneInfo& VulkanRenderer::scene() const { return impl_->scene.info; }
+uint32_t VulkanRenderer::shadow_resolution() const { return impl_->options.shadow_resolution; }
+
 const VulkanRenderStats& VulkanRenderer::stats() const { return impl_->stats; }
 const VulkanContext& VulkanRenderer::context() const { return *impl_->ctx; }
 

@@ -80,6 +80,7 @@ public:
     int light_count() const;
 
     const VulkanRenderStats& stats() const;
+    uint32_t shadow_resolution() const;  // texels per side of a shadow cube face
     const VulkanContext& context() const;
 
 private:

@@ -15,16 +15,16 @@ const float kPi = 3.14159265358979323846;
 
 // The shadow cube of a light point: face f looks along +axis (f even) or -axis (f odd), axis
 // f / 2, with a 90 degree frustum. Lookups select the face by the major axis of the direction,
-// so rendering and lookup use exactly this one mapping.
+// so rendering and lookup use exactly this one mapping. Depth is reversed with no far plane:
+// z = near, so the stored depth is near / w (1 at the near plane, towards 0 far away; a face
+// is cleared to 0, no occluder), which keeps float's relative precision at every distance.
 vec4 shadow_face_clip(int face, vec3 d) {
     int axis = face / 2;
     float s = (face % 2 == 0) ? 1.0 : -1.0;
     float w = s * d[axis];
     float x = d[(axis + 1) % 3];
     float y = d[(axis + 2) % 3];
-    float n = scene.shadow.x, f = scene.shadow.y;
-    float z = (w - n) * f / (f - n);
-    return vec4(x, y, z, w);
+    return vec4(x, y, scene.shadow.x, w);
 }
 
 int shadow_face_of(vec3 d) {

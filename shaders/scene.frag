@@ -29,14 +29,19 @@ float light_visibility(vec3 p, vec3 n, vec3 y, int layer) {
     int face = shadow_face_of(d);
     vec4 clip = shadow_face_clip(face, d);
     vec2 uv = 0.5 * clip.xy / clip.w + 0.5;
-    float stored = texture(shadow_map, vec3(uv, float(HAB_SHADOW_FACES * layer + face))).r;
+    int res = int(scene.shadow.w);
+    ivec2 tap = clamp(ivec2(floor(uv * scene.shadow.w)), ivec2(0), ivec2(res - 1)) +
+                res * ivec2(face % HAB_SHADOW_TILES_X, face / HAB_SHADOW_TILES_X);
+    float stored = texelFetch(shadow_map, ivec3(tap, layer), 0).r;
+    // The occluder's distance along the face's axis (stored depth near / w, 0: none).
+    float occluder_w = scene.shadow.x / max(stored, 1e-30);
     float r = length(d);
     // Slope-scaled bias: a texel spans about 2 r / (resolution · w/r) along the receiver; scale
-    // by the receiver's slope towards the light.
+    // by the receiver's slope towards the light; compared along the axis (w = r · clip.w / r).
     float cos_surface = max(dot(n, -d / r), 0.05);
     float texel = 2.0 * r / scene.shadow.w * (r / clip.w);
     float bias = scene.shadow.z * texel / cos_surface + 1e-4 * r;
-    return r <= stored + bias ? 1.0 : 0.0;
+    return clip.w <= occluder_w + bias * (clip.w / r) ? 1.0 : 0.0;
 }
 
 void main() {

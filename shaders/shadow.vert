@@ -1,10 +1,15 @@
 #version 460
-// Shadow pass: the occluders into one face of the shadow cube of one light sample (push
-// constants: target = light, light sample, face; sample.z = this pass's time tau).
+// Shadow pass, depth only (no fragment shader): the occluders into one face of the shadow cube
+// of one light sample (push constants: target = light, light sample, face; sample.z = this
+// pass's time tau). Geometry behind the light's plane is clipped away: it cannot lie between
+// the light and a point the one-sided light illuminates.
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
 
-layout(location = 0) out vec3 out_offset;
+out gl_PerVertex {
+    vec4 gl_Position;
+    float gl_ClipDistance[1];
+};
 
 void main() {
     Vertex v = vertices[gl_VertexIndex];
@@ -16,6 +21,6 @@ void main() {
         p = t + m * p;
     }
     vec3 d = p - light_point_of(pc.target.x, pc.pass_sample.xy, pc.target.y);
-    out_offset = d;
     gl_Position = shadow_face_clip(pc.target.z, d);
+    gl_ClipDistance[0] = dot(d, scene.lights[pc.target.x].normal.xyz);
 }

@@ -5,7 +5,9 @@
 #ifndef HAB_SHARED_LAYOUT_H
 #define HAB_SHARED_LAYOUT_H
 
-#define HAB_SHADOW_FACES 6     // per light sample: six layers of the shadow image
+#define HAB_SHADOW_FACES 6     // per light sample: six faces, tiles of one layer of the shadow atlas
+#define HAB_SHADOW_TILES_X 3   // face f at tile (f mod 3, f div 3) of its layer
+#define HAB_SHADOW_TILES_Y 2
 #define HAB_MAX_SPLITTING 16   // light samples per primary sample of one light
 #define HAB_MAX_LIGHTS 8       // quad area lights of a scene
 #define HAB_MAX_LIGHT_SAMPLES 32  // light samples of all lights together per primary sample (shadow cubes)
@@ -42,7 +44,7 @@ struct Light {
     vec4 edge_v;    // w: splitting strata along v (k_v); k = k_u · k_v light samples per sample
     vec4 normal;    // unit emitting side, w = area
     vec4 radiance;  // L_e (rgb), w = 0
-    ivec4 info;     // first emitter triangle, emitter triangles, first light sample (shadow layer / 6), k
+    ivec4 info;     // first emitter triangle, emitter triangles, first light sample (its shadow layer), k
 };
 
 // An animated rigid object: at time tau, x -> T(tau) + R(axis, deg(tau)) (S(tau) ⊙ x) with
@@ -64,7 +66,7 @@ struct SceneUniforms {
     ivec4 image;    // W, H of the unpadded camera, triangle count, occluder triangle count (non-emitters first)
     ivec4 counts;   // lights, animated objects, selected light (-1: all), per-pixel t entry stride in vec4s
     ivec4 dims;     // sample dimension of the light (first of 2), lens (first of 2), time; -1 when absent; d
-    vec4 shadow;    // near, far, bias in texels, shadow map resolution
+    vec4 shadow;    // near (depth is near / w, no far plane), 0, bias in texels, shadow map resolution
     Light lights[HAB_MAX_LIGHTS];
     Object objects[HAB_MAX_OBJECTS];
     ivec4 textures[HAB_MAX_TEXTURES];  // first float in the texel buffer, width, height, 0
@@ -97,7 +99,7 @@ static_assert(sizeof(Object) == 80);
 static_assert(sizeof(SceneUniforms) == 9 * 16 + HAB_MAX_LIGHTS * 96 + HAB_MAX_OBJECTS * 80 + HAB_MAX_TEXTURES * 16);
 static_assert(sizeof(SceneUniforms) <= 16384);  // maxUniformBufferRange is at least 16 KiB
 static_assert(sizeof(PassConstants) == 128);     // maxPushConstantsSize is at least 128 bytes
-static_assert(HAB_MAX_LIGHT_SAMPLES * HAB_SHADOW_FACES <= 256);  // maxImageArrayLayers is at least 256
+static_assert(HAB_MAX_LIGHT_SAMPLES <= 256);  // shadow layers: maxImageArrayLayers is at least 256
 }  // namespace hab::gpu
 #endif
 

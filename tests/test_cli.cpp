@@ -293,6 +293,13 @@ TEST_CASE("help of every command, `hab scenes` and the version exit 0") {
                                        std::to_string(entry.info.default_height)));
     }
     CHECK(box.hab({"scenes", "--help"}).exit_code == 0);
+    // Scene files given: read, checked and described after the built-in scenes.
+    const std::string dof = (std::filesystem::path(HAB_SOURCE_DIR) / "scenes" / "cornell-dof.json").string();
+    const Run with_file = box.hab({"scenes", dof});
+    CHECK(with_file.exit_code == 0);
+    CHECK(contains(with_file.out, dof));
+    CHECK(contains(with_file.out, "thin lens"));
+    CHECK(contains(with_file.out, "256x256          6"));  // 2 pixel + 2 light + 2 lens dimensions
 
     const Run version = box.hab({"--version"});
     CHECK(version.exit_code == 0);

@@ -82,6 +82,30 @@ TEST_CASE("hab render/master --splitting: k shadow cubes per pass, the same imag
     const double a = mean_of(hab::read_exr(box.path("plain.exr")));
     const double b = mean_of(hab::read_exr(box.path("split.exr")));
     CHECK(std::abs(a - b) < 0.01 * a);
+    // The default: the image's larger side rounded up to a power of two, 64 to 4096.
+    CHECK(contains(plain.out, "vulkan shadow cubes per light: 32 (faces of 64x64 texels)"));
+    const Run wide = box.hab({"render", "--scene", "cornell", "--method", "accum", "--width", "130", "--height", "20",
+                              "--spp", "1", "--out", "wide.exr"});
+    CHECK(contains(wide.out, "vulkan shadow cubes per light: 1 (faces of 256x256 texels)"));
+    using namespace std::string_literals;  // the attribute as OpenEXR stores it: name, type, size, value
+    CHECK(read_text(box.path("wide.exr")).find("hab.shadow_resolution\0string\0\x03\0\0\0""256"s) != std::string::npos);
+
+    // --shadow-resolution: the same passes with smaller faces, the same image within the shadow
+    // maps' texel-sized bias, recorded in the file.
+    const Run coarse = box.hab({"render", "--scene", "cornell", "--method", "accum", "--shadow-resolution", "16",
+                                "--width", "24", "--height", "24", "--spp", "32", "--out", "coarse.exr"});
+    INFO(coarse.out << coarse.err);
+    REQUIRE(coarse.exit_code == 0);
+    CHECK(contains(coarse.out, "vulkan shadow cubes per light: 32 (faces of 16x16 texels)"));
+    CHECK(contains(coarse.out, "vulkan validation messages: 0"));
+    const hab::Image plain_image = hab::read_exr(box.path("plain.exr"));
+    const hab::Image coarse_image = hab::read_exr(box.path("coarse.exr"));
+    size_t differ = 0;
+    for (size_t k = 0; k < plain_image.pixels.size(); ++k) differ += plain_image.pixels[k] != coarse_image.pixels[k];
+    CHECK(differ > 0);  // the option reached the renderer
+    CHECK(std::abs(mean_of(coarse_image) - a) < 0.01 * a);
+    CHECK(read_text(box.path("coarse.exr")).find("hab.shadow_resolution") != std::string::npos);
+
     const Run master = box.hab({"master", "--scene", "cornell", "--splitting", "2", "--width", "8", "--height", "8",
                                 "--spp", "2", "--out", "m.exr"});
     CHECK(master.exit_code == 0);

@@ -123,7 +123,7 @@ size_t bit_differences(const Lattice& lattice, const ShadeResult& part, const Sh
 }  // namespace
 
 TEST_CASE("vulkan: the shaders are embedded SPIR-V; an unknown one is an error naming it") {
-    for (const char* name : {"scene.vert", "scene.frag", "shadow.vert", "shadow.frag", "fullscreen.vert", "raycast.frag"}) {
+    for (const char* name : {"scene.vert", "scene.frag", "shadow.vert", "fullscreen.vert", "raycast.frag"}) {
         const std::span<const uint32_t> words = embedded_shader(name);
         INFO(name);
         REQUIRE(words.size() > 5);
@@ -332,6 +332,74 @@ TEST_CASE("vulkan: the raster pass with shadow maps agrees with the ray-cast pas
     CHECK(std::abs(sum_a - sum_b) / sum_b < 0.005);
     require_validation_clean(*raster);
     require_validation_clean(*ray);
+}
+
+TEST_CASE("vulkan: shadow cubes of a light that is not facing down agree with the ray-cast pass") {
+    // The shadow pass renders only the cube faces in front of the one-sided light and clips the
+    // geometry behind its plane: a light turned about z (tilted 40 degrees; turned 90 degrees
+    // onto the left wall, facing +x) exercises other faces than the ceiling light's. A face
+    // wrongly left out would read "no occluder" and light the boxes' shadows.
+    struct Turn {
+        const char* name;
+        double degrees;
+        Vec3f center;
+    };
+    for (const Turn& turn : {Turn{"tilted 40 degrees", 40.0, {0.0, 0.6, 0.0}}, Turn{"on the left wall", 90.0, {-0.9, 0.4, 0.0}}}) {
+        INFO(turn.name);
+        TriangleScene scene = make_cornell_box();
+        QuadLight& light = scene.lights.at(0);
+        Vec3f old_center{};
+        for (int k = 0; k < 3; ++k) old_center[k] = light.corner[k] + 0.5 * (light.edge_u[k] + light.edge_v[k]);
+        const double c = std::cos(turn.degrees * std::numbers::pi / 180.0);
+        const double s = std::sin(turn.degrees * std::numbers::pi / 180.0);
+        const auto rotate = [&](const Vec3f& v) { return Vec3f{c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]}; };
+        const auto place = [&](const Vec3f& p) {
+            Vec3f q = p;
+            for (int k = 0; k < 3; ++k) q[k] -= old_center[k];
+            q = rotate(q);
+            for (int k = 0; k < 3; ++k) q[k] += turn.center[k];
+            return q;
+        };
+        light.corner = place(light.corner);
+        light.edge_u = rotate(light.edge_u);
+        light.edge_v = rotate(light.edge_v);
+        light.normal = rotate(light.normal);
+        for (SceneTriangle& tri : scene.triangles) {
+            if (!tri.emitter) continue;
+            for (Vec3f& p : tri.p) p = place(p);
+            tri.normal = rotate(tri.normal);
+        }
+        VulkanRendererOptions o = test_options();
+        const std::shared_ptr<const Sampler> sampler = make_sampler(SamplerKind::sobol, 7, scene.info.sample_dimensions);
+        VulkanRenderer raster(scene, sampler, o);
+        o.raycast_shared_stream = true;
+        VulkanRenderer ray(scene, sampler, o);
+        const Lattice lattice(64, 64, 0);
+        const ShadeResult a = shade(raster, lattice, PixelSet::lattice_level(0), 0, 16);
+        const ShadeResult b = shade(ray, lattice, PixelSet::lattice_level(0), 0, 16);
+        size_t radiance_differs = 0, dark = 0;
+        double sum_a = 0, sum_b = 0;
+        for (size_t e = 0; e < a.radiance.size(); ++e) {
+            bool close = true;
+            for (int ch = 0; ch < kChannels; ++ch) {
+                close = close && std::abs(a.radiance[e][ch] - b.radiance[e][ch]) <= 1e-3f * (1.0f + b.radiance[e][ch]);
+                sum_a += a.radiance[e][ch];
+                sum_b += b.radiance[e][ch];
+            }
+            if (!close) ++radiance_differs;
+            if (b.radiance[e][0] == 0.0f) ++dark;  // in shadow or behind the light's plane
+        }
+        const double n = static_cast<double>(a.radiance.size());
+        const double differs_share = static_cast<double>(radiance_differs) / n;
+        const double dark_share = static_cast<double>(dark) / n;
+        INFO("radiance differs " << differs_share << ", dark " << dark_share << ", mean " << sum_a / n / 3 << " vs "
+                                 << sum_b / n / 3);
+        CHECK(dark_share > 0.02);  // shadows and unlit walls that the cubes must reproduce
+        CHECK(differs_share < 5e-3);  // measured 4.9e-4 (tilted), 1.0e-3 (on the wall)
+        CHECK(std::abs(sum_a - sum_b) / sum_b < 0.005);
+        require_validation_clean(raster);
+        require_validation_clean(ray);
+    }
 }
 
 TEST_CASE("vulkan: NaN radiance from a shader is replaced by 0, counted, and never returned") {
