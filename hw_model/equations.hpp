@@ -1,7 +1,8 @@
 #pragma once
 // The equations of ALGORITHM.md §4 and §5, one function each, shared by the golden model and
 // the controller's refiner so that both compute the same thing in the same order. Real is
-// the arithmetic type (double for the reference, float for an fp32 pyramid).
+// the arithmetic type (double for the reference, float for an fp32 pyramid, ctl::WordReal
+// for the refiner of an fp16, bfloat16 or fixed-point pyramid).
 #include <cmath>
 
 #include "hw_model/color.hpp"
@@ -57,8 +58,9 @@ RgbT<Real> candidate(const RgbT<Real>& pred, const RgbT<Real>& lambda) {
 // C(a, b) = |a - b| / (a + b) when a + b > 0, else 0  (§5)
 template <class Real>
 Real contrast(Real a, Real b) {
+    using std::abs;  // (and the word format's abs, by argument-dependent lookup)
     const Real s = a + b;
-    return s > 0 ? std::abs(a - b) / s : Real(0);
+    return s > 0 ? abs(a - b) / s : Real(0);
 }
 
 // Criterion 1: c leaves the valid range [0, L_max] in some channel  (§5)

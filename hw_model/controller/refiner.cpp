@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <type_traits>
 
 #include "hw_model/equations.hpp"
 
@@ -39,6 +40,7 @@ Refiner::Refiner(std::string name, const RefinerConfig& config, const Hierarchic
       t1_(scaled(params.thresholds, params.t1_scale)),
       t2_(scaled(params.thresholds, params.t2_scale)),
       radiance_bound_(static_cast<float>(params.radiance_bound)),
+      word_arithmetic_(store.format().kind != WordKind::fp32),
       contexts_(config.max_outstanding_points),
       localized_(static_cast<size_t>(store.lattice().levels()) + 1),
       points_decided_(stats.add_counter("refiner.points_decided")),
@@ -46,6 +48,7 @@ Refiner::Refiner(std::string name, const RefinerConfig& config, const Hierarchic
       memory_stall_cycles_(stats.add_counter("refiner.memory_stall_cycles")),
       output_stall_cycles_(stats.add_counter("refiner.output_stall_cycles")),
       saturations_(stats.add_counter("refiner.saturated_words")) {
+    arithmetic_ = WordArithmetic{store.format(), &saturations_};
     for (uint32_t tag = config.max_outstanding_points; tag-- > 0;) free_contexts_.push_back(tag);
     for (int f = 0; f < kPointFlagCount; ++f) {
         flag_counts_[f] = &stats.add_counter(std::string("points.") + to_string(static_cast<PointFlag>(f)));
@@ -86,19 +89,59 @@ void Refiner::start_context(uint32_t tag, Pixel p) {
 }
 
 void Refiner::decide(Pixel p) {
+    if (word_arithmetic_) {
+        decide_in<WordReal>(p);
+    } else {
+        decide_in<float>(p);
+    }
+}
+
+void Refiner::finalize(Pixel p) {
+    if (word_arithmetic_) {
+        finalize_in<WordReal>(p);
+    } else {
+        finalize_in<float>(p);
+    }
+}
+
+template <class Real>
+RgbT<Real> Refiner::in(const RgbT<float>& v) const {
+    if constexpr (std::is_same_v<Real, float>) {
+        return v;
+    } else {
+        return {{Real(v[0], &arithmetic_), Real(v[1], &arithmetic_), Real(v[2], &arithmetic_)}};
+    }
+}
+
+template <class Real>
+SampleStatistics<Real> Refiner::in(const SampleStatistics<float>& e) const {
+    return SampleStatistics<Real>{e.count, in<Real>(e.sum), in<Real>(e.min), in<Real>(e.max)};
+}
+
+namespace {
+
+template <class Real>
+Rgb out_of(const RgbT<Real>& v) {
+    return {{static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])}};
+}
+
+}  // namespace
+
+template <class Real>
+void Refiner::decide_in(Pixel p) {
     const int l = command_.level;
     ++points_decided_;
     if (l == 0) {
-        store_.value(p) = store_.quantize(estimate_value(store_.at_level(p, 0).statistics()), saturations_);
+        store_.value(p) = store_.quantize(out_of(estimate_value(in<Real>(store_.at_level(p, 0).statistics()))), saturations_);
         store_.flag(p) = PointFlag::base;
         ++*flag_counts_[static_cast<int>(PointFlag::base)];
         return;
     }
     const uint32_t n_l = store_.n_per_level()[static_cast<size_t>(l)];
     const Neighbours nb = store_.neighbours(p);
-    RgbT<float> neighbour_values[4];
-    for (int j = 0; j < nb.count; ++j) neighbour_values[j] = store_.value(nb.q[j]);
-    const RgbT<float> pred = predictor(neighbour_values, nb.count);
+    RgbT<Real> neighbour_values[4];
+    for (int j = 0; j < nb.count; ++j) neighbour_values[j] = in<Real>(store_.value(nb.q[j]));
+    const RgbT<Real> pred = predictor(neighbour_values, nb.count);
 
     uint8_t reasons = reason_none;
     if (n_l == 0) {
@@ -110,25 +153,33 @@ void Refiner::decide(Pixel p) {
         if (params_.propagate_localization && neighbour_localized) {
             reasons = reason_neighbour_localized;
         } else {
-            store_.value(p) = store_.quantize(pred, saturations_);
+            store_.value(p) = store_.quantize(out_of(pred), saturations_);
             store_.flag(p) = PointFlag::interpolated;
             ++*flag_counts_[static_cast<int>(PointFlag::interpolated)];
             return;
         }
     } else {
-        const SampleStatistics<float> e_p = store_.at_level(p, l).statistics();
-        RgbT<float> neighbour_estimates[4];
-        for (int j = 0; j < nb.count; ++j) neighbour_estimates[j] = estimate_value(store_.at_level(nb.q[j], l).statistics());
-        const RgbT<float> estimate_p = estimate_value(e_p);
-        const RgbT<float> lambda = corrector(estimate_p, neighbour_estimates, nb.count);
-        const RgbT<float> c = candidate(pred, lambda);
-        store_.corrector(p) = lambda;
-        if (leaves_valid_range(c, radiance_bound_)) reasons |= reason_range;
-        if (candidate_contrasts_with_estimate(c, estimate_p, t1_)) reasons |= reason_candidate_contrast;
-        bool inherent = has_inherent_contrast(e_p, t2_);
-        for (int j = 0; j < nb.count && !inherent; ++j) inherent = has_inherent_contrast(store_.at_level(nb.q[j], l).statistics(), t2_);
+        // The thresholds and the valid range as the datapath holds them: words of the format.
+        const RgbT<Real> t1 = in<Real>(store_.quantize(t1_, saturations_));
+        const RgbT<Real> t2 = in<Real>(store_.quantize(t2_, saturations_));
+        const Real radiance_bound = in<Real>(store_.quantize(RgbT<float>::splat(radiance_bound_), saturations_))[0];
+        const SampleStatistics<Real> e_p = in<Real>(store_.at_level(p, l).statistics());
+        RgbT<Real> neighbour_estimates[4];
+        for (int j = 0; j < nb.count; ++j) {
+            neighbour_estimates[j] = estimate_value(in<Real>(store_.at_level(nb.q[j], l).statistics()));
+        }
+        const RgbT<Real> estimate_p = estimate_value(e_p);
+        const RgbT<Real> lambda = corrector(estimate_p, neighbour_estimates, nb.count);
+        const RgbT<Real> c = candidate(pred, lambda);
+        store_.corrector(p) = out_of(lambda);
+        if (leaves_valid_range(c, radiance_bound)) reasons |= reason_range;
+        if (candidate_contrasts_with_estimate(c, estimate_p, t1)) reasons |= reason_candidate_contrast;
+        bool inherent = has_inherent_contrast(e_p, t2);
+        for (int j = 0; j < nb.count && !inherent; ++j) {
+            inherent = has_inherent_contrast(in<Real>(store_.at_level(nb.q[j], l).statistics()), t2);
+        }
         if (inherent) reasons |= reason_inherent_contrast;
-        if (config_.depth_criterion) {
+        if (config_.depth_criterion) {  // depth is kept in float beside the words
             const auto depth_contrast = [&](const PointRecord& r) {
                 return static_cast<double>(contrast(r.depth_min, r.depth_max)) > config_.depth_threshold;
             };
@@ -137,7 +188,7 @@ void Refiner::decide(Pixel p) {
             if (depth) reasons |= reason_depth_contrast;
         }
         if (reasons == reason_none) {
-            store_.value(p) = store_.quantize(c, saturations_);
+            store_.value(p) = store_.quantize(out_of(c), saturations_);
             store_.flag(p) = PointFlag::hierarchical;
             ++*flag_counts_[static_cast<int>(PointFlag::hierarchical)];
             return;
@@ -152,10 +203,11 @@ void Refiner::decide(Pixel p) {
     localized_queue_.push_back(LocalizedPoint{l, p, false});
 }
 
-void Refiner::finalize(Pixel p) {
+template <class Real>
+void Refiner::finalize_in(Pixel p) {
     const int l = command_.level;
     ++points_finalized_;
-    store_.value(p) = store_.quantize(estimate_value(store_.localized(p).statistics()), saturations_);
+    store_.value(p) = store_.quantize(out_of(estimate_value(in<Real>(store_.localized(p).statistics()))), saturations_);
     const bool enough = store_.n_per_level()[static_cast<size_t>(l)] >= static_cast<uint32_t>(params_.n_fail);
     store_.flag(p) = enough ? PointFlag::local : PointFlag::failsafe;
     ++*flag_counts_[static_cast<int>(store_.flag(p))];

@@ -19,6 +19,7 @@
 #include "hw_model/controller/pyramid_store.hpp"
 #include "hw_model/controller/stats.hpp"
 #include "hw_model/controller/unit.hpp"
+#include "hw_model/controller/word_arithmetic.hpp"
 #include "hw_model/golden_model.hpp"
 
 namespace hab::ctl {
@@ -50,8 +51,17 @@ private:
 
     void start_context(uint32_t tag, Pixel p);
     void compute(Context& ctx, uint32_t tag);
+    // In float for fp32 words, else in WordReal (every result rounded to the word format).
     void decide(Pixel p);
     void finalize(Pixel p);
+    template <class Real>
+    void decide_in(Pixel p);
+    template <class Real>
+    void finalize_in(Pixel p);
+    template <class Real>
+    RgbT<Real> in(const RgbT<float>& v) const;
+    template <class Real>
+    SampleStatistics<Real> in(const SampleStatistics<float>& e) const;
 
     RefinerConfig config_;
     HierarchicalParams params_;
@@ -65,6 +75,8 @@ private:
 
     RgbT<float> t1_, t2_;
     float radiance_bound_;
+    bool word_arithmetic_;        // the words are not fp32: compute in WordReal
+    WordArithmetic arithmetic_;   // their format, counting into saturations_
 
     bool active_ = false;
     RefineCommand command_;
