@@ -210,6 +210,22 @@ std::string describe(const SweepRun& run) {
     return text;
 }
 
+// A sweep works in <temp>/hab-sweep-<pid> and removes it at the end; one stopped by a signal
+// (Ctrl-C) cannot, so each sweep first removes those of sweeps no longer running (the process
+// <pid> is gone). A directory whose pid is alive, or not ours to remove, is left alone.
+void remove_stale_scratch(const fs::path& temp) {
+    std::error_code ec;
+    for (const fs::directory_entry& entry : fs::directory_iterator(temp, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (!name.starts_with("hab-sweep-") || !entry.is_directory(ec)) continue;
+        const std::string digits = name.substr(10);
+        if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+        const auto pid = static_cast<pid_t>(std::stol(digits));
+        if (pid == ::getpid() || ::kill(pid, 0) == 0 || errno != ESRCH) continue;
+        fs::remove_all(entry.path(), ec);
+    }
+}
+
 // The scene and size of a run's master: the run's, else the scene's defaults.
 struct MasterKey {
     std::string scene;
@@ -433,6 +449,7 @@ int run_sweep(const SweepOptions& options) {
         }
     }
 
+    remove_stale_scratch(fs::temp_directory_path());
     const fs::path scratch = fs::temp_directory_path() / fmt::format("hab-sweep-{}", ::getpid());
     fs::create_directories(scratch);
     std::ofstream progress(progress_path, std::ios::app);

@@ -87,7 +87,12 @@ def test_an_interrupted_sweep_resumes_from_the_runs_it_finished(tmp_path):
     doc = dict(SWEEP, spp=[2, 4, 8, 16, 32], seed=list(range(1, 9)))  # 160 runs
     write_sweep(tmp_path, doc)
     assert hab("sweep", "sweep.json", "--out", "ref.json", cwd=tmp_path).returncode == 0  # also caches the master
-    proc = subprocess.Popen([HAB, "sweep", "sweep.json", "--out", "r.json"], cwd=tmp_path,
+    temp = tmp_path / "temp"  # the sweeps' scratch directories go here
+    temp.mkdir()
+    env = dict(os.environ, TMPDIR=str(temp))
+    alive = temp / f"hab-sweep-{os.getpid()}"  # a running process's: never removed
+    alive.mkdir()
+    proc = subprocess.Popen([HAB, "sweep", "sweep.json", "--out", "r.json"], cwd=tmp_path, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     progress = tmp_path / "r.json.progress.jsonl"
     deadline = time.monotonic() + 60
@@ -103,8 +108,14 @@ def test_an_interrupted_sweep_resumes_from_the_runs_it_finished(tmp_path):
     # A line cut short by an interruption is skipped on resume, not misread.
     with progress.open("a") as f:
         f.write('{"index": 3, "rmse": 0.1')
-    resumed = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
+    left = temp / f"hab-sweep-{proc.pid}"
+    assert left.is_dir()  # a signal gives the sweep no time to remove its scratch directory
+    resumed = subprocess.run([HAB, "sweep", "sweep.json", "--out", "r.json"], cwd=tmp_path, env=env,
+                             capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr
+    assert not left.exists()  # the next sweep removed it (its process is gone)
+    assert alive.is_dir()
+    assert sorted(p.name for p in temp.iterdir()) == [alive.name]  # and its own, at its end
     assert f"{len(finished)} from an earlier interrupted sweep" in resumed.stdout
     assert without_time(rows_of(tmp_path / "r.json")) == without_time(rows_of(tmp_path / "ref.json"))
     assert not progress.exists()
