@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cli/exr_io.hpp"
 #include "hw_model/color.hpp"
 #include "tests/hab_process.hpp"
@@ -116,6 +118,24 @@ TEST_CASE("hab render/master --splitting: k shadow cubes per pass, the same imag
     const Run too_many = box.hab({"render", "--scene", "cornell", "--splitting", "17", "--out", "y.exr"});
     CHECK(too_many.exit_code == 2);
     CHECK(contains(too_many.err, "1 to 16"));
+}
+
+TEST_CASE("hab sim --shadow-resolution: in the resolved configuration, its hash and the image's attributes") {
+    const Sandbox box;
+    const Run chosen = box.hab({"sim", "--scene", "cornell", "--width", "16", "--height", "16", "--spp", "2",
+                                "--shadow-resolution", "32", "--stats", "a.json", "--out", "a.exr"});
+    const Run by_default = box.hab({"sim", "--scene", "cornell", "--width", "16", "--height", "16", "--spp", "2",
+                                    "--stats", "b.json", "--out", "b.exr"});
+    INFO(chosen.out << chosen.err << by_default.out << by_default.err);
+    REQUIRE(chosen.exit_code == 0);
+    REQUIRE(by_default.exit_code == 0);
+    const nlohmann::json a = nlohmann::json::parse(read_text(box.path("a.json")));
+    const nlohmann::json b = nlohmann::json::parse(read_text(box.path("b.json")));
+    CHECK(a["configuration"]["run"]["shadow_resolution"] == 32);
+    CHECK(b["configuration"]["run"]["shadow_resolution"] == 64);  // 16 rounded up, at least 64
+    CHECK(a["configuration_hash"] != b["configuration_hash"]);
+    using namespace std::string_literals;
+    CHECK(read_text(box.path("a.exr")).find("hab.shadow_resolution\0string\0\x02\0\0\0""32"s) != std::string::npos);
 }
 
 TEST_CASE("hab render/master --device: list, choose, refuse") {
