@@ -381,6 +381,14 @@ void VulkanRenderer::Impl::init() {
                                     std::to_string(ctx->limits().maxImageDimension2D));
     }
     if (has_light()) {
+        VkFormatProperties depth_features{};
+        vkGetPhysicalDeviceFormatProperties(ctx->physical_device(), kDepthFormat, &depth_features);
+        const VkFormatFeatureFlags needed =
+            VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT;
+        if ((depth_features.optimalTilingFeatures & needed) != needed) {
+            throw std::runtime_error("Vulkan device '" + ctx->device_info().name +
+                                     "' cannot sample D32_SFLOAT depth images, which the shadow maps are");
+        }
         const uint64_t atlas_bytes = uint64_t{HAB_SHADOW_TILES_Y} * atlas_width * options.shadow_resolution * 4 *
                                      std::max<uint64_t>(total_light_samples_of(scene), 1);
         const uint64_t limit = physical_memory_bytes() / 2;
