@@ -76,6 +76,24 @@ TEST_CASE("hab sim writes the image, the statistics and prints cycles per second
     CHECK(stats2.at("configuration_hash") != stats.at("configuration_hash"));
 }
 
+TEST_CASE("infinite thresholds are constants of the refiner's comparators, never saturated words", "[controller][cli][word]") {
+    // An infinite T localizes by no contrast; in any word format it stays infinite (it is not a
+    // word of the pyramid), so nothing saturates on a scene whose values fit the format.
+    Sandbox box;
+    for (const char* format : {"fp32", "fp16", "bfloat16"}) {
+        INFO(format);
+        box.write("hw.json", std::string(R"({"word_format": {"type": ")") + format + R"("}})");
+        const Run run = box.hab(with(kTiny, {"--hw", "hw.json", "--thresholds", "inf,inf,inf", "--stats", "s.json",
+                                             "--out", "s.exr"}));
+        INFO(run.out << run.err);
+        REQUIRE(run.exit_code == 0);
+        const nlohmann::json stats = nlohmann::json::parse(read_text(box.work / "s.json"));
+        CHECK(stats.at("stats").at("refiner.saturated_words") == 0);
+        CHECK(stats.at("stats").at("localization.reason.candidate_contrast") == 0);
+        CHECK(stats.at("stats").at("localization.reason.inherent_contrast") == 0);
+    }
+}
+
 TEST_CASE("hab sim's image equals hab render --precision fp32 bit for bit", "[controller][cli][equality]") {
     Sandbox box;
     for (const std::string schedule : {"sample-major", "level-major"}) {

@@ -159,10 +159,11 @@ void Refiner::decide_in(Pixel p) {
             return;
         }
     } else {
-        // The thresholds and the valid range as the datapath holds them: words of the format.
-        const RgbT<Real> t1 = in<Real>(store_.quantize(t1_, saturations_));
-        const RgbT<Real> t2 = in<Real>(store_.quantize(t2_, saturations_));
-        const Real radiance_bound = in<Real>(store_.quantize(RgbT<float>::splat(radiance_bound_), saturations_))[0];
+        // The thresholds and the valid range are constants of the comparators, exact (an
+        // infinite threshold stays infinite), as in float.
+        const RgbT<Real> t1 = RgbT<Real>::from(t1_);
+        const RgbT<Real> t2 = RgbT<Real>::from(t2_);
+        const Real radiance_bound = Real(radiance_bound_);
         const SampleStatistics<Real> e_p = in<Real>(store_.at_level(p, l).statistics());
         RgbT<Real> neighbour_estimates[4];
         for (int j = 0; j < nb.count; ++j) {
