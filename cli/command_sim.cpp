@@ -156,6 +156,12 @@ void write_text_file(const std::string& path, const std::string& text) {
     }
 }
 
+// The Vulkan renderer's options (the shadow maps at --shadow-resolution or its default).
+SceneRendererOptions scene_renderer_options(const SimOptions& options, const SimPlan& plan) {
+    return {options.device, 0,
+            resolved_shadow_resolution(plan.scene->info, options.shadow_resolution, plan.width, plan.height)};
+}
+
 }  // namespace
 
 CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
@@ -209,9 +215,9 @@ int run_sim(const SimOptions& options) {
         const int scale = options.view_scale > 0 ? options.view_scale : default_view_scale(plan.width, plan.height);
         window = std::make_unique<DisplayWindow>("hab sim", plan.width * scale, plan.height * scale, window_options);
     }
-    const int shadow_resolution = resolved_shadow_resolution(info, options.shadow_resolution, plan.width, plan.height);
-    const std::unique_ptr<Renderer> scene_renderer =
-        make_scene_renderer(info, sampler, SceneRendererOptions{options.device, 0, shadow_resolution});
+    const SceneRendererOptions renderer_options = scene_renderer_options(options, plan);
+    const int shadow_resolution = renderer_options.shadow_resolution;
+    const std::unique_ptr<Renderer> scene_renderer = make_scene_renderer(info, sampler, renderer_options);
     ProgressRenderer counted(*scene_renderer, 0, "hab sim", nullptr);  // counts the samples shaded so far
     Renderer* renderer = &counted;
 
@@ -371,11 +377,7 @@ void check_sim_options(const SimOptions& options) {
     const SceneInfo& info = plan.scene->info;
     scene_sampler(plan.sampler, options.seed, info);
     if (options.view_scale < 0) throw UsageError(fmt::format("--view-scale: must be at least 1, got {}", options.view_scale));
-    check_scene_renderer_options(
-        info,
-        SceneRendererOptions{options.device, 0,
-                             resolved_shadow_resolution(info, options.shadow_resolution, plan.width, plan.height)},
-        "");
+    check_scene_renderer_options(info, scene_renderer_options(options, plan), "");
 }
 
 }  // namespace hab::cli
