@@ -47,8 +47,13 @@ constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
 #if defined(__SANITIZE_ADDRESS__)
 // Under AddressSanitizer: the Vulkan loader unloads the driver and the layers when the last
 // instance goes, after which LeakSanitizer no longer sees their globals and reports the
-// allocations those still pointed to as leaks (lavapipe: 2 x 56 bytes per instance). Pinning
-// every loaded library (RTLD_NODELETE) keeps them mapped, so only real leaks are reported.
+// allocations those still pointed to as leaks. Seen with Mesa 22.3.6-1+deb12u2 (lavapipe) and
+// libvulkan1 1.3.239.0-1: 128 bytes allocated once (under pthread_once) by
+// vkEnumeratePhysicalDevices, still referenced from lavapipe's globals; the earlier
+// 22.3.6-1+deb12u1 showed 2 x 56 bytes per device. Pinning every library loaded once the
+// instance exists (RTLD_NODELETE) keeps them mapped, on every path that follows, refusals
+// included, so only real leaks are reported: hab's own allocations live in hab's modules,
+// which are never unloaded anyway. Not compiled outside sanitizer builds.
 int pin_library(struct dl_phdr_info* info, size_t, void*) {
     if (info->dlpi_name != nullptr && info->dlpi_name[0] != '\0') {
         dlopen(info->dlpi_name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
@@ -115,6 +120,7 @@ VkInstance create_instance(bool validation, const VkDebugUtilsMessengerCreateInf
         throw std::runtime_error("Vulkan: no Vulkan 1.3 driver found (install Mesa's lavapipe: mesa-vulkan-drivers)");
     }
     vk_check(result, "vkCreateInstance");
+    pin_loaded_libraries();  // the loader has loaded the drivers and layers by now
     return instance;
 }
 
@@ -187,7 +193,6 @@ std::vector<VulkanDeviceInfo> VulkanContext::list_devices() {
     try {
         const auto devices = physical_devices(instance);
         for (uint32_t i = 0; i < devices.size(); ++i) out.push_back(describe(devices[i], i));
-        pin_loaded_libraries();
     } catch (...) {
         vkDestroyInstance(instance, nullptr);
         throw;
@@ -287,7 +292,6 @@ VulkanContext::VulkanContext(const VulkanContextOptions& options) {
         pool_info.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
         pool_info.queueFamilyIndex = queue_family_;
         vk_check(vkCreateCommandPool(device_, &pool_info, nullptr, &command_pool_), "vkCreateCommandPool");
-        pin_loaded_libraries();
     } catch (...) {
         destroy();
         throw;
