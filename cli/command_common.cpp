@@ -241,7 +241,7 @@ PerLightSum sum_per_light(const std::vector<Reconstruction>& per_light) {
         const auto flags = r.flag_counts();
         for (size_t f = 0; f < flags.size(); ++f) sum.flags[f] += flags[f];
         for (const uint8_t bits : r.reasons) {
-            for (size_t b = 0; b < sum.reasons.size(); ++b) sum.reasons[b] += (bits >> b) & 1u;
+            for (size_t b = 0; b < sum.reasons.size(); ++b) sum.reasons[b] += (bits & kLocalizationReasons[b].bit) != 0;
         }
         sum.per_light_localized.push_back(flags[static_cast<size_t>(PointFlag::local)] +
                                           flags[static_cast<size_t>(PointFlag::failsafe)]);

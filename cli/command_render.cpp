@@ -38,16 +38,8 @@ Precision parse_precision(const std::string& name) {
     throw UsageError("--precision: unknown precision '" + name + "' (known: fp64, fp32)");
 }
 
-struct ReasonName {
-    LocalizationReason bit;
-    const char* name;
-};
-constexpr ReasonName kReasonNames[] = {
-    {reason_range, "range"},
-    {reason_candidate_contrast, "candidate contrast"},
-    {reason_inherent_contrast, "inherent contrast"},
-    {reason_neighbour_localized, "neighbour localized"},
-};
+// The reasons the golden model can give (the depth contrast is the controller's alone).
+bool reported_reason(const LocalizationReasonRow& row) { return row.bit != reason_depth_contrast; }
 
 // Everything run_render needs, checked before anything is rendered.
 struct RenderPlan {
@@ -172,10 +164,11 @@ Outcome run_hierarchical(Renderer& renderer, const RenderPlan& plan) {
     outcome.report.push_back(fmt::format("points ({} padded): {}", lattice.padded_pixels(), shares));
 
     std::string reasons;
-    for (const ReasonName& reason : kReasonNames) {
+    for (const LocalizationReasonRow& reason : kLocalizationReasons) {
+        if (!reported_reason(reason)) continue;
         const auto count = std::count_if(reconstruction.reasons.begin(), reconstruction.reasons.end(),
                                          [&](uint8_t bits) { return (bits & reason.bit) != 0; });
-        reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", reason.name, count);
+        reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", reason.label, count);
     }
     outcome.report.push_back("localization reasons (points): " + reasons);
     return outcome;
@@ -218,8 +211,9 @@ Outcome run_per_light(Renderer& scene_renderer, int lights, const RenderPlan& pl
         outcome.report.push_back(
             fmt::format("points ({} padded x {} lights): {}", plan.lattice->padded_pixels(), lights, shares));
         std::string reasons;
-        for (size_t b = 0; b < std::size(kReasonNames); ++b) {
-            reasons += fmt::format("{}{} {}", b == 0 ? "" : ", ", kReasonNames[b].name, sum.reasons[b]);
+        for (size_t b = 0; b < kLocalizationReasons.size(); ++b) {
+            if (!reported_reason(kLocalizationReasons[b])) continue;
+            reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", kLocalizationReasons[b].label, sum.reasons[b]);
         }
         outcome.report.push_back("localization reasons (points, all lights): " + reasons);
         outcome.report.push_back(fmt::format("localized points per light: {}", fmt::join(sum.per_light_localized, " ")));

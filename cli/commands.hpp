@@ -241,7 +241,7 @@ struct PerLightSum {
     uint64_t shaded_samples = 0;
     uint64_t failsafe_extra_samples = 0;
     std::array<uint64_t, kPointFlagCount> flags{};  // over the padded image, all hierarchies
-    std::array<uint64_t, 4> reasons{};  // points per LocalizationReason bit 0..3, all hierarchies
+    std::array<uint64_t, kLocalizationReasons.size()> reasons{};  // points per row of kLocalizationReasons, all hierarchies
     std::vector<uint64_t> per_light_localized;  // LOCAL + FAILSAFE points per light
 };
 PerLightSum sum_per_light(const std::vector<Reconstruction>& per_light);

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "hw_model/equations.hpp"
+#include "hw_model/localization.hpp"
 #include "hw_model/sample_statistics.hpp"
 
 namespace hab {
@@ -112,13 +113,6 @@ using namespace equations;
 
 template <class Real>
 using Estimate = SampleStatistics<Real>;
-
-template <class Real>
-RgbT<Real> scaled_thresholds(const RgbT<double>& t, double scale) {
-    RgbT<Real> out;
-    for (int c = 0; c < kChannels; ++c) out[c] = static_cast<Real>(scale * t[c]);
-    return out;
-}
 
 // The pyramid state of one reconstruction: running sums per point, the snapshots E_l(p) at
 // each prefix count N_l, and the localized estimate at max(N_l, N_fail).
@@ -280,55 +274,37 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
         out.estimate.at(p.x, p.y) = to_rgb(value(p));
     }
 
-    const RgbT<Real> t1 = scaled_thresholds<Real>(params.thresholds, params.t1_scale);
-    const RgbT<Real> t2 = scaled_thresholds<Real>(params.thresholds, params.t2_scale);
-    const Real radiance_bound = static_cast<Real>(params.radiance_bound);
+    const DecisionConstants<Real> constants = decision_constants<Real>(params);
 
     for (int l = 1; l <= m; ++l) {
         const uint32_t n_l = n[static_cast<size_t>(l)];
         std::vector<Pixel> localized;
         for (const Pixel& p : lattice.new_points(l)) {
             const Neighbours nb = lattice.neighbours(p);
-            RgbT<Real> neighbour_values[4];
-            for (int j = 0; j < nb.count; ++j) neighbour_values[j] = value(nb.q[j]);
-            const RgbT<Real> pred = predictor(neighbour_values, nb.count);
-
-            uint8_t reasons = reason_none;
-            if (n_l == 0) {
-                bool neighbour_localized = false;
+            PointInputs<Real> in;
+            in.k = nb.count;
+            for (int j = 0; j < nb.count; ++j) in.neighbour_values[j] = value(nb.q[j]);
+            in.has_estimates = n_l > 0;
+            if (in.has_estimates) {
+                in.estimate_p = pyramid.at_level(p, l);
+                for (int j = 0; j < nb.count; ++j) in.estimate_q[j] = pyramid.at_level(nb.q[j], l);
+            } else {
                 for (int j = 0; j < nb.count; ++j) {
                     const PointFlag f = flag(nb.q[j]);
-                    neighbour_localized |= f == PointFlag::local || f == PointFlag::failsafe;
-                }
-                if (params.propagate_localization && neighbour_localized) {
-                    reasons = reason_neighbour_localized;
-                } else {
-                    value(p) = pred;
-                    flag(p) = PointFlag::interpolated;
-                    continue;
-                }
-            } else {
-                const Estimate<Real>& e_p = pyramid.at_level(p, l);
-                RgbT<Real> neighbour_estimates[4];
-                for (int j = 0; j < nb.count; ++j) neighbour_estimates[j] = estimate_value(pyramid.at_level(nb.q[j], l));
-                const RgbT<Real> estimate_p = estimate_value(e_p);
-                const RgbT<Real> lambda = corrector(estimate_p, neighbour_estimates, nb.count);
-                const RgbT<Real> c = candidate(pred, lambda);
-                out.estimate.at(p.x, p.y) = to_rgb(estimate_p);
-                out.corrector.at(p.x, p.y) = to_rgb(lambda);
-
-                if (leaves_valid_range(c, radiance_bound)) reasons |= reason_range;
-                if (candidate_contrasts_with_estimate(c, estimate_p, t1)) reasons |= reason_candidate_contrast;
-                bool inherent = has_inherent_contrast(e_p, t2);
-                for (int j = 0; j < nb.count && !inherent; ++j) inherent = has_inherent_contrast(pyramid.at_level(nb.q[j], l), t2);
-                if (inherent) reasons |= reason_inherent_contrast;
-                if (reasons == reason_none) {
-                    value(p) = c;
-                    flag(p) = PointFlag::hierarchical;
-                    continue;
+                    in.neighbour_localized |= f == PointFlag::local || f == PointFlag::failsafe;
                 }
             }
-            out.reasons[lattice.padded_index(p)] = reasons;
+            const PointDecision<Real> d = decide_point(in, constants);
+            if (in.has_estimates) {
+                out.estimate.at(p.x, p.y) = to_rgb(d.estimate);
+                out.corrector.at(p.x, p.y) = to_rgb(d.lambda);
+            }
+            if (d.outcome != PointOutcome::localized) {
+                value(p) = d.value;
+                flag(p) = d.outcome == PointOutcome::hierarchical ? PointFlag::hierarchical : PointFlag::interpolated;
+                continue;
+            }
+            out.reasons[lattice.padded_index(p)] = d.reasons;
             localized.push_back(p);
         }
 

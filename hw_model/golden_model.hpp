@@ -9,6 +9,7 @@
 #include "hw_model/color.hpp"
 #include "hw_model/image.hpp"
 #include "hw_model/lattice.hpp"
+#include "hw_model/localization.hpp"
 #include "hw_model/renderer.hpp"
 
 namespace hab {
@@ -23,15 +24,6 @@ enum class PointFlag : uint8_t {
 };
 inline constexpr int kPointFlagCount = 5;
 const char* to_string(PointFlag flag);
-
-// Why a point was localized: a bit per criterion of ALGORITHM.md §5.
-enum LocalizationReason : uint8_t {
-    reason_none = 0,
-    reason_range = 1 << 0,             // 1. c leaves [0, L_max]
-    reason_candidate_contrast = 1 << 1,  // 2. C(c, E_l(p)) > T1
-    reason_inherent_contrast = 1 << 2,   // 3. C(min_l(r), max_l(r)) > T2
-    reason_neighbour_localized = 1 << 3,  // N_l = 0 and a neighbour was localized (propagation on)
-};
 
 struct HierarchicalParams {
     double spp = 4.0;    // N, the average budget
@@ -48,6 +40,12 @@ struct HierarchicalParams {
 
 // Throws std::invalid_argument naming the parameter and the problem.
 void validate(const HierarchicalParams& params);
+
+// The comparators' constants of these parameters (T1, T2, L_max) in Real.
+template <class Real>
+DecisionConstants<Real> decision_constants(const HierarchicalParams& p) {
+    return decision_constants<Real>(p.thresholds, p.t1_scale, p.t2_scale, p.radiance_bound, p.propagate_localization);
+}
 
 // What reconstruct_hierarchical<Real> holds in memory for `lattice`, with sample results
 // bounded as it bounds them.

@@ -5,23 +5,11 @@
 #include <type_traits>
 
 #include "hw_model/equations.hpp"
+#include "hw_model/localization.hpp"
 
 namespace hab::ctl {
 
 using namespace equations;
-
-namespace {
-
-RgbT<float> scaled(const RgbT<double>& t, double scale) {
-    RgbT<float> out;
-    for (int c = 0; c < kChannels; ++c) out[c] = static_cast<float>(scale * t[c]);
-    return out;
-}
-
-constexpr const char* kReasonNames[5] = {"range", "candidate_contrast", "inherent_contrast", "neighbour_localized",
-                                         "depth_contrast"};
-
-}  // namespace
 
 Refiner::Refiner(std::string name, const RefinerConfig& config, const HierarchicalParams& params, PyramidStore& store,
                  Link<RefineCommand>& commands, Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses,
@@ -37,9 +25,7 @@ Refiner::Refiner(std::string name, const RefinerConfig& config, const Hierarchic
       localized_out_(localized),
       level_done_(level_done),
       level_done_display_(level_done_display),
-      t1_(scaled(params.thresholds, params.t1_scale)),
-      t2_(scaled(params.thresholds, params.t2_scale)),
-      radiance_bound_(static_cast<float>(params.radiance_bound)),
+      constants_(decision_constants<float>(params)),
       word_arithmetic_(store.format().kind != WordKind::fp32),
       contexts_(config.max_outstanding_points),
       localized_(static_cast<size_t>(store.lattice().levels()) + 1),
@@ -53,7 +39,9 @@ Refiner::Refiner(std::string name, const RefinerConfig& config, const Hierarchic
     for (int f = 0; f < kPointFlagCount; ++f) {
         flag_counts_[f] = &stats.add_counter(std::string("points.") + to_string(static_cast<PointFlag>(f)));
     }
-    for (int r = 0; r < 5; ++r) reason_counts_[r] = &stats.add_counter(std::string("localization.reason.") + kReasonNames[r]);
+    for (size_t r = 0; r < kLocalizationReasons.size(); ++r) {
+        reason_counts_[r] = &stats.add_counter(std::string("localization.reason.") + kLocalizationReasons[r].id);
+    }
     for (int l = 0; l <= store.lattice().levels(); ++l) {
         level_localized_.push_back(&stats.add_counter("level." + std::to_string(l) + ".localized_points"));
     }
@@ -139,65 +127,42 @@ void Refiner::decide_in(Pixel p) {
     }
     const uint32_t n_l = store_.n_per_level()[static_cast<size_t>(l)];
     const Neighbours nb = store_.neighbours(p);
-    RgbT<Real> neighbour_values[4];
-    for (int j = 0; j < nb.count; ++j) neighbour_values[j] = in<Real>(store_.value(nb.q[j]));
-    const RgbT<Real> pred = predictor(neighbour_values, nb.count);
-
-    uint8_t reasons = reason_none;
-    if (n_l == 0) {
-        bool neighbour_localized = false;
-        for (int j = 0; j < nb.count; ++j) {
-            const PointFlag f = store_.flag(nb.q[j]);
-            neighbour_localized |= f == PointFlag::local || f == PointFlag::failsafe;
-        }
-        if (params_.propagate_localization && neighbour_localized) {
-            reasons = reason_neighbour_localized;
-        } else {
-            store_.value(p) = store_.quantize(out_of(pred), saturations_);
-            store_.flag(p) = PointFlag::interpolated;
-            ++*flag_counts_[static_cast<int>(PointFlag::interpolated)];
-            return;
-        }
-    } else {
-        // The thresholds and the valid range are constants of the comparators, exact (an
-        // infinite threshold stays infinite), as in float.
-        const RgbT<Real> t1 = RgbT<Real>::from(t1_);
-        const RgbT<Real> t2 = RgbT<Real>::from(t2_);
-        const Real radiance_bound = Real(radiance_bound_);
-        const SampleStatistics<Real> e_p = in<Real>(store_.at_level(p, l).statistics());
-        RgbT<Real> neighbour_estimates[4];
-        for (int j = 0; j < nb.count; ++j) {
-            neighbour_estimates[j] = estimate_value(in<Real>(store_.at_level(nb.q[j], l).statistics()));
-        }
-        const RgbT<Real> estimate_p = estimate_value(e_p);
-        const RgbT<Real> lambda = corrector(estimate_p, neighbour_estimates, nb.count);
-        const RgbT<Real> c = candidate(pred, lambda);
-        store_.corrector(p) = out_of(lambda);
-        if (leaves_valid_range(c, radiance_bound)) reasons |= reason_range;
-        if (candidate_contrasts_with_estimate(c, estimate_p, t1)) reasons |= reason_candidate_contrast;
-        bool inherent = has_inherent_contrast(e_p, t2);
-        for (int j = 0; j < nb.count && !inherent; ++j) {
-            inherent = has_inherent_contrast(in<Real>(store_.at_level(nb.q[j], l).statistics()), t2);
-        }
-        if (inherent) reasons |= reason_inherent_contrast;
+    PointInputs<Real> inputs;
+    inputs.k = nb.count;
+    for (int j = 0; j < nb.count; ++j) inputs.neighbour_values[j] = in<Real>(store_.value(nb.q[j]));
+    inputs.has_estimates = n_l > 0;
+    if (inputs.has_estimates) {
+        inputs.estimate_p = in<Real>(store_.at_level(p, l).statistics());
+        for (int j = 0; j < nb.count; ++j) inputs.estimate_q[j] = in<Real>(store_.at_level(nb.q[j], l).statistics());
         if (config_.depth_criterion) {  // depth is kept in float beside the words
             const auto depth_contrast = [&](const PointRecord& r) {
                 return static_cast<double>(contrast(r.depth_min, r.depth_max)) > config_.depth_threshold;
             };
             bool depth = depth_contrast(store_.at_level(p, l));
             for (int j = 0; j < nb.count && !depth; ++j) depth = depth_contrast(store_.at_level(nb.q[j], l));
-            if (depth) reasons |= reason_depth_contrast;
+            if (depth) inputs.other_reasons |= reason_depth_contrast;
         }
-        if (reasons == reason_none) {
-            store_.value(p) = store_.quantize(out_of(c), saturations_);
-            store_.flag(p) = PointFlag::hierarchical;
-            ++*flag_counts_[static_cast<int>(PointFlag::hierarchical)];
-            return;
+    } else {
+        for (int j = 0; j < nb.count; ++j) {
+            const PointFlag f = store_.flag(nb.q[j]);
+            inputs.neighbour_localized |= f == PointFlag::local || f == PointFlag::failsafe;
         }
     }
+    // The thresholds and the valid range are constants of the comparators, exact (an infinite
+    // threshold stays infinite), as in float.
+    const PointDecision<Real> d = decide_point(inputs, converted<Real>(constants_));
+    if (inputs.has_estimates) store_.corrector(p) = out_of(d.lambda);
+    if (d.outcome != PointOutcome::localized) {
+        store_.value(p) = store_.quantize(out_of(d.value), saturations_);
+        const PointFlag f = d.outcome == PointOutcome::hierarchical ? PointFlag::hierarchical : PointFlag::interpolated;
+        store_.flag(p) = f;
+        ++*flag_counts_[static_cast<int>(f)];
+        return;
+    }
+    const uint8_t reasons = d.reasons;
     store_.reasons(p) = reasons;
-    for (int r = 0; r < 5; ++r) {
-        if (reasons & (1u << r)) ++*reason_counts_[r];
+    for (size_t r = 0; r < kLocalizationReasons.size(); ++r) {
+        if (reasons & kLocalizationReasons[r].bit) ++*reason_counts_[r];
     }
     ++*level_localized_[static_cast<size_t>(l)];
     localized_[static_cast<size_t>(l)].push_back(p);

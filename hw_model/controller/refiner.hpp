@@ -24,9 +24,6 @@
 
 namespace hab::ctl {
 
-// The fourth criterion's bit beside hab::LocalizationReason's.
-inline constexpr uint8_t reason_depth_contrast = 1 << 4;
-
 class Refiner : public Unit {
 public:
     Refiner(std::string name, const RefinerConfig& config, const HierarchicalParams& params, PyramidStore& store,
@@ -73,8 +70,7 @@ private:
     Link<LevelDone>& level_done_;
     Link<LevelDone>& level_done_display_;
 
-    RgbT<float> t1_, t2_;
-    float radiance_bound_;
+    DecisionConstants<float> constants_;  // T1, T2, L_max as the comparators hold them
     bool word_arithmetic_;        // the words are not fp32: compute in WordReal
     WordArithmetic arithmetic_;   // their format, counting into saturations_
 
@@ -102,7 +98,7 @@ private:
     uint64_t& output_stall_cycles_;
     uint64_t& saturations_;
     uint64_t* flag_counts_[kPointFlagCount];
-    uint64_t* reason_counts_[5];
+    uint64_t* reason_counts_[kLocalizationReasons.size()];
     std::vector<uint64_t*> level_localized_;
 };
 

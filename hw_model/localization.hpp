@@ -1,0 +1,134 @@
+#pragma once
+// The decision of ALGORITHM.md §5 for one new point p ∈ Δ_l, l >= 1: interpolate, take the
+// predictor-corrector candidate, or localize, and why. One step shared by the golden model
+// (hw_model/golden_model.cpp) and the controller's refiner (hw_model/controller/refiner.cpp):
+// each gathers the point's inputs from its own storage and calls decide_point; the equations
+// themselves are in hw_model/equations.hpp. The reasons are one table (kLocalizationReasons),
+// read by the reports, the statistics and the localization map.
+#include <array>
+#include <cstdint>
+
+#include "hw_model/color.hpp"
+#include "hw_model/equations.hpp"
+#include "hw_model/sample_statistics.hpp"
+
+namespace hab {
+
+// Why a point was localized: a bit per criterion.
+enum LocalizationReason : uint8_t {
+    reason_none = 0,
+    reason_range = 1 << 0,                // 1. c leaves [0, L_max]
+    reason_candidate_contrast = 1 << 1,   // 2. C(c, E_l(p)) > T1
+    reason_inherent_contrast = 1 << 2,    // 3. C(min_l(r), max_l(r)) > T2
+    reason_neighbour_localized = 1 << 3,  // N_l = 0 and a neighbour was localized (propagation on)
+    reason_depth_contrast = 1 << 4,       // the controller's optional depth contrast
+};
+
+struct LocalizationReasonRow {
+    LocalizationReason bit;
+    const char* id;     // statistics: localization.reason.<id>
+    const char* label;  // reports
+};
+
+// Every reason, in bit order.
+inline constexpr std::array<LocalizationReasonRow, 5> kLocalizationReasons{{
+    {reason_range, "range", "range"},
+    {reason_candidate_contrast, "candidate_contrast", "candidate contrast"},
+    {reason_inherent_contrast, "inherent_contrast", "inherent contrast"},
+    {reason_neighbour_localized, "neighbour_localized", "neighbour localized"},
+    {reason_depth_contrast, "depth_contrast", "depth contrast"},
+}};
+
+// The constants of the comparators: T1 = t1_scale · T, T2 = t2_scale · T and L_max, exact in
+// Real (an infinite threshold stays infinite).
+template <class Real>
+struct DecisionConstants {
+    RgbT<Real> t1;
+    RgbT<Real> t2;
+    Real radiance_bound;
+    bool propagate_localization;
+};
+
+template <class Real>
+DecisionConstants<Real> decision_constants(const RgbT<double>& thresholds, double t1_scale, double t2_scale,
+                                           double radiance_bound, bool propagate_localization) {
+    DecisionConstants<Real> k;
+    for (int c = 0; c < kChannels; ++c) {
+        k.t1[c] = static_cast<Real>(t1_scale * thresholds[c]);
+        k.t2[c] = static_cast<Real>(t2_scale * thresholds[c]);
+    }
+    k.radiance_bound = static_cast<Real>(radiance_bound);
+    k.propagate_localization = propagate_localization;
+    return k;
+}
+
+// The same constants in another arithmetic type (exact: every constant is a float value).
+template <class Real, class Other>
+DecisionConstants<Real> converted(const DecisionConstants<Other>& k) {
+    return {RgbT<Real>::from(k.t1), RgbT<Real>::from(k.t2), static_cast<Real>(k.radiance_bound),
+            k.propagate_localization};
+}
+
+// What the decision reads for p with neighbours q_1 … q_k (canonical order, ALGORITHM.md §1).
+template <class Real>
+struct PointInputs {
+    int k = 0;
+    RgbT<Real> neighbour_values[4];  // L̂(q_j)
+    bool neighbour_localized = false;  // some q_j is LOCAL or FAILSAFE
+    bool has_estimates = false;        // N_l > 0: the level-l records below are set
+    SampleStatistics<Real> estimate_p;
+    SampleStatistics<Real> estimate_q[4];
+    uint8_t other_reasons = reason_none;  // criteria evaluated outside (the depth contrast)
+};
+
+enum class PointOutcome : uint8_t { interpolated, hierarchical, localized };
+
+template <class Real>
+struct PointDecision {
+    PointOutcome outcome = PointOutcome::interpolated;
+    uint8_t reasons = reason_none;
+    RgbT<Real> value{};     // L̂(p) unless localized: pred (interpolated) or c (hierarchical)
+    RgbT<Real> estimate{};  // E_l(p), when has_estimates
+    RgbT<Real> lambda{};    // λ, when has_estimates
+};
+
+// ALGORITHM.md §5, for p ∈ Δ_l, l >= 1.
+template <class Real>
+PointDecision<Real> decide_point(const PointInputs<Real>& in, const DecisionConstants<Real>& k) {
+    using namespace equations;
+    PointDecision<Real> d;
+    const RgbT<Real> pred = predictor(in.neighbour_values, in.k);
+    if (!in.has_estimates) {
+        // N_l = 0: interpolate, unless propagation localizes p beside a localized neighbour.
+        if (k.propagate_localization && in.neighbour_localized) {
+            d.reasons = reason_neighbour_localized;
+            d.outcome = PointOutcome::localized;
+        } else {
+            d.value = pred;
+            d.outcome = PointOutcome::interpolated;
+        }
+        return d;
+    }
+    RgbT<Real> neighbour_estimates[4];
+    for (int j = 0; j < in.k; ++j) neighbour_estimates[j] = estimate_value(in.estimate_q[j]);
+    d.estimate = estimate_value(in.estimate_p);
+    d.lambda = corrector(d.estimate, neighbour_estimates, in.k);
+    const RgbT<Real> c = candidate(pred, d.lambda);
+    uint8_t reasons = reason_none;
+    if (leaves_valid_range(c, k.radiance_bound)) reasons |= reason_range;
+    if (candidate_contrasts_with_estimate(c, d.estimate, k.t1)) reasons |= reason_candidate_contrast;
+    bool inherent = has_inherent_contrast(in.estimate_p, k.t2);
+    for (int j = 0; j < in.k && !inherent; ++j) inherent = has_inherent_contrast(in.estimate_q[j], k.t2);
+    if (inherent) reasons |= reason_inherent_contrast;
+    reasons |= in.other_reasons;
+    d.reasons = reasons;
+    if (reasons == reason_none) {
+        d.value = c;
+        d.outcome = PointOutcome::hierarchical;
+    } else {
+        d.outcome = PointOutcome::localized;
+    }
+    return d;
+}
+
+}  // namespace hab
