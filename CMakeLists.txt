@@ -62,6 +62,8 @@ file(GLOB HAB_CLI_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.cpp)
 list(FILTER HAB_CLI_LIB_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(hab_cli STATIC ${HAB_CLI_LIB_SOURCES})
 target_link_libraries(hab_cli PUBLIC hab_raster OpenEXR::OpenEXR nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt PkgConfig::STB glfw)
+# FLIP runs through the checkout's tools/flip_error.py and .venv (cli/flip.cpp).
+target_compile_definitions(hab_cli PRIVATE HAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_executable(hab ${CMAKE_SOURCE_DIR}/cli/main.cpp)
 target_link_libraries(hab PRIVATE hab_cli)
 

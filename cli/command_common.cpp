@@ -379,7 +379,61 @@ ViewMode view_option(const std::string& name, const std::string& master) {
 
 namespace hab::cli {
 
-HierarchicalParams hierarchical_params_option(const HierarchicalOptionValues& o, const SceneInfo& scene) {
+int n_fail_option(const std::string& text, double spp) {
+    constexpr double kMaxCount = 2.0e9;
+    if (text.empty()) return static_cast<int>(std::max(1.0, std::round(std::min(spp, kMaxCount))));  // the paper's N_fail = N
+    const bool multiple = text.back() == 'x';
+    const std::string number = multiple ? text.substr(0, text.size() - 1) : text;
+    char* end = nullptr;
+    const double v = std::strtod(number.c_str(), &end);
+    const bool parsed = !number.empty() && end == number.c_str() + number.size() && std::isfinite(v);
+    if (multiple) {
+        if (!parsed || !(v > 0.0)) {
+            throw UsageError("--nfail: expected a count of samples or a positive multiple of the spp such as 4x, got '" +
+                             text + "'");
+        }
+        return static_cast<int>(std::max(1.0, std::round(std::min(v * spp, kMaxCount))));
+    }
+    if (!parsed || v != std::floor(v)) {
+        throw UsageError("--nfail: expected a count of samples or a positive multiple of the spp such as 4x, got '" +
+                         text + "'");
+    }
+    if (v < 0.0) throw UsageError(fmt::format("--nfail: must be a non-negative number of samples, got {}", text));
+    if (v > kMaxCount) throw UsageError(fmt::format("--nfail: {} samples is more than can be counted", text));
+    return static_cast<int>(v);
+}
+
+void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const std::string& note) {
+    command->add_option("--alpha", o.alpha, "Level weight exponent: w_l = 2^(alpha l)" + note)->capture_default_str();
+    command->add_option("--levels", o.levels, "Hierarchy depth m: tiles of 2^m pixels" + note)->capture_default_str();
+    command->add_option("--nfail", o.n_fail,
+                        "Failsafe samples N_fail of a localized point: a count, or a multiple of the spp such as 4x" +
+                            note + " [default: max(1, round(spp))]");
+    command->add_option("--thresholds", o.thresholds, "Per-channel contrast thresholds T as r,g,b ('inf' allowed)")
+        ->capture_default_str();
+    command->add_option("--t1-scale", o.t1_scale, "T1 = t1-scale * T" + note)->capture_default_str();
+    command->add_option("--t2-scale", o.t2_scale, "T2 = t2-scale * T" + note)->capture_default_str();
+    command->add_flag("--propagate-localization", o.propagate_localization,
+                      "Levels with N_l = 0: a localized neighbour localizes the point" + note);
+    o.lmax_option = command->add_option(
+        "--lmax", o.lmax, "Valid range [0, L_max] of the values the hierarchy runs on" + note +
+                              " [default: the scene's bound on radiance, or on D with --demodulate]");
+    command->add_flag("--geometry-criterion", o.geometry_criterion,
+                      "Criterion 4: localize where the Z pyramid of the primary passes sees an object edge, a crease "
+                      "or a depth step (ALGORITHM.md 9)" + note);
+    command->add_flag("--demodulate", o.demodulate,
+                      "Run the hierarchy on the reflected light D and output Le + albedo * D where D is predicted "
+                      "(ALGORITHM.md 10; hierarchical and accum)");
+    command->add_option("--primary-spp", o.primary_spp,
+                        "Primary passes N_g (depth, normal, object, albedo per pixel) for --geometry-criterion and "
+                        "--demodulate")
+        ->capture_default_str();
+    command->add_option("--tn", o.normal_threshold, "Criterion 4: normal-cone threshold T_n in degrees" + note)
+        ->capture_default_str();
+    command->add_option("--tz", o.depth_threshold, "Criterion 4: relative 1/z threshold T_z" + note)->capture_default_str();
+}
+
+HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, double spp, const SceneInfo& scene) {
     for (const auto& [option, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--t1-scale", o.t1_scale},
                                         std::pair{"--t2-scale", o.t2_scale}}) {
         if (!std::isfinite(value) || value < 0.0) {
@@ -389,24 +443,34 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptionValues& o,
     if (o.levels < 0 || o.levels > Lattice::kMaxLevels) {
         throw UsageError(fmt::format("--levels: must be in [0, {}], got {}", Lattice::kMaxLevels, o.levels));
     }
-    const bool n_fail_given = o.n_fail_option != nullptr && o.n_fail_option->count() > 0;
-    if (n_fail_given && o.n_fail < 0) {
-        throw UsageError(fmt::format("--nfail: must be a non-negative number of samples, got {}", o.n_fail));
+    if (o.primary_spp < 1) {
+        throw UsageError(fmt::format("--primary-spp: must be at least 1 primary pass, got {}", o.primary_spp));
+    }
+    if (std::isnan(o.normal_threshold) || o.normal_threshold < 0.0 || o.normal_threshold > 180.0) {
+        throw UsageError(fmt::format("--tn: must be 0 to 180 degrees, got {}", o.normal_threshold));
+    }
+    if (std::isnan(o.depth_threshold) || o.depth_threshold < 0.0) {
+        throw UsageError(fmt::format("--tz: must be a non-negative number ('inf' allowed), got {}", o.depth_threshold));
     }
     HierarchicalParams p;
     p.thresholds = parse_thresholds(o.thresholds);
-    p.spp = o.spp;
+    p.spp = spp;
     p.alpha = o.alpha;
     p.levels = o.levels;
-    // The paper's measurements fix N_fail = N.
-    p.n_fail = n_fail_given ? o.n_fail : static_cast<int>(std::max(1.0, std::round(std::min(o.spp, 2.0e9))));
+    p.n_fail = n_fail_option(o.n_fail, spp);
     p.t1_scale = o.t1_scale;
     p.t2_scale = o.t2_scale;
     const bool lmax_given = o.lmax_option != nullptr && o.lmax_option->count() > 0;
     if (lmax_given && !(o.lmax > 0.0)) {
         throw UsageError("--lmax: must be a positive radiance bound ('inf' allowed), got " + format_number(o.lmax));
     }
-    p.radiance_bound = lmax_given ? o.lmax : static_cast<double>(scene.radiance_bound);
+    p.geometry_criterion = o.geometry_criterion;
+    p.demodulate = o.demodulate;
+    p.primary_spp = static_cast<uint32_t>(o.primary_spp);
+    p.normal_threshold = o.normal_threshold;
+    p.depth_threshold = o.depth_threshold;
+    const double scene_bound = static_cast<double>(o.demodulate ? scene.reflected_bound : scene.radiance_bound);
+    p.radiance_bound = lmax_given ? o.lmax : scene_bound;
     p.propagate_localization = o.propagate_localization;
     return p;
 }

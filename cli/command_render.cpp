@@ -12,6 +12,7 @@
 #include "cli/level_dump.hpp"
 #include "cli/png_io.hpp"
 #include "cli/progress.hpp"
+#include "cli/report.hpp"
 #include "hw_model/baselines.hpp"
 #include "hw_model/golden_model.hpp"
 
@@ -37,9 +38,6 @@ Precision parse_precision(const std::string& name) {
     if (name == "fp32") return Precision::fp32;
     throw UsageError("--precision: unknown precision '" + name + "' (known: fp64, fp32)");
 }
-
-// The reasons the golden model can give (the depth contrast is the controller's alone).
-bool reported_reason(const LocalizationReasonRow& row) { return row.bit != reason_depth_contrast; }
 
 // Everything run_render needs, checked before anything is rendered.
 struct RenderPlan {
@@ -76,10 +74,7 @@ RenderPlan plan_render(const RenderOptions& options) {
     plan.width = extent_option("--width", options.width_option, options.width, info.default_width);
     plan.height = extent_option("--height", options.height_option, options.height, info.default_height);
 
-    plan.params = hierarchical_params_option({options.spp, options.alpha, options.levels, options.n_fail, options.n_fail_option,
-                                              options.thresholds, options.t1_scale, options.t2_scale, options.lmax,
-                                              options.lmax_option, options.propagate_localization},
-                                             info);
+    plan.params = hierarchical_params_option(options.hierarchical, options.spp, info);
     const HierarchicalParams& params = plan.params;
 
     if (plan.method == Method::hierarchical) {
@@ -93,6 +88,20 @@ RenderPlan plan_render(const RenderOptions& options) {
         plan.whole_spp = whole_spp(options.spp, std::string("method ") + method_name(plan.method));
     }
 
+    const HierarchicalOptions& h = options.hierarchical;
+    if (h.demodulate && plan.method != Method::hierarchical && plan.method != Method::accum) {
+        throw UsageError("--demodulate: for the hierarchical method and the accumulation buffer (accum), not " +
+                         options.method);
+    }
+    if (h.geometry_criterion && plan.method != Method::hierarchical) {
+        throw UsageError("--geometry-criterion: criterion 4 is the hierarchical method's, not " + options.method + "'s");
+    }
+    if (h.demodulate && !info.splits_shading) {
+        throw UsageError("--demodulate: scene '" + info.name + "': its shader does not split Ls = Le + rho D");
+    }
+    if (h.geometry_criterion && !info.primary_passes) {
+        throw UsageError("--geometry-criterion: scene '" + info.name + "' gives no primary passes");
+    }
     if (!options.dump.empty() && plan.method != Method::hierarchical) {
         throw UsageError("--dump: the per-level dump needs --method hierarchical");
     }
@@ -106,6 +115,7 @@ RenderPlan plan_render(const RenderOptions& options) {
     if (!options.png.empty()) check_out_option(options.png, "--png");
     if (!options.flags_png.empty()) check_out_option(options.flags_png, "--flags-png");
     if (!options.dump.empty()) check_out_option(options.dump, "--dump");
+    if (!options.report.empty()) check_out_option(options.report, "--report");
     if (!options.master.empty()) {
         try {
             plan.master = read_exr(options.master);
@@ -135,42 +145,23 @@ uint64_t expected_hierarchical_samples(const Lattice& lattice, const Hierarchica
 
 struct Outcome {
     Image image;
-    uint64_t shaded_samples = 0;
+    uint64_t shaded_samples = 0;   // light samples
+    uint64_t primary_samples = 0;  // pixels of primary passes (ALGORITHM.md §11)
     double spp_shaded = 0.0;
     std::vector<std::string> report;  // method-specific lines
+    ordered_json details = ordered_json::object();  // the same, typed, for --report
     std::optional<Reconstruction> reconstruction;  // hierarchical
 };
 
 Outcome run_hierarchical(Renderer& renderer, const RenderPlan& plan) {
     const Lattice& lattice = *plan.lattice;
-    const Reconstruction reconstruction = plan.precision == Precision::fp64
-                                              ? reconstruct_hierarchical<double>(renderer, lattice, plan.params)
-                                              : reconstruct_hierarchical<float>(renderer, lattice, plan.params);
-    Outcome outcome{reconstruction.cropped(), reconstruction.shaded_samples, reconstruction.spp(), {}, reconstruction};
-
-    std::string n_per_level;
-    for (uint32_t n : reconstruction.n_per_level) n_per_level += fmt::format(" {}", n);
-    outcome.report.push_back(fmt::format("N_l (levels 0..{}):{}", lattice.levels(), n_per_level));
-    outcome.report.push_back(fmt::format("failsafe extra samples: {}", reconstruction.failsafe_extra_samples));
-
-    const auto counts = reconstruction.flag_counts();
-    const double padded = static_cast<double>(lattice.padded_pixels());
-    std::string shares;
-    for (int flag = 0; flag < kPointFlagCount; ++flag) {
-        const uint64_t count = counts[static_cast<size_t>(flag)];
-        shares += fmt::format("{}{} {:.2f}% ({})", flag == 0 ? "" : ", ", to_string(static_cast<PointFlag>(flag)),
-                              100.0 * static_cast<double>(count) / padded, count);
-    }
-    outcome.report.push_back(fmt::format("points ({} padded): {}", lattice.padded_pixels(), shares));
-
-    std::string reasons;
-    for (const LocalizationReasonRow& reason : kLocalizationReasons) {
-        if (!reported_reason(reason)) continue;
-        const auto count = std::count_if(reconstruction.reasons.begin(), reconstruction.reasons.end(),
-                                         [&](uint8_t bits) { return (bits & reason.bit) != 0; });
-        reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", reason.label, count);
-    }
-    outcome.report.push_back("localization reasons (points): " + reasons);
+    Reconstruction reconstruction = plan.precision == Precision::fp64
+                                        ? reconstruct_hierarchical<double>(renderer, lattice, plan.params)
+                                        : reconstruct_hierarchical<float>(renderer, lattice, plan.params);
+    Outcome outcome{reconstruction.cropped(), reconstruction.shaded_samples, reconstruction.primary_samples,
+                    reconstruction.spp(), reconstruction_lines(reconstruction), reconstruction_json(reconstruction),
+                    std::nullopt};
+    outcome.reconstruction = std::move(reconstruction);
     return outcome;
 }
 
@@ -181,8 +172,9 @@ Outcome run_baseline(Renderer& renderer, const RenderPlan& plan);
 Outcome run_per_light(Renderer& scene_renderer, int lights, const RenderPlan& plan, uint64_t expected_samples) {
     std::vector<std::unique_ptr<Renderer>> per_light = light_renderers(scene_renderer, lights);
     std::vector<Reconstruction> reconstructions;
-    Outcome outcome{Image(plan.width, plan.height), 0, 0.0, {}, std::nullopt};
+    Outcome outcome{Image(plan.width, plan.height), 0, 0, 0.0, {}, ordered_json::object(), std::nullopt};
     std::vector<std::string> light_lines;
+    ordered_json light_details = ordered_json::array();
     for (int j = 0; j < lights; ++j) {
         ProgressRenderer renderer(*per_light[static_cast<size_t>(j)], expected_samples,
                                   fmt::format("hab render (light {} of {})", j + 1, lights), progress_terminal());
@@ -192,11 +184,14 @@ Outcome run_per_light(Renderer& scene_renderer, int lights, const RenderPlan& pl
             for (int c = 0; c < kChannels; ++c) outcome.image.pixels[k][c] += one.image.pixels[k][c];
         }
         outcome.shaded_samples += one.shaded_samples;
+        outcome.primary_samples += one.primary_samples;
         outcome.spp_shaded += one.spp_shaded;
         for (const std::string& line : one.report) light_lines.push_back(fmt::format("light {}: {}", j, line));
+        light_details.push_back(one.details);
         if (one.reconstruction) reconstructions.push_back(std::move(*one.reconstruction));
     }
     outcome.report.push_back(fmt::format("hierarchy: per light ({} hierarchies, images summed)", lights));
+    outcome.details["hierarchies"] = lights;
     if (plan.method == Method::hierarchical) {
         const PerLightSum sum = sum_per_light(reconstructions);
         outcome.image = sum.image;  // the same sum, in light order
@@ -212,12 +207,15 @@ Outcome run_per_light(Renderer& scene_renderer, int lights, const RenderPlan& pl
             fmt::format("points ({} padded x {} lights): {}", plan.lattice->padded_pixels(), lights, shares));
         std::string reasons;
         for (size_t b = 0; b < kLocalizationReasons.size(); ++b) {
-            if (!reported_reason(kLocalizationReasons[b])) continue;
             reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", kLocalizationReasons[b].label, sum.reasons[b]);
         }
         outcome.report.push_back("localization reasons (points, all lights): " + reasons);
         outcome.report.push_back(fmt::format("localized points per light: {}", fmt::join(sum.per_light_localized, " ")));
+        outcome.details.update(summed_counts_json(reconstructions));
+        outcome.details["padded_points"] = plan.lattice->padded_pixels() * lights;
+        outcome.details["failsafe_extra_samples"] = sum.failsafe_extra_samples;
     }
+    outcome.details["lights"] = light_details;
     outcome.report.insert(outcome.report.end(), light_lines.begin(), light_lines.end());
     return outcome;
 }
@@ -226,7 +224,10 @@ Outcome run_baseline(Renderer& renderer, const RenderPlan& plan) {
     BaselineResult result;
     switch (plan.method) {
         case Method::accum:
-            result = render_accumulation_buffer(renderer, plan.width, plan.height, plan.whole_spp);
+            result = plan.params.demodulate
+                         ? render_accumulation_buffer_demodulated(renderer, plan.width, plan.height, plan.whole_spp,
+                                                                  plan.params.primary_spp)
+                         : render_accumulation_buffer(renderer, plan.width, plan.height, plan.whole_spp);
             break;
         case Method::independent:
             result = render_independent(renderer, plan.width, plan.height, plan.whole_spp);
@@ -237,10 +238,14 @@ Outcome run_baseline(Renderer& renderer, const RenderPlan& plan) {
         case Method::hierarchical:
             throw std::logic_error("run_baseline called for the hierarchical method");
     }
-    Outcome outcome{std::move(result.image), result.shaded_samples, result.spp(), {}, std::nullopt};
+    Outcome outcome{std::move(result.image), result.shaded_samples, result.primary_samples, result.spp(), {},
+                    ordered_json::object(), std::nullopt};
+    outcome.details["light_samples"] = result.shaded_samples;
+    outcome.details["primary_samples"] = result.primary_samples;
     if (plan.method == Method::adaptive) {
         outcome.report.push_back(fmt::format("refined pixels: {} of {}", result.refined_pixels,
                                              static_cast<int64_t>(plan.width) * plan.height));
+        outcome.details["refined_pixels"] = result.refined_pixels;
     }
     return outcome;
 }
@@ -270,17 +275,13 @@ ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& 
     // Only the parameters the method used, so that a file never claims a setting that did nothing.
     const HierarchicalParams& params = plan.params;
     if (plan.method == Method::hierarchical) {
-        attributes.emplace_back("alpha", format_number(params.alpha));
-        attributes.emplace_back("levels", std::to_string(params.levels));
-        attributes.emplace_back("nfail", std::to_string(params.n_fail));
-        attributes.emplace_back("thresholds", format_thresholds(params.thresholds));
-        attributes.emplace_back("t1_scale", format_number(params.t1_scale));
-        attributes.emplace_back("t2_scale", format_number(params.t2_scale));
-        attributes.emplace_back("lmax", format_number(params.radiance_bound));
-        attributes.emplace_back("propagate_localization", params.propagate_localization ? "on" : "off");
+        add_hierarchical_attributes(attributes, params);
         attributes.emplace_back("precision", options.precision);
     } else if (plan.method == Method::adaptive) {
         attributes.emplace_back("thresholds", format_thresholds(params.thresholds));
+    } else if (plan.method == Method::accum && params.demodulate) {
+        attributes.emplace_back("demodulate", "on");
+        attributes.emplace_back("primary_spp", std::to_string(params.primary_spp));
     }
     if (options.splitting != 1) attributes.emplace_back("splitting", std::to_string(options.splitting));
     if (const int shadow = scene_renderer_options(options, plan).shadow_resolution; shadow != 0) {
@@ -308,20 +309,7 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
     command->add_option("--scene", o.scene, "Scene (see `hab scenes`)")->capture_default_str();
     command->add_option("--method", o.method, "hierarchical | accum | independent | adaptive")->capture_default_str();
     command->add_option("--spp", o.spp, "Average samples per pixel N (whole for the baselines)")->capture_default_str();
-    command->add_option("--alpha", o.alpha, "Level weight exponent: w_l = 2^(alpha l) (hierarchical)")
-        ->capture_default_str();
-    command->add_option("--levels", o.levels, "Hierarchy depth m: tiles of 2^m pixels (hierarchical)")
-        ->capture_default_str();
-    o.n_fail_option = command->add_option("--nfail", o.n_fail,
-                                          "Failsafe samples N_fail of a localized point [default: max(1, round(spp))]");
-    command->add_option("--thresholds", o.thresholds, "Per-channel contrast thresholds T as r,g,b ('inf' allowed)")
-        ->capture_default_str();
-    command->add_option("--t1-scale", o.t1_scale, "T1 = t1-scale * T (hierarchical)")->capture_default_str();
-    command->add_option("--t2-scale", o.t2_scale, "T2 = t2-scale * T (hierarchical)")->capture_default_str();
-    command->add_flag("--propagate-localization", o.propagate_localization,
-                      "Levels with N_l = 0: a localized neighbour localizes the point (hierarchical)");
-    o.lmax_option = command->add_option("--lmax", o.lmax,
-                                        "Valid radiance range [0, L_max] (hierarchical) [default: the scene's bound]");
+    add_hierarchical_options(command, o.hierarchical, " (hierarchical)");
     command->add_option("--sampler", o.sampler, "random | halton | sobol")->capture_default_str();
     command->add_option("--seed", o.seed, "Sampler seed")->check(no_minus_sign())->capture_default_str();
     o.width_option = command->add_option("--width", o.width, "Image width [default: the scene's]");
@@ -344,6 +332,8 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
     command->add_option("--dump", o.dump, "Write the final pyramid as a per-level dump (multipart EXR; hierarchical)");
     command->add_option("--flags-png", o.flags_png,
                         "Write the localization map as a PNG (hierarchical; the paper's figure 5 colours)");
+    command->add_option("--report", o.report,
+                        "Write every figure printed, typed, with the resolved parameters, as JSON (docs/formats.md)");
     return command;
 }
 
@@ -379,24 +369,40 @@ int run_render(const RenderOptions& options) {
     } else {
         fmt::print("size: {}x{}\n", plan.width, plan.height);
     }
+    const HierarchicalParams& p = plan.params;
     if (plan.method == Method::hierarchical) {
-        const HierarchicalParams& p = plan.params;
         fmt::print("method: hierarchical ({}, alpha {}, nfail {}, thresholds {}, t1-scale {}, t2-scale {}, lmax {}, "
                    "propagate-localization {})\n",
                    options.precision, p.alpha, p.n_fail, format_thresholds(p.thresholds), p.t1_scale, p.t2_scale,
                    p.radiance_bound, p.propagate_localization ? "on" : "off");
+        if (p.geometry_criterion) {
+            fmt::print("geometry criterion: on (T_n {} degrees, T_z {}, N_g {})\n", format_number(p.normal_threshold),
+                       format_number(p.depth_threshold), p.primary_spp);
+        }
+        if (p.demodulate) fmt::print("demodulated: on (N_g {}, L_max on D)\n", p.primary_spp);
     } else if (plan.method == Method::adaptive) {
         fmt::print("method: adaptive (thresholds {})\n", format_thresholds(plan.params.thresholds));
+    } else if (plan.method == Method::accum && p.demodulate) {
+        fmt::print("method: accum (demodulated, N_g {})\n", p.primary_spp);
     } else {
         fmt::print("method: {}\n", method_name(plan.method));
     }
     fmt::print("sampler: {}, seed {}, {} dimensions\n", to_string(plan.sampler), options.seed, info.sample_dimensions);
     fmt::print("spp requested: {}\n", format_number(options.spp));
     fmt::print("spp shaded: {} ({} samples)\n", format_number(outcome.spp_shaded), outcome.shaded_samples);
+    const double pixels = static_cast<double>(plan.width) * plan.height;
+    if (outcome.primary_samples > 0) {
+        fmt::print("primary spp: {} ({} primary samples)\n",
+                   format_number(static_cast<double>(outcome.primary_samples) / pixels), outcome.primary_samples);
+    }
     for (const std::string& line : outcome.report) fmt::print("{}\n", line);
     for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);
     fmt::print("wall time: {:.3g} s\n", wall_time.count());
-    if (plan.master) fmt::print("RMSE vs MASTER: {}\n", format_number(rmse(outcome.image, *plan.master)));
+    std::optional<MeasuredErrors> errors;
+    if (plan.master) {
+        errors = measure_errors(*scene_renderer, outcome.image, *plan.master);
+        for (const std::string& line : error_lines(*errors)) fmt::print("{}\n", line);
+    }
 
     write_exr(options.out, outcome.image, render_attributes(options, plan, outcome));
     fmt::print("wrote: {}\n", options.out);
@@ -413,6 +419,30 @@ int run_render(const RenderOptions& options) {
     if (!options.flags_png.empty()) {
         write_localization_png(options.flags_png, *outcome.reconstruction);
         fmt::print("wrote: {}\n", options.flags_png);
+    }
+    if (!options.report.empty()) {
+        ordered_json report = {{"command", "render"},
+                               {"version", kHabVersion},
+                               {"scene", info.name},
+                               {"width", plan.width},
+                               {"height", plan.height},
+                               {"method", method_name(plan.method)},
+                               {"sampler", to_string(plan.sampler)},
+                               {"seed", options.seed},
+                               {"attributes", ordered_json::object()},
+                               {"spp_requested", options.spp},
+                               {"spp_shaded", outcome.spp_shaded},
+                               {"light_samples", outcome.shaded_samples},
+                               {"primary_spp", static_cast<double>(outcome.primary_samples) / pixels},
+                               {"primary_samples", outcome.primary_samples},
+                               {"wall_seconds", wall_time.count()}};
+        for (const auto& [name, value] : render_attributes(options, plan, outcome)) report["attributes"][name] = value;
+        if (plan.method == Method::hierarchical) report["parameters"] = parameters_json(plan.params);
+        report["details"] = outcome.details;
+        report["renderer"] = renderer_json(*scene_renderer);
+        report["errors"] = errors ? errors_json(*errors) : ordered_json(nullptr);
+        write_text_file(options.report, report.dump(2) + "\n");
+        fmt::print("wrote: {}\n", options.report);
     }
     return kExitSuccess;
 }

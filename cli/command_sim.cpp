@@ -70,10 +70,11 @@ SimPlan plan_sim(const SimOptions& o) {
     plan.width = extent_option("--width", o.width_option, o.width, info.default_width);
     plan.height = extent_option("--height", o.height_option, o.height, info.default_height);
 
-    plan.params = hierarchical_params_option({o.spp, o.alpha, o.levels, o.n_fail, o.n_fail_option, o.thresholds, o.t1_scale,
-                                              o.t2_scale, o.lmax, o.lmax_option, o.propagate_localization},
-                                             info);
+    plan.params = hierarchical_params_option(o.hierarchical, o.spp, info);
     const HierarchicalParams& p = plan.params;
+    if (p.primary_passes()) {
+        throw UsageError("--geometry-criterion and --demodulate: the controller model does not have them yet (hab render does)");
+    }
     try {
         validate(p);
         plan.lattice.emplace(plan.width, plan.height, p.levels);
@@ -171,16 +172,7 @@ CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
     command->add_option("--stats", o.stats, "Write statistics, the resolved configuration and its hash as JSON");
     command->add_option("--schedule", o.schedule, "sample-major | level-major")->capture_default_str();
     command->add_option("--spp", o.spp, "Average samples per pixel N")->capture_default_str();
-    command->add_option("--alpha", o.alpha, "Level weight exponent: w_l = 2^(alpha l)")->capture_default_str();
-    command->add_option("--levels", o.levels, "Hierarchy depth m: tiles of 2^m pixels")->capture_default_str();
-    o.n_fail_option = command->add_option("--nfail", o.n_fail, "Failsafe samples N_fail [default: max(1, round(spp))]");
-    command->add_option("--thresholds", o.thresholds, "Per-channel contrast thresholds T as r,g,b ('inf' allowed)")
-        ->capture_default_str();
-    command->add_option("--t1-scale", o.t1_scale, "T1 = t1-scale * T")->capture_default_str();
-    command->add_option("--t2-scale", o.t2_scale, "T2 = t2-scale * T")->capture_default_str();
-    o.lmax_option = command->add_option("--lmax", o.lmax, "Valid radiance range [0, L_max] [default: the scene's bound]");
-    command->add_flag("--propagate-localization", o.propagate_localization,
-                      "Levels with N_l = 0: a localized neighbour localizes the point");
+    add_hierarchical_options(command, o.hierarchical);
     command->add_option("--sampler", o.sampler, "random | halton | sobol")->capture_default_str();
     command->add_option("--seed", o.seed, "Sampler seed")->check(no_minus_sign())->capture_default_str();
     o.width_option = command->add_option("--width", o.width, "Image width [default: the scene's]");

@@ -20,6 +20,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "cli/subprocess.hpp"
 #include "cli/exr_io.hpp"
 #include "cli/sweep.hpp"
 
@@ -31,47 +32,9 @@ namespace {
 namespace fs = std::filesystem;
 using ordered_json = nlohmann::ordered_json;
 
-struct Subprocess {
-    int exit_code = 0;
-    std::string out, err;
-};
-
-std::string read_file(const fs::path& path) {
-    std::ifstream in(path);
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
-
-std::string self_executable() { return fs::canonical("/proc/self/exe").string(); }
-
 // Runs this hab binary with `args`; an interrupted child interrupts the sweep the same way.
 Subprocess run_hab(const std::vector<std::string>& args, const fs::path& scratch) {
-    const std::string exe = self_executable();
-    std::vector<std::string> full{exe};
-    full.insert(full.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& a : full) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const fs::path out_path = scratch / "stdout", err_path = scratch / "stderr";
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = 0;
-    const int spawned = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (spawned != 0) throw std::runtime_error("cannot start " + exe + ": " + std::strerror(spawned));
-    int status = 0;
-    while (::waitpid(pid, &status, 0) < 0) {
-        if (errno != EINTR) throw std::runtime_error("waiting for a hab run failed");
-    }
-    if (WIFSIGNALED(status)) {
-        ::raise(WTERMSIG(status));  // Ctrl-C reached the child first: stop the sweep the same way
-        throw std::runtime_error(fmt::format("a hab run was killed by signal {}", WTERMSIG(status)));
-    }
-    return Subprocess{WEXITSTATUS(status), read_file(out_path), read_file(err_path)};
+    return run_program(self_executable(), args, scratch);
 }
 
 std::string shell_quoted(const std::string& word) {

@@ -34,18 +34,31 @@ struct UsageError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-struct RenderOptions {
-    std::string scene = "cornell";
-    std::string method = "hierarchical";
-    double spp = 4.0;
+// The hierarchical method's options, as `render` and `sim` both take them
+// (add_hierarchical_options, read by hierarchical_params_option).
+struct HierarchicalOptions {
     double alpha = 0.3;
     int levels = 4;
-    int n_fail = 0;  // only read when n_fail_option was given; else max(1, round(spp))
+    std::string n_fail;  // a count, or "Cx" for C times N; empty: max(1, round(spp))
     std::string thresholds = "0.4,0.3,0.6";
     double t1_scale = 0.8;
     double t2_scale = 2.0;
     bool propagate_localization = false;
-    double lmax = 0.0;  // only read when given; else the scene's radiance bound
+    double lmax = 0.0;  // only read when given; else the scene's bound (on D when demodulating)
+    CLI::Option* lmax_option = nullptr;
+    // ALGORITHM.md §9-§10.
+    bool geometry_criterion = false;
+    bool demodulate = false;  // also for the accumulation buffer (render --method accum)
+    int primary_spp = 4;      // N_g
+    double normal_threshold = 25.0;  // T_n, degrees
+    double depth_threshold = 0.02;   // T_z
+};
+
+struct RenderOptions {
+    std::string scene = "cornell";
+    std::string method = "hierarchical";
+    double spp = 4.0;
+    HierarchicalOptions hierarchical;
     std::string sampler = "sobol";
     uint64_t seed = 1;
     int width = 0;  // only read when given; else the scene's default
@@ -61,10 +74,9 @@ struct RenderOptions {
     std::string png;        // empty: no tone-mapped PNG
     std::string flags_png;  // empty: no localization map (hierarchical only)
     std::string dump;       // empty: no per-level dump (hierarchical only)
+    std::string report;     // empty: no JSON report
     double exposure = 1.0;
 
-    CLI::Option* n_fail_option = nullptr;
-    CLI::Option* lmax_option = nullptr;
     CLI::Option* width_option = nullptr;
     CLI::Option* height_option = nullptr;
 };
@@ -103,14 +115,7 @@ struct SimOptions {
     std::string stats;  // empty: no statistics file
     std::string schedule = "sample-major";
     double spp = 4.0;
-    double alpha = 0.3;
-    int levels = 4;
-    int n_fail = 0;  // only read when given; else max(1, round(spp))
-    std::string thresholds = "0.4,0.3,0.6";
-    double t1_scale = 0.8;
-    double t2_scale = 2.0;
-    double lmax = 0.0;  // only read when given; else the scene's radiance bound
-    bool propagate_localization = false;
+    HierarchicalOptions hierarchical;
     std::string sampler = "sobol";
     uint64_t seed = 1;
     int width = 0;
@@ -129,8 +134,6 @@ struct SimOptions {
     bool view_close = false;  // close the window when the frame is done (else it stays)
     int view_scale = 0;       // screen pixels per image pixel; 0: the largest that fits
 
-    CLI::Option* n_fail_option = nullptr;
-    CLI::Option* lmax_option = nullptr;
     CLI::Option* width_option = nullptr;
     CLI::Option* height_option = nullptr;
 };
@@ -260,19 +263,14 @@ CLI::Validator no_minus_sign();
 // check_output_path, its message prefixed with "--out".
 void check_out_option(const std::string& path, const char* option_name = "--out");
 
-// The hierarchical method's options as `render` and `sim` both take them.
-struct HierarchicalOptionValues {
-    double spp, alpha;
-    int levels, n_fail;
-    const CLI::Option* n_fail_option;  // --nfail given? (else max(1, round(spp)))
-    const std::string& thresholds;
-    double t1_scale, t2_scale, lmax;
-    const CLI::Option* lmax_option;  // --lmax given? (else the scene's radiance bound)
-    bool propagate_localization;
-};
-// Checks each value (UsageError naming the option) and fills the parameters; validate() and
-// the lattice are the caller's.
-HierarchicalParams hierarchical_params_option(const HierarchicalOptionValues& values, const SceneInfo& scene);
+// Registers the hierarchical method's options on `command`; `note` ends each description
+// (render: " (hierarchical)").
+void add_hierarchical_options(CLI::App* command, HierarchicalOptions& options, const std::string& note = "");
+// Checks each value (UsageError naming the option) and fills the parameters for a budget of
+// `spp`; validate() and the lattice are the caller's.
+HierarchicalParams hierarchical_params_option(const HierarchicalOptions& options, double spp, const SceneInfo& scene);
+// --nfail: a count, or "Cx" (C > 0) for max(1, round(C N)); empty: max(1, round(N)).
+int n_fail_option(const std::string& text, double spp);
 
 // --view: a display view's name; the error view needs --master.
 ViewMode view_option(const std::string& name, const std::string& master);

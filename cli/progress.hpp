@@ -24,6 +24,10 @@ public:
 
     const SceneInfo& scene() const override { return inner_.scene(); }
     void shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) override;
+    // Primary passes are not light samples: forwarded, not counted.
+    void primary(const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) override {
+        inner_.primary(lattice, request, out);
+    }
 
     uint64_t shaded_samples() const { return shaded_samples_; }
     uint64_t requests() const { return requests_; }  // the passes: requests made of this renderer

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "hw_model/equations.hpp"
+#include "hw_model/geometry.hpp"
 #include "hw_model/golden_model.hpp"
 #include "hw_model/lattice.hpp"
 #include "hw_model/sample_statistics.hpp"
@@ -25,8 +27,9 @@ void require_samples(uint32_t spp, const char* method) {
 
 // Shades samples [first, end) of `pixels` into their accumulators (pixel k of `pixels` owns
 // accumulators[k]), in requests small enough to keep one result bounded.
+// With `reflected`, the accumulators take D of Ls = Le + ρ·D instead (ALGORITHM.md §10).
 void accumulate(Renderer& renderer, const Lattice& lattice, const std::vector<Pixel>& pixels, uint32_t first,
-                uint32_t end, SampleStream stream, std::vector<PixelAccumulator>& accumulators) {
+                uint32_t end, SampleStream stream, std::vector<PixelAccumulator>& accumulators, bool reflected = false) {
     constexpr size_t kMaxEntries = size_t{1} << 22;
     if (pixels.empty() || first >= end) return;
     const size_t pixels_per_batch = std::max<size_t>(1, kMaxEntries / (end - first));
@@ -38,9 +41,11 @@ void accumulate(Renderer& renderer, const Lattice& lattice, const std::vector<Pi
                                  pixels.begin() + static_cast<std::ptrdiff_t>(stop));
         for (uint32_t a = first; a < end; a += std::min(samples_per_batch, end - a)) {
             const uint32_t b = a + std::min(samples_per_batch, end - a);
-            renderer.shade(lattice, ShadeRequest{a, b, PixelSet::list(chunk), stream}, result);
+            renderer.shade(lattice, ShadeRequest{a, b, PixelSet::list(chunk), stream, reflected}, result);
+            const std::vector<Rgb>& values = reflected ? result.reflected : result.radiance;
+            if (values.size() != result.radiance.size()) throw std::logic_error("renderer returned no D");
             for (size_t k = 0; k < result.pixels.size(); ++k) {
-                for (uint32_t i = a; i < b; ++i) accumulators[begin + k].add(result.radiance[result.index(k, i)]);
+                for (uint32_t i = a; i < b; ++i) accumulators[begin + k].add(values[result.index(k, i)]);
             }
         }
     }
@@ -92,6 +97,27 @@ BaselineResult render_accumulation_buffer(Renderer& renderer, int width, int hei
     require_samples(spp, "the accumulation buffer");
     require_memory(width, height, false);
     return uniform_per_pixel(renderer, width, height, spp, SampleStream::shared);
+}
+
+BaselineResult render_accumulation_buffer_demodulated(Renderer& renderer, int width, int height, uint32_t spp,
+                                                      uint32_t primary_spp) {
+    require_samples(spp, "the accumulation buffer");
+    require_memory(width, height, false);
+    require_primary_passes(renderer.scene());
+    require_split_shading(renderer.scene());
+    const Lattice lattice(width, height, 0);
+    const std::vector<PixelGeometry> geometry = render_primary_passes(renderer, lattice, primary_spp);
+    const std::vector<Pixel> pixels = lattice.lattice_points(0);
+    std::vector<PixelAccumulator> acc(pixels.size());
+    accumulate(renderer, lattice, pixels, 0, spp, SampleStream::shared, acc, true);
+    BaselineResult out{Image(width, height), 0, 0};
+    for (size_t k = 0; k < pixels.size(); ++k) {
+        const PixelGeometry& g = geometry[lattice.padded_index(pixels[k])];
+        out.image.at(pixels[k].x, pixels[k].y) = Rgb::from(equations::remodulated(g.emission, g.albedo, acc[k].mean()));
+        out.shaded_samples += acc[k].count;
+    }
+    out.primary_samples = static_cast<uint64_t>(primary_spp) * pixels.size();
+    return out;
 }
 
 BaselineResult render_independent(Renderer& renderer, int width, int height, uint32_t spp) {

@@ -12,6 +12,7 @@ struct BaselineResult {
     Image image;  // W x H
     uint64_t shaded_samples = 0;
     uint64_t refined_pixels = 0;  // adaptive only: pixels that got the extra samples
+    uint64_t primary_samples = 0;  // demodulated: pixels of primary passes (ALGORITHM.md §11)
     double spp() const {
         return static_cast<double>(shaded_samples) / (static_cast<double>(image.width) * image.height);
     }
@@ -19,6 +20,12 @@ struct BaselineResult {
 
 // (a) The accumulation buffer: N passes over every pixel with the same t_i for all pixels.
 BaselineResult render_accumulation_buffer(Renderer& renderer, int width, int height, uint32_t spp);
+
+// (a') The accumulation buffer demodulated (ALGORITHM.md §10): N passes of D and primary_spp
+// primary passes for ρ̄ and L̄e, L̂ = L̄e + ρ̄ · D̄ per pixel (the same primary passes as the
+// demodulated hierarchy, so that its own gain can be told from the demodulation's).
+BaselineResult render_accumulation_buffer_demodulated(Renderer& renderer, int width, int height, uint32_t spp,
+                                                      uint32_t primary_spp);
 
 // (b) Independent per-pixel sampling: N samples of a decorrelated sequence per pixel. Also
 // how masters are made (with many samples).

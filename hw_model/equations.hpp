@@ -1,11 +1,14 @@
 #pragma once
-// The equations of ALGORITHM.md §4 and §5, one function each, shared by the golden model and
+// The equations of ALGORITHM.md §4, §5, §9 and §10, one function each, shared by the golden model and
 // the controller's refiner so that both compute the same thing in the same order. Real is
 // the arithmetic type (double for the reference, float for an fp32 pyramid, ctl::WordReal
 // for the refiner of an fp16, bfloat16 or fixed-point pyramid).
 #include <cmath>
 
+#include <algorithm>
+
 #include "hw_model/color.hpp"
+#include "hw_model/geometry.hpp"
 #include "hw_model/sample_statistics.hpp"
 
 namespace hab::equations {
@@ -88,6 +91,59 @@ bool has_inherent_contrast(const SampleStatistics<Real>& e, const RgbT<Real>& t2
         if (contrast(e.min[i], e.max[i]) > t2[i]) return true;
     }
     return false;
+}
+
+// --- §9 Criterion 4: geometry from the Z pyramid --------------------------------------------
+
+// Which part of criterion 4 fired (statistics: localization.geometry.<name>).
+enum GeometryPart : uint8_t {
+    geometry_id = 1 << 0,       // (a) the support holds more than one object (or an object and nothing)
+    geometry_normal = 1 << 1,   // (b) acos(nmin) > T_n
+    geometry_plane = 1 << 2,    // (c) the plane predictor of 1/z fails at p
+    geometry_between = 1 << 3,  // (d) 1/z leaves its corners' range inside the support
+};
+
+// What criterion 4 reads for p ∈ Δ_l: Z_l(p), and iz of p, of its neighbours q_j (canonical
+// order) and of the four corner pixels of its support.
+struct GeometryInputs {
+    ZAggregate support;
+    float iz_p = 0.0f;
+    int k = 0;
+    float iz_q[4] = {};
+    float iz_corner[4] = {};
+};
+
+// Criterion 4 (§9): the parts (a)-(d) that fire; none when the support holds only background.
+// (b) is tested as nmin < cos T_n, the same comparison without the arc cosine.
+inline uint8_t geometry_changes(const GeometryInputs& g, float cos_normal_threshold, float depth_threshold) {
+    const ZAggregate& z = g.support;
+    if (z.id == kNoObject) return 0;
+    uint8_t parts = 0;
+    if (z.id == kMixedObject) parts |= geometry_id;
+    if (z.nmin < cos_normal_threshold) parts |= geometry_normal;
+    float sum = 0.0f;
+    for (int j = 0; j < g.k; ++j) sum += g.iz_q[j];
+    const float plane = sum / static_cast<float>(g.k);
+    if (std::abs(g.iz_p - plane) > depth_threshold * g.iz_p) parts |= geometry_plane;
+    float lo = g.iz_corner[0], hi = g.iz_corner[0];
+    for (int c = 1; c < 4; ++c) {
+        lo = std::min(lo, g.iz_corner[c]);
+        hi = std::max(hi, g.iz_corner[c]);
+    }
+    if (z.izmax > (1.0f + depth_threshold) * hi || z.izmin < (1.0f - depth_threshold) * lo) parts |= geometry_between;
+    return parts;
+}
+
+// --- §10 Demodulated shading ------------------------------------------------------------------
+
+// L̂ = L̄e + ρ̄ · D̂  (§10)
+template <class Real>
+RgbT<Real> remodulated(const Rgb& emission, const Rgb& albedo, const RgbT<Real>& reflected) {
+    RgbT<Real> out;
+    for (int c = 0; c < kChannels; ++c) {
+        out[c] = static_cast<Real>(emission[c]) + static_cast<Real>(albedo[c]) * reflected[c];
+    }
+    return out;
 }
 
 }  // namespace hab::equations

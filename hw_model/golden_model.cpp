@@ -50,6 +50,16 @@ void validate(const HierarchicalParams& p) {
                     ": must be >= 0 (inf allowed)");
     }
     require(std::isfinite(p.t1_scale) && p.t1_scale >= 0.0, "t1_scale must be a non-negative number");
+    if (p.primary_passes()) {
+        require(p.primary_spp >= 1, "primary-spp N_g = 0: the geometry criterion and demodulation need at least 1 "
+                                    "primary pass");
+    }
+    require(!std::isnan(p.normal_threshold) && p.normal_threshold >= 0.0 && p.normal_threshold <= 180.0,
+            "normal threshold T_n = " + std::to_string(p.normal_threshold) + ": must be 0 to 180 degrees");
+    require(!std::isnan(p.depth_threshold) && p.depth_threshold >= 0.0,
+            "depth threshold T_z = " + std::to_string(p.depth_threshold) + ": must be >= 0 (inf allowed)");
+    require(!p.geometry_criterion || p.n_fail >= 1,
+            "the geometry criterion needs n_fail >= 1: a point it localizes where N_l = 0 must draw samples");
     require(std::isfinite(p.t2_scale) && p.t2_scale >= 0.0, "t2_scale must be a non-negative number");
     require(!std::isnan(p.radiance_bound) && p.radiance_bound > 0.0,
             "radiance bound L_max = " + std::to_string(p.radiance_bound) + ": must be > 0 (inf allowed)");
@@ -114,12 +124,20 @@ using namespace equations;
 template <class Real>
 using Estimate = SampleStatistics<Real>;
 
+const Rgb& checked_finite(const Rgb& radiance, Pixel p, uint32_t sample_index) {
+    if (!all_finite(radiance)) {
+        throw std::runtime_error("renderer returned non-finite radiance at pixel (" + std::to_string(p.x) + ", " +
+                                 std::to_string(p.y) + "), sample " + std::to_string(sample_index));
+    }
+    return radiance;
+}
+
 // The pyramid state of one reconstruction: running sums per point, the snapshots E_l(p) at
 // each prefix count N_l, and the localized estimate at max(N_l, N_fail).
 template <class Real>
 class Pyramid {
 public:
-    Pyramid(const Lattice& lattice, const std::vector<uint32_t>& n_per_level, uint32_t n_fail)
+    Pyramid(const Lattice& lattice, const std::vector<uint32_t>& n_per_level, uint32_t n_fail, bool demodulated)
         : lattice_(lattice),
           n_(n_per_level),
           drawn_(samples_drawn_per_level(n_per_level)),
@@ -132,6 +150,11 @@ public:
         }
         levels_snapshot_at_.assign(static_cast<size_t>(drawn_[0]) + 1, 0u);
         for (size_t l = 0; l < n_.size(); ++l) levels_snapshot_at_[n_[l]] |= 1u << l;
+        if (demodulated) {
+            radiance_sum_.resize(running_.size());
+            own_radiance_.resize(running_.size());
+            localized_radiance_.resize(running_.size());
+        }
     }
 
     uint32_t drawn(int level) const { return drawn_[static_cast<size_t>(level)]; }
@@ -140,10 +163,7 @@ public:
 
     // Adds the next sample of p, taking the snapshots its new count completes.
     void add(Pixel p, int level_of_p, const Rgb& radiance, uint32_t sample_index) {
-        if (!all_finite(radiance)) {
-            throw std::runtime_error("renderer returned non-finite radiance at pixel (" + std::to_string(p.x) + ", " +
-                                     std::to_string(p.y) + "), sample " + std::to_string(sample_index));
-        }
+        checked_finite(radiance, p, sample_index);
         Estimate<Real>& e = running_[lattice_.padded_index(p)];
         if (e.count != sample_index) throw std::logic_error("samples of a point must arrive in index order");
         e.add(radiance);
@@ -154,6 +174,24 @@ public:
             }
         }
         if (e.count == localized_count(level_of_p)) localized_[lattice_.padded_index(p)] = e;
+    }
+
+    // Demodulated (ALGORITHM.md §10): p's own Ls summed beside its D (after add), kept at its
+    // own count N_level(p) and at the localized count.
+    void add_radiance(Pixel p, int level_of_p, const Rgb& radiance) {
+        const size_t i = lattice_.padded_index(p);
+        RgbT<Real>& sum = radiance_sum_[i];
+        for (int c = 0; c < kChannels; ++c) sum[c] += static_cast<Real>(radiance[c]);
+        const uint32_t count = running_[i].count;
+        if (count == n_[static_cast<size_t>(level_of_p)]) own_radiance_[i] = sum;
+        if (count == localized_count(level_of_p)) localized_radiance_[i] = sum;
+    }
+    // The mean of p's own Ls over its own or its localized count.
+    RgbT<Real> own_radiance(Pixel p, int level_of_p) const {
+        return mean_of(own_radiance_[lattice_.padded_index(p)], n_[static_cast<size_t>(level_of_p)]);
+    }
+    RgbT<Real> localized_radiance(Pixel p, int level_of_p) const {
+        return mean_of(localized_radiance_[lattice_.padded_index(p)], localized_count(level_of_p));
     }
 
     const Estimate<Real>& at_level(Pixel p, int level) const {
@@ -170,24 +208,43 @@ private:
     std::vector<Estimate<Real>> running_;
     std::vector<Estimate<Real>> localized_;
     std::vector<std::vector<Estimate<Real>>> level_estimates_;
+    std::vector<RgbT<Real>> radiance_sum_, own_radiance_, localized_radiance_;  // demodulated only
+
+    static RgbT<Real> mean_of(const RgbT<Real>& sum, uint32_t count) {
+        RgbT<Real> m;
+        for (int c = 0; c < kChannels; ++c) m[c] = sum[c] / static_cast<Real>(count);
+        return m;
+    }
 };
 
 // Shades samples [first, end) of `pixels` (or of a whole level) and feeds them to the
-// pyramid in index order, splitting the request so that one result stays small.
+// pyramid in index order, splitting the request so that one result stays small. Demodulated,
+// the pyramid takes D and keeps Ls beside it.
 template <class Real>
 void shade_into(Renderer& renderer, const Lattice& lattice, Pyramid<Real>& pyramid, const PixelSet& pixels,
-                size_t pixel_count, uint32_t first, uint32_t end) {
+                size_t pixel_count, uint32_t first, uint32_t end, bool demodulate) {
     constexpr size_t kMaxEntries = size_t{1} << 22;
     if (pixel_count == 0 || first >= end) return;
     const uint32_t per_batch = static_cast<uint32_t>(std::max<size_t>(1, kMaxEntries / pixel_count));
     ShadeResult result;
     for (uint32_t a = first; a < end; a = a + std::min(per_batch, end - a)) {
         const uint32_t b = a + std::min(per_batch, end - a);
-        renderer.shade(lattice, ShadeRequest{a, b, pixels, SampleStream::shared}, result);
+        renderer.shade(lattice, ShadeRequest{a, b, pixels, SampleStream::shared, demodulate}, result);
+        if (demodulate && result.reflected.size() != result.radiance.size()) {
+            throw std::logic_error("renderer returned no reflected light D for a demodulated request");
+        }
         for (size_t k = 0; k < result.pixels.size(); ++k) {
             const Pixel p = result.pixels[k];
             const int level_of_p = lattice.level_of(p);
-            for (uint32_t i = a; i < b; ++i) pyramid.add(p, level_of_p, result.radiance[result.index(k, i)], i);
+            for (uint32_t i = a; i < b; ++i) {
+                const size_t e = result.index(k, i);
+                if (demodulate) {
+                    pyramid.add(p, level_of_p, result.reflected[e], i);
+                    pyramid.add_radiance(p, level_of_p, checked_finite(result.radiance[e], p, i));
+                } else {
+                    pyramid.add(p, level_of_p, result.radiance[e], i);
+                }
+            }
         }
     }
 }
@@ -209,6 +266,25 @@ Image Reconstruction::cropped() const {
 
 double Reconstruction::spp() const {
     return static_cast<double>(shaded_samples) / (static_cast<double>(lattice.width()) * lattice.height());
+}
+
+double Reconstruction::primary_spp() const {
+    return static_cast<double>(primary_samples) / (static_cast<double>(lattice.width()) * lattice.height());
+}
+
+void require_level_zero_samples(const Lattice& lattice, const HierarchicalParams& params,
+                                const std::vector<uint32_t>& n_per_level) {
+    if (n_per_level[0] == 0) {
+        throw std::invalid_argument("a budget of " + std::to_string(params.spp) + " spp gives N_0 = 0 samples on level 0 (" +
+                                    std::to_string(lattice.points(0)) + " points of " +
+                                    std::to_string(lattice.padded_pixels()) +
+                                    "): raise the spp, lower alpha or use fewer levels");
+    }
+}
+
+void require_renderer_supports(const Renderer& renderer, const HierarchicalParams& params) {
+    if (params.primary_passes()) require_primary_passes(renderer.scene());
+    if (params.demodulate) require_split_shading(renderer.scene());
 }
 
 std::array<uint64_t, kPointFlagCount> Reconstruction::flag_counts() const {
@@ -236,37 +312,41 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
                                     std::to_string(static_cast<double>(limit) / gib) + " GiB available");
     }
     const int m = lattice.levels();
-    Reconstruction out{lattice,
-                       samples_per_level(lattice, params.spp, params.alpha),
-                       Image(lattice.padded_width(), lattice.padded_height()),
-                       std::vector<PointFlag>(static_cast<size_t>(lattice.padded_pixels()), PointFlag::base),
-                       std::vector<uint8_t>(static_cast<size_t>(lattice.padded_pixels()), reason_none),
-                       {},
-                       0,
-                       0,
-                       Image(lattice.padded_width(), lattice.padded_height()),
-                       Image(lattice.padded_width(), lattice.padded_height()),
-                       {}};
+    const size_t padded_pixels = static_cast<size_t>(lattice.padded_pixels());
+    Reconstruction out{.lattice = lattice,
+                       .n_per_level = samples_per_level(lattice, params.spp, params.alpha),
+                       .padded = Image(lattice.padded_width(), lattice.padded_height()),
+                       .flags = std::vector<PointFlag>(padded_pixels, PointFlag::base),
+                       .reasons = std::vector<uint8_t>(padded_pixels, reason_none),
+                       .estimate = Image(lattice.padded_width(), lattice.padded_height()),
+                       .corrector = Image(lattice.padded_width(), lattice.padded_height())};
     const std::vector<uint32_t>& n = out.n_per_level;
-    if (n[0] == 0) {
-        throw std::invalid_argument("a budget of " + std::to_string(params.spp) + " spp gives N_0 = 0 samples on level 0 (" +
-                                    std::to_string(lattice.points(0)) + " points of " +
-                                    std::to_string(lattice.padded_pixels()) +
-                                    "): raise the spp, lower alpha or use fewer levels");
+    require_level_zero_samples(lattice, params, n);
+    require_renderer_supports(renderer, params);
+    const bool demodulate = params.demodulate;
+    out.demodulated = demodulate;
+
+    // §9: the primary passes, the per-pixel aggregates and (criterion 4) the Z pyramid.
+    if (params.primary_passes()) {
+        out.geometry = render_primary_passes(renderer, lattice, params.primary_spp);
+        out.primary_samples = static_cast<uint64_t>(params.primary_spp) * static_cast<uint64_t>(lattice.padded_pixels());
+        if (params.geometry_criterion) out.z_pyramid = build_z_pyramid(lattice, out.geometry);
     }
-    Pyramid<Real> pyramid(lattice, n, static_cast<uint32_t>(params.n_fail));
+    Pyramid<Real> pyramid(lattice, n, static_cast<uint32_t>(params.n_fail), demodulate);
 
     // Estimation: sample i is needed by every point of the finest level that still draws it,
     // so consecutive samples with the same finest level form one lattice-level request.
     for (int finest = m; finest >= 0; --finest) {
         const uint32_t first = finest == m ? 0 : pyramid.drawn(finest + 1);
         shade_into(renderer, lattice, pyramid, PixelSet::lattice_level(finest),
-                   static_cast<size_t>(lattice.points(finest)), first, pyramid.drawn(finest));
+                   static_cast<size_t>(lattice.points(finest)), first, pyramid.drawn(finest), demodulate);
     }
 
+    // L̂ (demodulated: D̂) of every point, which the finer levels' predictors read.
     std::vector<RgbT<Real>> reconstructed(static_cast<size_t>(lattice.padded_pixels()));
     auto value = [&](Pixel p) -> RgbT<Real>& { return reconstructed[lattice.padded_index(p)]; };
     auto flag = [&](Pixel p) -> PointFlag& { return out.flags[lattice.padded_index(p)]; };
+    auto iz_of = [&](Pixel p) { return out.geometry[lattice.padded_index(p)].iz; };
 
     // Δ_0: L̂ = E_0  (§5)
     for (const Pixel& p : lattice.new_points(0)) {
@@ -294,7 +374,15 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
                     in.neighbour_localized |= f == PointFlag::local || f == PointFlag::failsafe;
                 }
             }
+            equations::GeometryInputs geometry;
+            if (params.geometry_criterion) {
+                geometry = geometry_inputs(lattice, out.z_pyramid.at(lattice, p, l), p, l, nb, iz_of);
+                in.geometry = &geometry;
+            }
             const PointDecision<Real> d = decide_point(in, constants);
+            for (size_t part = 0; part < kGeometryParts.size(); ++part) {
+                if (d.geometry_parts & kGeometryParts[part].bit) ++out.geometry_parts[part];
+            }
             if (in.has_estimates) {
                 out.estimate.at(p.x, p.y) = to_rgb(d.estimate);
                 out.corrector.at(p.x, p.y) = to_rgb(d.lambda);
@@ -314,7 +402,7 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
         const uint32_t drawn = pyramid.drawn(l);
         if (target > drawn && !localized.empty()) {
             const size_t count = localized.size();
-            shade_into(renderer, lattice, pyramid, PixelSet::list(localized), count, drawn, target);
+            shade_into(renderer, lattice, pyramid, PixelSet::list(localized), count, drawn, target, demodulate);
             out.failsafe_extra_samples += static_cast<uint64_t>(target - drawn) * count;
         }
         for (const Pixel& p : localized) {
@@ -335,12 +423,33 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
         }
     }
 
+    // The output: L̂, or demodulated (§10) a point's own mean Ls where it was estimated from its
+    // own samples and L̄e + ρ̄ · D̂ where D̂ was predicted.
     out.samples.resize(static_cast<size_t>(lattice.padded_pixels()));
+    if (demodulate) out.reflected = Image(lattice.padded_width(), lattice.padded_height());
     for (int y = 0; y < lattice.padded_height(); ++y) {
         for (int x = 0; x < lattice.padded_width(); ++x) {
             const Pixel p{x, y};
-            out.padded.at(x, y) = to_rgb(value(p));
-            out.samples[lattice.padded_index(p)] = pyramid.samples_of(p);
+            const size_t index = lattice.padded_index(p);
+            if (demodulate) {
+                out.reflected.at(x, y) = to_rgb(value(p));
+                const PixelGeometry& g = out.geometry[index];
+                const int level_of_p = lattice.level_of(p);
+                switch (out.flags[index]) {
+                    case PointFlag::base: out.padded.at(x, y) = to_rgb(pyramid.own_radiance(p, level_of_p)); break;
+                    case PointFlag::local:
+                    case PointFlag::failsafe:
+                        out.padded.at(x, y) = to_rgb(pyramid.localized_radiance(p, level_of_p));
+                        break;
+                    case PointFlag::hierarchical:
+                    case PointFlag::interpolated:
+                        out.padded.at(x, y) = to_rgb(remodulated(g.emission, g.albedo, value(p)));
+                        break;
+                }
+            } else {
+                out.padded.at(x, y) = to_rgb(value(p));
+            }
+            out.samples[index] = pyramid.samples_of(p);
             out.shaded_samples += pyramid.samples_of(p);
         }
     }

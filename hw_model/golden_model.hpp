@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hw_model/color.hpp"
+#include "hw_model/geometry.hpp"
 #include "hw_model/image.hpp"
 #include "hw_model/lattice.hpp"
 #include "hw_model/localization.hpp"
@@ -35,17 +36,32 @@ struct HierarchicalParams {
     double t2_scale = 2.0;  // T2 = t2_scale * T
     double radiance_bound = 1.0;  // L_max
     bool propagate_localization = false;  // N_l = 0 levels: a localized neighbour localizes p
+    // ALGORITHM.md §9-§10 (both off: §5 exactly).
+    bool geometry_criterion = false;  // criterion 4 from the Z pyramid
+    bool demodulate = false;          // the hierarchy runs on D; L̂ = L̄e + ρ̄ · D̂
+    uint32_t primary_spp = 4;         // N_g: primary passes when either is on
+    double normal_threshold = 25.0;   // T_n in degrees
+    double depth_threshold = 0.02;    // T_z
     uint64_t memory_limit_bytes = 0;  // 0: this machine's physical memory
+
+    bool primary_passes() const { return geometry_criterion || demodulate; }
 };
 
 // Throws std::invalid_argument naming the parameter and the problem.
 void validate(const HierarchicalParams& params);
 
-// The comparators' constants of these parameters (T1, T2, L_max) in Real.
+// The comparators' constants of these parameters (T1, T2, L_max, T_n, T_z) in Real.
 template <class Real>
 DecisionConstants<Real> decision_constants(const HierarchicalParams& p) {
-    return decision_constants<Real>(p.thresholds, p.t1_scale, p.t2_scale, p.radiance_bound, p.propagate_localization);
+    return decision_constants<Real>(p.thresholds, p.t1_scale, p.t2_scale, p.radiance_bound, p.propagate_localization,
+                                    p.normal_threshold, p.depth_threshold);
 }
+
+// Throws std::invalid_argument unless `renderer` gives what `params` need (primary passes, D).
+void require_renderer_supports(const Renderer& renderer, const HierarchicalParams& params);
+// Throws std::invalid_argument when the budget gives level 0 no samples (N_0 = 0).
+void require_level_zero_samples(const Lattice& lattice, const HierarchicalParams& params,
+                                const std::vector<uint32_t>& n_per_level);
 
 // What reconstruct_hierarchical<Real> holds in memory for `lattice`, with sample results
 // bounded as it bounds them.
@@ -63,24 +79,32 @@ std::vector<uint32_t> samples_drawn_per_level(const std::vector<uint32_t>& n_per
 
 struct Reconstruction {
     Lattice lattice;
-    std::vector<uint32_t> n_per_level;  // N_l
-    Image padded;                       // L̂ over the padded W' x H' image
-    std::vector<PointFlag> flags;       // per padded pixel
-    std::vector<uint8_t> reasons;       // LocalizationReason bits per padded pixel
-    std::vector<uint32_t> samples;      // samples shaded per padded pixel
+    std::vector<uint32_t> n_per_level{};  // N_l
+    Image padded{};                       // L̂ over the padded W' x H' image
+    std::vector<PointFlag> flags{};       // per padded pixel
+    std::vector<uint8_t> reasons{};       // LocalizationReason bits per padded pixel
+    std::vector<uint32_t> samples{};      // samples shaded per padded pixel
     uint64_t shaded_samples = 0;        // all of them, padding included
     uint64_t failsafe_extra_samples = 0;  // those drawn beyond N_level(p) for localization
-    Image estimate;   // E_level(p)(p) per padded pixel (0 where N_level(p) = 0)
-    Image corrector;  // λ per padded pixel of a level >= 1 with N_l > 0 (else 0)
+    Image estimate{};   // E_level(p)(p) per padded pixel (0 where N_level(p) = 0)
+    Image corrector{};  // λ per padded pixel of a level >= 1 with N_l > 0 (else 0)
     // E_l, min_l and max_l of every point of Λ_l (old points too), level raster order; empty
     // for a level with N_l = 0.
     struct LevelEstimates {
         std::vector<Rgb> mean, min, max;
     };
-    std::vector<LevelEstimates> level_estimates;
+    std::vector<LevelEstimates> level_estimates{};
+    // ALGORITHM.md §9-§11 (empty, or 0, when neither switch is on).
+    bool demodulated = false;
+    uint64_t primary_samples = 0;          // pixels of primary passes: N_g per padded pixel
+    std::vector<PixelGeometry> geometry{};   // per padded pixel, from the primary passes
+    ZPyramid z_pyramid{};                    // criterion 4 on: Z_l(p) of every level
+    Image reflected{};                       // demodulated: D̂ per padded pixel (what the hierarchy ran on)
+    std::array<uint64_t, kGeometryParts.size()> geometry_parts{};  // points where each part of criterion 4 fired
 
     Image cropped() const;  // L̂ on the W x H image
-    double spp() const;     // shaded_samples / (W * H) (ALGORITHM.md §6)
+    double spp() const;     // shaded_samples / (W * H) (ALGORITHM.md §6): light samples per pixel
+    double primary_spp() const;  // primary_samples / (W * H) (§11)
     std::array<uint64_t, kPointFlagCount> flag_counts() const;  // over the padded image
 };
 

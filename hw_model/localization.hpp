@@ -1,15 +1,18 @@
 #pragma once
-// The decision of ALGORITHM.md §5 for one new point p ∈ Δ_l, l >= 1: interpolate, take the
-// predictor-corrector candidate, or localize, and why. One step shared by the golden model
+// The decision of ALGORITHM.md §5 (and §9's criterion 4) for one new point p ∈ Δ_l, l >= 1:
+// interpolate, take the predictor-corrector candidate, or localize, and why. One step shared by the golden model
 // (hw_model/golden_model.cpp) and the controller's refiner (hw_model/controller/refiner.cpp):
 // each gathers the point's inputs from its own storage and calls decide_point; the equations
 // themselves are in hw_model/equations.hpp. The reasons are one table (kLocalizationReasons),
 // read by the reports, the statistics and the localization map.
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "hw_model/color.hpp"
 #include "hw_model/equations.hpp"
+#include "hw_model/geometry.hpp"
+#include "hw_model/lattice.hpp"
 #include "hw_model/sample_statistics.hpp"
 
 namespace hab {
@@ -21,7 +24,7 @@ enum LocalizationReason : uint8_t {
     reason_candidate_contrast = 1 << 1,   // 2. C(c, E_l(p)) > T1
     reason_inherent_contrast = 1 << 2,    // 3. C(min_l(r), max_l(r)) > T2
     reason_neighbour_localized = 1 << 3,  // N_l = 0 and a neighbour was localized (propagation on)
-    reason_depth_contrast = 1 << 4,       // the controller's optional depth contrast
+    reason_geometry = 1 << 4,             // 4. the Z pyramid sees an edge, a crease or a step (§9)
 };
 
 struct LocalizationReasonRow {
@@ -36,7 +39,20 @@ inline constexpr std::array<LocalizationReasonRow, 5> kLocalizationReasons{{
     {reason_candidate_contrast, "candidate_contrast", "candidate contrast"},
     {reason_inherent_contrast, "inherent_contrast", "inherent contrast"},
     {reason_neighbour_localized, "neighbour_localized", "neighbour localized"},
-    {reason_depth_contrast, "depth_contrast", "depth contrast"},
+    {reason_geometry, "geometry", "geometry"},
+}};
+
+// The parts of criterion 4 (equations::GeometryPart), in bit order.
+struct GeometryPartRow {
+    uint8_t bit;
+    const char* id;     // statistics: localization.geometry.<id>
+    const char* label;  // reports
+};
+inline constexpr std::array<GeometryPartRow, 4> kGeometryParts{{
+    {equations::geometry_id, "object", "object"},
+    {equations::geometry_normal, "normal", "normal"},
+    {equations::geometry_plane, "plane", "plane"},
+    {equations::geometry_between, "between", "between"},
 }};
 
 // The constants of the comparators: T1 = t1_scale · T, T2 = t2_scale · T and L_max, exact in
@@ -47,12 +63,18 @@ struct DecisionConstants {
     RgbT<Real> t2;
     Real radiance_bound;
     bool propagate_localization;
+    // Criterion 4 (§9), in float (the Z pyramid's format): cos T_n and T_z.
+    float cos_normal_threshold = -1.0f;
+    float depth_threshold = 0.0f;
 };
 
 template <class Real>
 DecisionConstants<Real> decision_constants(const RgbT<double>& thresholds, double t1_scale, double t2_scale,
-                                           double radiance_bound, bool propagate_localization) {
+                                           double radiance_bound, bool propagate_localization,
+                                           double normal_threshold_degrees = 180.0, double depth_threshold = 0.0) {
     DecisionConstants<Real> k;
+    k.cos_normal_threshold = static_cast<float>(std::cos(normal_threshold_degrees * 3.14159265358979323846 / 180.0));
+    k.depth_threshold = static_cast<float>(depth_threshold);
     for (int c = 0; c < kChannels; ++c) {
         k.t1[c] = static_cast<Real>(t1_scale * thresholds[c]);
         k.t2[c] = static_cast<Real>(t2_scale * thresholds[c]);
@@ -66,7 +88,7 @@ DecisionConstants<Real> decision_constants(const RgbT<double>& thresholds, doubl
 template <class Real, class Other>
 DecisionConstants<Real> converted(const DecisionConstants<Other>& k) {
     return {RgbT<Real>::from(k.t1), RgbT<Real>::from(k.t2), static_cast<Real>(k.radiance_bound),
-            k.propagate_localization};
+            k.propagate_localization, k.cos_normal_threshold, k.depth_threshold};
 }
 
 // What the decision reads for p with neighbours q_1 … q_k (canonical order, ALGORITHM.md §1).
@@ -78,8 +100,23 @@ struct PointInputs {
     bool has_estimates = false;        // N_l > 0: the level-l records below are set
     SampleStatistics<Real> estimate_p;
     SampleStatistics<Real> estimate_q[4];
-    uint8_t other_reasons = reason_none;  // criteria evaluated outside (the depth contrast)
+    const equations::GeometryInputs* geometry = nullptr;  // criterion 4 on: what it reads
 };
+
+// Criterion 4's inputs for p ∈ Δ_l from Z_l(p) and the per-pixel 1/z (iz_of(Pixel) -> float).
+template <class IzOf>
+equations::GeometryInputs geometry_inputs(const Lattice& lattice, const ZAggregate& support, Pixel p, int level,
+                                          const Neighbours& nb, IzOf iz_of) {
+    equations::GeometryInputs g;
+    g.support = support;
+    g.iz_p = iz_of(p);
+    g.k = nb.count;
+    for (int j = 0; j < nb.count; ++j) g.iz_q[j] = iz_of(nb.q[j]);
+    Pixel corners[4];
+    support_corners(lattice, p, level, corners);
+    for (int c = 0; c < 4; ++c) g.iz_corner[c] = iz_of(corners[c]);
+    return g;
+}
 
 enum class PointOutcome : uint8_t { interpolated, hierarchical, localized };
 
@@ -87,21 +124,27 @@ template <class Real>
 struct PointDecision {
     PointOutcome outcome = PointOutcome::interpolated;
     uint8_t reasons = reason_none;
+    uint8_t geometry_parts = 0;  // equations::GeometryPart bits when reason_geometry
     RgbT<Real> value{};     // L̂(p) unless localized: pred (interpolated) or c (hierarchical)
     RgbT<Real> estimate{};  // E_l(p), when has_estimates
     RgbT<Real> lambda{};    // λ, when has_estimates
 };
 
-// ALGORITHM.md §5, for p ∈ Δ_l, l >= 1.
+// ALGORITHM.md §5 and §9, for p ∈ Δ_l, l >= 1.
 template <class Real>
 PointDecision<Real> decide_point(const PointInputs<Real>& in, const DecisionConstants<Real>& k) {
     using namespace equations;
     PointDecision<Real> d;
+    if (in.geometry != nullptr) {
+        d.geometry_parts = geometry_changes(*in.geometry, k.cos_normal_threshold, k.depth_threshold);
+        if (d.geometry_parts != 0) d.reasons |= reason_geometry;
+    }
     const RgbT<Real> pred = predictor(in.neighbour_values, in.k);
     if (!in.has_estimates) {
-        // N_l = 0: interpolate, unless propagation localizes p beside a localized neighbour.
-        if (k.propagate_localization && in.neighbour_localized) {
-            d.reasons = reason_neighbour_localized;
+        // N_l = 0: interpolate, unless the geometry changes (criterion 4 applies here too) or
+        // propagation localizes p beside a localized neighbour.
+        if (k.propagate_localization && in.neighbour_localized) d.reasons |= reason_neighbour_localized;
+        if (d.reasons != reason_none) {
             d.outcome = PointOutcome::localized;
         } else {
             d.value = pred;
@@ -114,13 +157,12 @@ PointDecision<Real> decide_point(const PointInputs<Real>& in, const DecisionCons
     d.estimate = estimate_value(in.estimate_p);
     d.lambda = corrector(d.estimate, neighbour_estimates, in.k);
     const RgbT<Real> c = candidate(pred, d.lambda);
-    uint8_t reasons = reason_none;
+    uint8_t reasons = d.reasons;
     if (leaves_valid_range(c, k.radiance_bound)) reasons |= reason_range;
     if (candidate_contrasts_with_estimate(c, d.estimate, k.t1)) reasons |= reason_candidate_contrast;
     bool inherent = has_inherent_contrast(in.estimate_p, k.t2);
     for (int j = 0; j < in.k && !inherent; ++j) inherent = has_inherent_contrast(in.estimate_q[j], k.t2);
     if (inherent) reasons |= reason_inherent_contrast;
-    reasons |= in.other_reasons;
     d.reasons = reasons;
     if (reasons == reason_none) {
         d.value = c;

@@ -23,4 +23,21 @@ std::vector<Pixel> resolve_pixels(const Lattice& lattice, const PixelSet& set) {
     return set.pixels;
 }
 
+void require_split_shading(const SceneInfo& scene) {
+    if (!scene.splits_shading) {
+        throw std::invalid_argument("scene '" + scene.name +
+                                    "': its shader does not split Ls = Le + rho D, so it cannot be demodulated");
+    }
+}
+
+void require_primary_passes(const SceneInfo& scene) {
+    if (!scene.primary_passes) {
+        throw std::invalid_argument("scene '" + scene.name + "' gives no primary passes (depth, normal, object, albedo)");
+    }
+}
+
+void Renderer::primary(const Lattice&, const ShadeRequest&, PrimaryResult&) {
+    throw std::invalid_argument("scene '" + scene().name + "' gives no primary passes (depth, normal, object, albedo)");
+}
+
 }  // namespace hab

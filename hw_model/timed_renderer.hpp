@@ -16,6 +16,11 @@ public:
         inner_.shade(lattice, request, out);
         seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
+    void primary(const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) override {
+        const auto start = std::chrono::steady_clock::now();
+        inner_.primary(lattice, request, out);
+        seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
     double seconds = 0.0;
 
 private:

@@ -92,8 +92,14 @@ SurfaceHit primary_hit(const SceneGeometry& geometry, double x, double y);
 // (a light point) passes through any box: exact slab intersection, plates included.
 bool occluded(const SceneGeometry& geometry, const Vec3& from, int from_box, const Vec3& to);
 
-// The one-sample direct-illumination estimate for the film point and light point of `ctx`.
+// The one-sample direct-illumination estimate for the film point and light point of `ctx`,
+// and D of it (the same without the albedo: ALGORITHM.md §10).
 ShadedSample shade(const SceneGeometry& geometry, const SampleContext& ctx);
+// The primary hit of the film point of `ctx` (ALGORITHM.md §9): depth 1 - z, normal +z, the
+// ground object 0 and box i object i + 1, its albedo; nothing emits in view.
+PrimarySample primary(const SceneGeometry& geometry, const SampleContext& ctx);
+// The largest D of any sample (L_max of a demodulated hierarchy).
+double reflected_bound(const SceneGeometry& geometry);
 
 // The pixels of a width x height image whose whole footprint lies inside `rect` (scene
 // units); nullopt when there is none.

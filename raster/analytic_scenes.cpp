@@ -91,8 +91,27 @@ ShadedSample shade(const SceneGeometry& g, const SampleContext& ctx) {
     const double k = g.emission * g.light.area() * dz * dz / (std::numbers::pi * r2 * r2);
     for (int c = 0; c < kChannels; ++c) {
         out.radiance[c] = static_cast<float>(hit.albedo[static_cast<size_t>(c)] * k);
+        out.reflected[c] = static_cast<float>(k);  // D: the same without the albedo
     }
     return out;
+}
+
+PrimarySample primary(const SceneGeometry& g, const SampleContext& ctx) {
+    const FilmMap map = g.film_map(ctx.image_width, ctx.image_height);
+    const SurfaceHit hit = primary_hit(g, map.ground_x(ctx.film_x), map.ground_y(ctx.film_y));
+    PrimarySample out;
+    out.depth = static_cast<float>(g.camera_height - hit.point.z);
+    out.normal = {0.0f, 0.0f, 1.0f};  // every visible surface is horizontal, facing the camera above
+    out.object = hit.box + 1;          // the ground is 0, box i is i + 1
+    for (int c = 0; c < kChannels; ++c) out.albedo[c] = static_cast<float>(hit.albedo[static_cast<size_t>(c)]);
+    return out;
+}
+
+double reflected_bound(const SceneGeometry& g) {
+    // D <= L_e · A / (π · dz²) (see analytic_geometry.hpp), largest on the highest surface.
+    double dz = g.light.height;
+    for (const Box& b : g.boxes) dz = std::min(dz, g.light.height - b.z1);
+    return g.emission * g.light.area() / (std::numbers::pi * dz * dz);
 }
 
 std::optional<PixelRect> pixels_inside(const SceneGeometry& geometry, const Rect& rect, int width, int height) {
@@ -128,19 +147,30 @@ const analytic::SceneGeometry& geometry_of(std::string_view name) {
     return analytic::softshadow_geometry();
 }
 
+SceneInfo with_split_shading(SceneInfo info, const analytic::SceneGeometry& g) {
+    info.primary_passes = true;
+    info.splits_shading = true;
+    info.reflected_bound = static_cast<float>(analytic::reflected_bound(g));
+    return info;
+}
+
 }  // namespace
 
 const std::vector<AnalyticSceneEntry>& analytic_scenes() {
     static const std::vector<AnalyticSceneEntry> scenes = {
-        {SceneInfo{"scanline",
-                   "the paper's setting: a ground line seen from above under a square area light, a plate casting a "
-                   "soft shadow (umbra and penumbrae) across part of it, and an albedo step in a lit part",
-                   4, 1.0f, 257, 1},
+        {with_split_shading(SceneInfo{"scanline",
+                                      "the paper's setting: a ground line seen from above under a square area light, a "
+                                      "plate casting a soft shadow (umbra and penumbrae) across part of it, and an "
+                                      "albedo step in a lit part",
+                                      4, 1.0f, 257, 1},
+                            analytic::scanline_geometry()),
          &scanline_smooth},
-        {SceneInfo{"softshadow",
-                   "a ground plane seen from above under a square area light: plates and a box at several heights "
-                   "casting soft shadows and seen with hard edges, a fine checkerboard, and a smoothly lit region",
-                   4, 1.0f, 128, 128},
+        {with_split_shading(SceneInfo{"softshadow",
+                                      "a ground plane seen from above under a square area light: plates and a box at "
+                                      "several heights casting soft shadows and seen with hard edges, a fine "
+                                      "checkerboard, and a smoothly lit region",
+                                      4, 1.0f, 128, 128},
+                            analytic::softshadow_geometry()),
          &softshadow_smooth},
     };
     return scenes;
@@ -160,8 +190,8 @@ std::unique_ptr<Renderer> make_analytic_scene(std::string_view name, std::shared
     const AnalyticSceneEntry& entry = find_analytic_scene(name);
     const analytic::SceneGeometry& geometry = geometry_of(entry.info.name);
     return std::make_unique<FunctionRenderer>(
-        entry.info, std::move(sampler),
-        [&geometry](const SampleContext& ctx) { return analytic::shade(geometry, ctx); });
+        entry.info, std::move(sampler), [&geometry](const SampleContext& ctx) { return analytic::shade(geometry, ctx); },
+        [&geometry](const SampleContext& ctx) { return analytic::primary(geometry, ctx); });
 }
 
 }  // namespace hab

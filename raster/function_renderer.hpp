@@ -23,17 +23,23 @@ struct SampleContext {
 struct ShadedSample {
     Rgb radiance;
     float depth = 0.0f;
+    Rgb reflected{};  // D of Ls = Le + ρ·D (ALGORITHM.md §10), for a scene that splits_shading
 };
 
 using Integrand = std::function<ShadedSample(const SampleContext&)>;
+// The primary hit of the sample's view ray (ALGORITHM.md §9), for a scene with primary_passes.
+using PrimaryFunction = std::function<PrimarySample(const SampleContext&)>;
 
 class FunctionRenderer : public Renderer {
 public:
-    // The sampler must have exactly info.sample_dimensions dimensions.
-    FunctionRenderer(SceneInfo info, std::shared_ptr<const Sampler> sampler, Integrand integrand);
+    // The sampler must have exactly info.sample_dimensions dimensions; `primary` is required
+    // when info.primary_passes is set.
+    FunctionRenderer(SceneInfo info, std::shared_ptr<const Sampler> sampler, Integrand integrand,
+                     PrimaryFunction primary = {});
 
     const SceneInfo& scene() const override { return info_; }
     void shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) override;
+    void primary(const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) override;
 
     const Sampler& sampler() const { return *sampler_; }
 
@@ -41,6 +47,11 @@ private:
     SceneInfo info_;
     std::shared_ptr<const Sampler> sampler_;
     Integrand integrand_;
+    PrimaryFunction primary_;
+
+    // Calls f(k, pixel, i, ctx) for every entry of the request, ctx holding the sample.
+    template <class F>
+    void for_each_sample(const Lattice& lattice, const ShadeRequest& request, const std::vector<Pixel>& pixels, F f) const;
 };
 
 }  // namespace hab

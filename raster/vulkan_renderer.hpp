@@ -55,6 +55,7 @@ struct VulkanRendererOptions {
 
 struct VulkanRenderStats {
     uint64_t passes = 0;          // target passes (one per sample and request)
+    uint64_t primary_passes = 0;  // of them, primary passes (ALGORITHM.md §9: no light)
     uint64_t shadow_passes = 0;   // shadow cubes rendered
     std::vector<uint64_t> shadow_passes_per_light;  // the same per light of the scene
     uint64_t submissions = 0;

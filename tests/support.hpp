@@ -33,6 +33,11 @@ public:
         total += static_cast<uint64_t>(out.pixels.size()) * out.sample_count;
         for (const Pixel& p : out.pixels) per_pixel[{p.x, p.y}] += out.sample_count;
     }
+    void primary(const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) override {
+        inner_.primary(lattice, request, out);
+        primary_total += static_cast<uint64_t>(out.pixels.size()) * out.sample_count;
+    }
+    uint64_t primary_total = 0;
     uint64_t calls = 0;
     uint64_t total = 0;
     std::map<std::pair<int, int>, uint64_t> per_pixel;

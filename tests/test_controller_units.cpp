@@ -131,8 +131,8 @@ TEST_CASE("configuration keys: defaults, unknown keys and ranges are errors nami
     CHECK_THROWS_WITH(config_from_json({{"word_format", {{"type", "fixed"}, {"integer_bits", 20}, {"fraction_bits", 20}}}}, "hw.json"),
                       Catch::Contains("word_format.integer_bits"));
     CHECK_THROWS_WITH(config_from_json({{"scan_out", {{"enabled", 1}}}}, "hw.json"), Catch::Contains("scan_out.enabled: must be true or false"));
-    CHECK_THROWS_WITH(config_from_json({{"refiner", {{"depth_threshold", 2.0}}}}, "hw.json"),
-                      Catch::Contains("refiner.depth_threshold"));
+    CHECK_THROWS_WITH(config_from_json({{"refiner", {{"depth_criterion", true}}}}, "hw.json"),
+                      Catch::Contains("refiner.depth_criterion"));
     const ControllerConfig fixed = config_from_json({{"word_format", {{"type", "fixed"}, {"integer_bits", 6}, {"fraction_bits", 10}}}}, "f.json");
     CHECK(fixed.word_format == WordFormat::fixed(6, 10));
 }
@@ -232,28 +232,6 @@ TEST_CASE("level-major completes the coarse levels earlier, with more geometry s
     CHECK(b.stats.at("level.0.complete_cycle").get<uint64_t>() < a.stats.at("level.0.complete_cycle").get<uint64_t>());
     CHECK(b.stats.at("renderer.geometry_submissions").get<uint64_t>() > a.stats.at("renderer.geometry_submissions").get<uint64_t>());
     CHECK(a.reconstruction.padded == b.reconstruction.padded);
-}
-
-TEST_CASE("the optional depth criterion localizes across depth edges and is off by default", "[controller][depth]") {
-    // Constant radiance, a depth step: only the fourth criterion can see the edge.
-    auto renderer = integrand_renderer([](const SampleContext& s) {
-        ShadedSample out = grey(0.5);
-        out.depth = s.film_x < 10.3 ? 1.0f : 4.0f;
-        return out;
-    });
-    const Lattice lattice(33, 9, 3);
-    const HierarchicalParams p = params(3, 8.0, 8);
-    Controller off(*renderer, lattice, p, ControllerConfig{});
-    const ControllerResult r_off = off.run();
-    CHECK(r_off.stats.at("localization.reason.depth_contrast").get<uint64_t>() == 0);
-    CHECK(r_off.stats.at("points.LOCAL").get<uint64_t>() + r_off.stats.at("points.FAILSAFE").get<uint64_t>() == 0);
-    ControllerConfig config;
-    config.refiner.depth_criterion = true;
-    config.refiner.depth_threshold = 0.2;
-    Controller on(*renderer, lattice, p, config);
-    const ControllerResult r_on = on.run();
-    CHECK(r_on.stats.at("localization.reason.depth_contrast").get<uint64_t>() > 0);
-    CHECK(r_on.stats.at("points.LOCAL").get<uint64_t>() + r_on.stats.at("points.FAILSAFE").get<uint64_t>() > 0);
 }
 
 TEST_CASE("NaN and Inf radiance are zeroed and counted, never poisoning the pyramid", "[controller][nonfinite]") {
@@ -393,13 +371,12 @@ TEST_CASE("fast-forward skips quiet cycles exactly as ticking them would", "[con
     cases.push_back({"defaults", 64, 48, 4, 4.0, 0.3, SchedulePolicy::sample_major, ControllerConfig{}});
     cases.push_back({"defaults, level-major", 64, 48, 4, 4.0, 0.3, SchedulePolicy::level_major, ControllerConfig{}});
     {
-        ControllerConfig c;  // slow, conflicting memory; few contexts; the depth criterion; fixed point
+        ControllerConfig c;  // slow, conflicting memory; few contexts; fixed point
         c.memory.banks = 3;
         c.memory.bank_interleave_bytes = 48;
         c.memory.latency_cycles = 37;
         c.memory.bytes_per_cycle = 16;
         c.memory.bank_busy_cycles = 9;
-        c.refiner.depth_criterion = true;
         c.refiner.compute_latency_cycles = 0;
         c.refiner.max_outstanding_points = 3;
         c.accumulator.max_outstanding = 5;

@@ -163,8 +163,6 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
         Reader r(*j, source, "refiner");
         r.read("max_outstanding_points", c.refiner.max_outstanding_points, 1, 65536);
         r.read("compute_latency_cycles", c.refiner.compute_latency_cycles, 0, kMaxCount);
-        r.read("depth_criterion", c.refiner.depth_criterion);
-        r.read("depth_threshold", c.refiner.depth_threshold, 0.0, 1.0);
         r.finish();
     }
     if (const nlohmann::json* j = top.object("failsafe")) {
@@ -225,9 +223,7 @@ nlohmann::json to_json(const ControllerConfig& c) {
         {"accumulator", {{"max_outstanding", c.accumulator.max_outstanding}}},
         {"refiner",
          {{"max_outstanding_points", c.refiner.max_outstanding_points},
-          {"compute_latency_cycles", c.refiner.compute_latency_cycles},
-          {"depth_criterion", c.refiner.depth_criterion},
-          {"depth_threshold", c.refiner.depth_threshold}}},
+          {"compute_latency_cycles", c.refiner.compute_latency_cycles}}},
         {"failsafe", {{"cycles_per_tile", c.failsafe.cycles_per_tile}}},
         {"scan_out",
          {{"enabled", c.scan_out.enabled},

@@ -33,8 +33,6 @@ struct AccumulatorConfig {
 struct RefinerConfig {
     uint32_t max_outstanding_points = 16;
     uint32_t compute_latency_cycles = 8;  // predictor, corrector, criteria, decision
-    bool depth_criterion = false;          // the optional fourth criterion
-    double depth_threshold = 0.1;          // C(zmin, zmax) > this localizes (when enabled)
 };
 
 struct FailsafeConfig {

@@ -39,12 +39,7 @@ struct Controller::Impl {
           timed(renderer),
           sim(config.watchdog_cycles),
           store(lattice, config.word_format, n, static_cast<uint32_t>(params.n_fail)) {
-        if (n[0] == 0) {
-            throw std::invalid_argument("a budget of " + std::to_string(params.spp) + " spp gives N_0 = 0 samples on level 0 (" +
-                                        std::to_string(lattice.points(0)) + " points of " +
-                                        std::to_string(lattice.padded_pixels()) +
-                                        "): raise the spp, lower alpha or use fewer levels");
-        }
+        require_level_zero_samples(lattice, params, n);
         const LinksConfig& lc = config.links;
         auto& pass_requests = sim.add_link<PassRequest>("pass_requests", lc.pass_requests);
         auto& fragments = sim.add_link<Fragment>("fragments", lc.fragments);

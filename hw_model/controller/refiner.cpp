@@ -134,14 +134,6 @@ void Refiner::decide_in(Pixel p) {
     if (inputs.has_estimates) {
         inputs.estimate_p = in<Real>(store_.at_level(p, l).statistics());
         for (int j = 0; j < nb.count; ++j) inputs.estimate_q[j] = in<Real>(store_.at_level(nb.q[j], l).statistics());
-        if (config_.depth_criterion) {  // depth is kept in float beside the words
-            const auto depth_contrast = [&](const PointRecord& r) {
-                return static_cast<double>(contrast(r.depth_min, r.depth_max)) > config_.depth_threshold;
-            };
-            bool depth = depth_contrast(store_.at_level(p, l));
-            for (int j = 0; j < nb.count && !depth; ++j) depth = depth_contrast(store_.at_level(nb.q[j], l));
-            if (depth) inputs.other_reasons |= reason_depth_contrast;
-        }
     } else {
         for (int j = 0; j < nb.count; ++j) {
             const PointFlag f = store_.flag(nb.q[j]);

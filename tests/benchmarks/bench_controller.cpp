@@ -48,6 +48,12 @@ public:
         thread_seconds += thread_cpu_seconds() - start;
         process_seconds += cpu_seconds(CLOCK_PROCESS_CPUTIME_ID) - process_start;
     }
+    void primary(const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) override {
+        const double start = thread_cpu_seconds(), process_start = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID);
+        inner_.primary(lattice, request, out);
+        thread_seconds += thread_cpu_seconds() - start;
+        process_seconds += cpu_seconds(CLOCK_PROCESS_CPUTIME_ID) - process_start;
+    }
     double thread_seconds = 0.0;
     double process_seconds = 0.0;
 

@@ -1,0 +1,65 @@
+#include "cli/subprocess.hpp"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+extern char** environ;
+
+namespace hab::cli {
+
+namespace fs = std::filesystem;
+
+std::string read_file(const fs::path& path) {
+    std::ifstream in(path);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+std::string self_executable() { return fs::canonical("/proc/self/exe").string(); }
+
+Subprocess run_program(const std::string& exe, const std::vector<std::string>& args, const fs::path& scratch,
+                       const fs::path& input) {
+    std::vector<std::string> full{exe};
+    full.insert(full.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : full) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const fs::path out_path = scratch / "stdout", err_path = scratch / "stderr";
+    const std::string in_path = input.empty() ? std::string("/dev/null") : input.string();
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, in_path.c_str(), O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = 0;
+    const int spawned = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    if (spawned != 0) throw std::runtime_error("cannot start " + exe + ": " + std::strerror(spawned));
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0) {
+        if (errno != EINTR) throw std::runtime_error("waiting for " + exe + " failed");
+    }
+    if (WIFSIGNALED(status)) {
+        ::raise(WTERMSIG(status));
+        throw std::runtime_error(fmt::format("{} was killed by signal {}", exe, WTERMSIG(status)));
+    }
+    Subprocess out{WEXITSTATUS(status), read_file(out_path), read_file(err_path)};
+    std::error_code ignored;
+    fs::remove(out_path, ignored);
+    fs::remove(err_path, ignored);
+    return out;
+}
+
+}  // namespace hab::cli

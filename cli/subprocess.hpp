@@ -1,0 +1,25 @@
+#pragma once
+// Running another program and collecting what it printed (hab sweep's runs, the FLIP helper).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace hab::cli {
+
+struct Subprocess {
+    int exit_code = 0;
+    std::string out, err;
+};
+
+// Runs `exe` with `args`, standard input from `input` (empty: /dev/null), standard output and
+// error through files in `scratch`. A child killed by a signal raises the same signal here
+// (Ctrl-C reached it first: stop the same way). Throws std::runtime_error when it cannot start.
+Subprocess run_program(const std::string& exe, const std::vector<std::string>& args, const std::filesystem::path& scratch,
+                       const std::filesystem::path& input = {});
+
+// This hab binary.
+std::string self_executable();
+
+std::string read_file(const std::filesystem::path& path);
+
+}  // namespace hab::cli

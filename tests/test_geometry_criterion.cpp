@@ -1,0 +1,415 @@
+// ALGORITHM.md §9 and §10 in the golden model: the per-pixel aggregates, the Z pyramid against
+// a brute force over each support, criterion 4 against hand-made geometry (an object edge, a
+// crease, a depth step, a slanted plane that must not fire), levels with N_l = 0, and
+// demodulated shading against the plain method where the two must agree.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "hw_model/baselines.hpp"
+#include "hw_model/equations.hpp"
+#include "hw_model/geometry.hpp"
+#include "hw_model/golden_model.hpp"
+#include "raster/analytic_geometry.hpp"
+#include "raster/analytic_scenes.hpp"
+#include "tests/support.hpp"
+
+using namespace hab;
+
+namespace {
+
+using Surface = std::function<PrimarySample(double film_x, double film_y)>;
+
+// A scene of smooth constant radiance whose geometry is `surface` (radiance 0.5 everywhere, so
+// only criterion 4 can localize).
+std::unique_ptr<FunctionRenderer> geometry_scene(Surface surface, uint64_t seed = 3) {
+    SceneInfo info{"geometry", "a test geometry", 4, 1.0f, 0, 0};
+    info.primary_passes = true;
+    info.splits_shading = true;
+    return std::make_unique<FunctionRenderer>(
+        info, make_sampler(SamplerKind::random, seed, 4),
+        [](const SampleContext&) {
+            ShadedSample s = test::grey(0.5);
+            s.reflected = Rgb{{1.0f, 1.0f, 1.0f}};
+            return s;
+        },
+        [surface](const SampleContext& ctx) { return surface(ctx.film_x, ctx.film_y); });
+}
+
+PrimarySample hit(float depth, Vec3 normal, int32_t object) {
+    PrimarySample s;
+    s.depth = depth;
+    s.normal = normalized(normal);
+    s.object = object;
+    s.albedo = Rgb{{0.5f, 0.5f, 0.5f}};
+    return s;
+}
+
+HierarchicalParams geometry_params(int m, double spp) {
+    HierarchicalParams p;
+    p.levels = m;
+    p.spp = spp;
+    p.alpha = 0.3;
+    p.n_fail = 4;
+    p.geometry_criterion = true;
+    p.primary_spp = 4;
+    return p;
+}
+
+// Points of levels >= 1 whose flag is LOCAL/FAILSAFE with the geometry reason.
+std::vector<Pixel> geometry_localized(const Reconstruction& r) {
+    std::vector<Pixel> out;
+    for (int y = 0; y < r.lattice.padded_height(); ++y) {
+        for (int x = 0; x < r.lattice.padded_width(); ++x) {
+            if (r.reasons[r.lattice.padded_index({x, y})] & reason_geometry) out.push_back({x, y});
+        }
+    }
+    return out;
+}
+
+// The exact aggregate of S_l(p) from its pixels (nmin exact).
+ZAggregate brute_force_support(const Lattice& lattice, const std::vector<PixelGeometry>& pixels, Pixel p, int level) {
+    const int s = lattice.stride(level);
+    std::vector<const PixelGeometry*> support;
+    for (int y = std::max(0, p.y - s); y <= std::min(lattice.padded_height() - 1, p.y + s); ++y) {
+        for (int x = std::max(0, p.x - s); x <= std::min(lattice.padded_width() - 1, p.x + s); ++x) {
+            support.push_back(&pixels[lattice.padded_index({x, y})]);
+        }
+    }
+    return aggregate_pixels(support.data(), static_cast<int>(support.size()));
+}
+
+}  // namespace
+
+TEST_CASE("per pixel: depth range, mean 1/z, the normalized normal sum, the common id, means of albedo and emission",
+          "[geometry]") {
+    PrimarySample a = hit(2.0f, {0, 0, 1}, 3), b = hit(4.0f, {0, 1, 0}, 3);
+    b.emission = Rgb{{1.0f, 0.0f, 0.0f}};
+    PrimarySample samples[] = {a, b};
+    const PixelGeometry g = pixel_geometry(samples, 2);
+    CHECK(g.zmin == 2.0f);
+    CHECK(g.zmax == 4.0f);
+    CHECK(g.iz == Approx(0.375f));
+    CHECK(g.normal[1] == Approx(std::sqrt(0.5f)));
+    CHECK(g.normal[2] == Approx(std::sqrt(0.5f)));
+    CHECK(g.id == 3);
+    CHECK(g.emission[0] == 0.5f);
+    CHECK(g.emitter_samples == 1);
+    CHECK_FALSE(g.only_emitters());
+
+    PrimarySample none;  // hits nothing
+    PrimarySample mixed[] = {a, none};
+    const PixelGeometry m = pixel_geometry(mixed, 2);
+    CHECK(m.id == kMixedObject);
+    CHECK(std::isinf(m.zmax));
+    CHECK(m.iz == Approx(0.25f));  // 1/z = 0 for the miss
+    PrimarySample background[] = {none, none};
+    const PixelGeometry bg = pixel_geometry(background, 2);
+    CHECK(bg.id == kNoObject);
+    CHECK(bg.normal == Vec3{});
+}
+
+TEST_CASE("the Z pyramid built bottom-up equals a brute force over each support (nmin a lower bound above level m)",
+          "[geometry][pyramid]") {
+    // A box in front of a slanted wall: ids, depth steps, creases and background all occur.
+    const Surface surface = [](double x, double y) {
+        if (x > 30.5) return PrimarySample{};  // nothing
+        if (x > 8.3 && x < 17.7 && y > 5.2 && y < 13.9) return hit(2.0f, {0.2f, 0.1f, 1.0f}, 1);
+        if (y > 0.6 * x + 4.0) return hit(static_cast<float>(6.0 / (1.0 + 0.01 * x)), {0.0f, 1.0f, 0.3f}, 0);
+        return hit(static_cast<float>(5.0 / (1.0 + 0.01 * x + 0.004 * y)), {1.0f, 0.0f, 0.2f}, 0);
+    };
+    for (const auto& [w, h, m] : {std::tuple{37, 21, 3}, std::tuple{33, 1, 5}, std::tuple{1, 17, 4}, std::tuple{40, 40, 4}}) {
+        INFO(w << "x" << h << " m=" << m);
+        const Lattice lattice(w, h, m);
+        auto renderer = geometry_scene(surface);
+        const std::vector<PixelGeometry> pixels = render_primary_passes(*renderer, lattice, 3);
+        const ZPyramid z = build_z_pyramid(lattice, pixels);
+        for (int l = 0; l <= m; ++l) {
+            for (const Pixel& p : lattice.lattice_points(l)) {
+                const ZAggregate built = z.at(lattice, p, l);
+                const ZAggregate exact = brute_force_support(lattice, pixels, p, l);
+                INFO("level " << l << " point (" << p.x << ", " << p.y << ")");
+                REQUIRE(built.izmin == exact.izmin);
+                REQUIRE(built.izmax == exact.izmax);
+                REQUIRE(built.id == exact.id);
+                if (l == m) {
+                    REQUIRE(built.nsum == exact.nsum);
+                    REQUIRE(built.nmin == exact.nmin);
+                } else {
+                    // Above level m nsum weighs the pixels the children share more; nmin bounds
+                    // n̄ · normalize(nsum) over the support from below.
+                    const Vec3 axis = normalized(built.nsum);
+                    const int s = lattice.stride(l);
+                    float lowest = 1.0f;
+                    for (int y = std::max(0, p.y - s); y <= std::min(h - 1, p.y + s); ++y) {
+                        for (int x = std::max(0, p.x - s); x <= std::min(w - 1, p.x + s); ++x) {
+                            const PixelGeometry& g = pixels[lattice.padded_index({x, y})];
+                            if (g.normal != Vec3{}) lowest = std::min(lowest, dot(g.normal, axis));
+                        }
+                    }
+                    REQUIRE(built.nmin <= lowest + 1e-5f);
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("criterion 4 fires on an object edge, a crease and a depth step, and never on a slanted plane",
+          "[geometry][criterion]") {
+    const Lattice lattice(33, 33, 3);
+    const HierarchicalParams p = geometry_params(3, 4.0);
+    const auto run = [&](Surface surface) {
+        auto renderer = geometry_scene(std::move(surface));
+        return reconstruct_hierarchical<double>(*renderer, lattice, p);
+    };
+    const auto parts = [](const Reconstruction& r, int part) { return r.geometry_parts[static_cast<size_t>(part)]; };
+
+    SECTION("a slanted plane (1/z affine in the film, one normal) never fires") {
+        const Reconstruction r = run([](double x, double y) {
+            return hit(static_cast<float>(1.0 / (0.2 + 0.002 * x + 0.001 * y)), {0.3f, 0.2f, 1.0f}, 0);
+        });
+        CHECK(geometry_localized(r).empty());
+        CHECK(r.primary_samples == 4u * 33u * 33u);
+    }
+    SECTION("an edge between two objects at the same depth fires part (a) along the edge only") {
+        const Reconstruction r = run([](double x, double) { return hit(3.0f, {0, 0, 1}, x < 12.4 ? 0 : 1); });
+        const auto localized = geometry_localized(r);
+        REQUIRE_FALSE(localized.empty());
+        CHECK(parts(r, 0) > 0);
+        CHECK(parts(r, 1) + parts(r, 2) + parts(r, 3) == 0);
+        for (const Pixel& q : localized) {
+            const int s = lattice.stride(lattice.level_of(q));
+            CHECK(q.x - s <= 12);
+            CHECK(q.x + s >= 12);  // its support holds both objects
+        }
+    }
+    SECTION("a crease of one object (normals 40 degrees apart) fires part (b)") {
+        const Reconstruction r = run([](double x, double) {
+            return x < 16.5 ? hit(3.0f, {0, 0, 1}, 0) : hit(3.0f, {std::sin(0.7f), 0, std::cos(0.7f)}, 0);
+        });
+        CHECK(parts(r, 1) > 0);
+        CHECK(parts(r, 0) == 0);
+        for (const Pixel& q : geometry_localized(r)) CHECK(std::abs(q.x - 16) <= lattice.stride(lattice.level_of(q)));
+    }
+    SECTION("a depth step of one object (same normal) fires the depth parts (c) or (d)") {
+        const Reconstruction r = run([](double x, double) { return hit(x < 20.2 ? 2.0f : 2.5f, {0, 0, 1}, 0); });
+        CHECK(parts(r, 2) + parts(r, 3) > 0);
+        CHECK(parts(r, 0) + parts(r, 1) == 0);
+        CHECK_FALSE(geometry_localized(r).empty());
+    }
+    SECTION("background alone never fires; an object's silhouette against it does") {
+        const Reconstruction r = run([](double x, double y) {
+            return (x - 16) * (x - 16) + (y - 16) * (y - 16) < 36 ? hit(3.0f, {0, 0, 1}, 0) : PrimarySample{};
+        });
+        for (const Pixel& q : geometry_localized(r)) {
+            const double d = std::hypot(q.x - 16.0, q.y - 16.0);
+            CHECK(std::abs(d - 6.0) <= 1.5 * lattice.stride(lattice.level_of(q)) + 1.0);
+        }
+        CHECK_FALSE(geometry_localized(r).empty());
+    }
+}
+
+TEST_CASE("criterion 4 by hand: the parts on one aggregate", "[geometry][criterion]") {
+    using namespace equations;
+    GeometryInputs g;
+    g.support.id = 2;
+    g.support.nmin = 1.0f;
+    g.support.izmin = 0.5f;
+    g.support.izmax = 0.5f;
+    g.iz_p = 0.5f;
+    g.k = 2;
+    g.iz_q[0] = g.iz_q[1] = 0.5f;
+    for (float& c : g.iz_corner) c = 0.5f;
+    const float cos25 = std::cos(25.0f * 3.14159265f / 180.0f);
+    CHECK(geometry_changes(g, cos25, 0.02f) == 0);
+    GeometryInputs a = g;
+    a.support.id = kMixedObject;
+    CHECK(geometry_changes(a, cos25, 0.02f) == geometry_id);
+    GeometryInputs b = g;
+    b.support.nmin = std::cos(30.0f * 3.14159265f / 180.0f);
+    CHECK(geometry_changes(b, cos25, 0.02f) == geometry_normal);
+    GeometryInputs c = g;
+    c.iz_q[1] = 0.6f;  // the plane predictor says 0.55, 10% off
+    CHECK((geometry_changes(c, cos25, 0.02f) & geometry_plane) != 0);
+    CHECK(geometry_changes(c, cos25, 0.2f) == 0);
+    GeometryInputs d = g;
+    d.support.izmax = 0.52f;  // something nearer between the corners
+    CHECK(geometry_changes(d, cos25, 0.02f) == geometry_between);
+    CHECK(geometry_changes(d, cos25, 0.05f) == 0);
+    GeometryInputs background = a;
+    background.support.id = kNoObject;
+    CHECK(geometry_changes(background, 1.0f, 0.0f) == 0);
+}
+
+TEST_CASE("levels with N_l = 0 localize on geometry (FAILSAFE, N_fail samples) and interpolate elsewhere",
+          "[geometry][budget]") {
+    const Lattice lattice(65, 65, 4);
+    HierarchicalParams p = geometry_params(4, 1.0);
+    p.alpha = 0.0;
+    p.n_fail = 3;
+    const auto n = samples_per_level(lattice, p.spp, p.alpha);
+    REQUIRE(n[4] == 0);
+    auto renderer = geometry_scene([](double x, double) { return hit(3.0f, {0, 0, 1}, x < 30.3 ? 0 : 1); });
+    const Reconstruction r = reconstruct_hierarchical<double>(*renderer, lattice, p);
+    uint64_t edge = 0, interpolated = 0;
+    for (const Pixel& q : lattice.new_points(4)) {
+        const size_t i = lattice.padded_index(q);
+        if (std::abs(q.x - 30) <= 1) {
+            CHECK(r.flags[i] == PointFlag::failsafe);
+            CHECK((r.reasons[i] & reason_geometry) != 0);
+            CHECK(r.samples[i] == 3u);
+            ++edge;
+        } else {
+            CHECK(r.flags[i] == PointFlag::interpolated);
+            ++interpolated;
+        }
+    }
+    CHECK(edge > 0);
+    CHECK(interpolated > 0);
+    // Off, the same budget interpolates the whole of level 4.
+    p.geometry_criterion = false;
+    const Reconstruction off = reconstruct_hierarchical<double>(*renderer, lattice, p);
+    for (const Pixel& q : lattice.new_points(4)) CHECK(off.flags[lattice.padded_index(q)] == PointFlag::interpolated);
+    CHECK(off.primary_samples == 0);
+}
+
+TEST_CASE("demodulated with one albedo and no emitter, the hierarchy equals the plain method to rounding", "[demodulate]") {
+    // softshadow with every surface of albedo 0.5: Ls = 0.5 D exactly, contrasts are scale
+    // free, so with L_max scaled alike the flags agree and the images differ by rounding.
+    analytic::SceneGeometry g = analytic::softshadow_geometry();
+    for (analytic::Box& b : g.boxes) b.albedo = {0.5, 0.5, 0.5};
+    g.ground_albedo = [](double, double) { return analytic::Albedo{0.5, 0.5, 0.5}; };
+    SceneInfo info = find_analytic_scene("softshadow").info;
+    const auto make = [&] {
+        return std::make_unique<FunctionRenderer>(
+            info, make_sampler(SamplerKind::sobol, 5, 4), [&g](const SampleContext& c) { return analytic::shade(g, c); },
+            [&g](const SampleContext& c) { return analytic::primary(g, c); });
+    };
+    const Lattice lattice(48, 40, 3);
+    HierarchicalParams plain;
+    plain.levels = 3;
+    plain.spp = 6;
+    plain.n_fail = 6;
+    plain.radiance_bound = 0.6;
+    HierarchicalParams demodulated = plain;
+    demodulated.demodulate = true;
+    demodulated.radiance_bound = plain.radiance_bound / 0.5;
+    auto a = make(), b = make();
+    const Reconstruction r_plain = reconstruct_hierarchical<double>(*a, lattice, plain);
+    const Reconstruction r_demod = reconstruct_hierarchical<double>(*b, lattice, demodulated);
+    REQUIRE(r_demod.demodulated);
+    CHECK(r_demod.flags == r_plain.flags);
+    CHECK(r_demod.shaded_samples == r_plain.shaded_samples);
+    CHECK(r_demod.primary_samples == 4u * static_cast<uint64_t>(lattice.padded_pixels()));
+    double worst = 0.0, mean_plain = 0.0, mean_demod = 0.0;
+    for (size_t k = 0; k < r_plain.padded.pixels.size(); ++k) {
+        for (int c = 0; c < kChannels; ++c) {
+            worst = std::max(worst, std::abs(double{r_plain.padded.pixels[k][c]} - r_demod.padded.pixels[k][c]));
+            mean_plain += r_plain.padded.pixels[k][c];
+            mean_demod += r_demod.padded.pixels[k][c];
+        }
+    }
+    CHECK(worst < 1e-6);                                 // float output rounding
+    CHECK(mean_demod == Approx(mean_plain).epsilon(1e-9));  // no bias
+    // The hierarchy ran on D = Ls / 0.5.
+    CHECK(r_demod.reflected.pixels[100][1] == Approx(2.0 * r_plain.padded.pixels[100][1]).epsilon(1e-5));
+}
+
+TEST_CASE("demodulated: points estimated from their own samples output their own mean Ls, predicted points L̄e + ρ̄ D̂",
+          "[demodulate]") {
+    auto renderer = make_analytic_scene("softshadow", make_sampler(SamplerKind::sobol, 2, 4));
+    const Lattice lattice(64, 64, 4);
+    HierarchicalParams p;
+    p.levels = 4;
+    p.spp = 4;
+    p.n_fail = 4;
+    p.demodulate = true;
+    p.radiance_bound = renderer->scene().reflected_bound;
+    const Reconstruction r = reconstruct_hierarchical<float>(*renderer, lattice, p);
+    const auto counts = r.flag_counts();
+    REQUIRE(counts[static_cast<size_t>(PointFlag::hierarchical)] > 0);
+    REQUIRE(counts[static_cast<size_t>(PointFlag::local)] + counts[static_cast<size_t>(PointFlag::failsafe)] > 0);
+    for (const Pixel& q : lattice.lattice_points(4)) {
+        const size_t i = lattice.padded_index(q);
+        const PixelGeometry& g = r.geometry[i];
+        const PointFlag f = r.flags[i];
+        if (f == PointFlag::hierarchical || f == PointFlag::interpolated) {
+            for (int c = 0; c < kChannels; ++c) {
+                REQUIRE(r.padded.at(q.x, q.y)[c] == g.emission[c] + g.albedo[c] * r.reflected.at(q.x, q.y)[c]);
+            }
+        }
+    }
+    // An own-sample point's output is its Ls mean: plain Ls = ρ D sample by sample, so on a
+    // pixel of one albedo it is ρ̄ times its D estimate (to rounding).
+    for (const Pixel& q : lattice.new_points(0)) {
+        const size_t i = lattice.padded_index(q);
+        if (r.geometry[i].id < 0) continue;
+        CHECK(r.padded.at(q.x, q.y)[1] == Approx(r.geometry[i].albedo[1] * r.reflected.at(q.x, q.y)[1]).epsilon(1e-4));
+    }
+}
+
+TEST_CASE("demodulated accumulation buffer: L̄e + ρ̄ D̄ per pixel from the same primary passes", "[demodulate][baseline]") {
+    auto renderer = make_analytic_scene("softshadow", make_sampler(SamplerKind::sobol, 2, 4));
+    const BaselineResult plain = render_accumulation_buffer(*renderer, 32, 24, 4);
+    const BaselineResult demod = render_accumulation_buffer_demodulated(*renderer, 32, 24, 4, 4);
+    CHECK(demod.shaded_samples == plain.shaded_samples);
+    CHECK(demod.primary_samples == 4u * 32u * 24u);
+    double diff = 0.0;
+    for (size_t k = 0; k < plain.image.pixels.size(); ++k) diff += std::abs(plain.image.pixels[k][1] - demod.image.pixels[k][1]);
+    // Outside the checkerboard the albedo is one per pixel and the two agree to rounding;
+    // the products of means differ from the means of products only where the albedo varies.
+    CHECK(diff > 0.0);
+    CHECK(diff / static_cast<double>(plain.image.pixels.size()) < 0.01);
+}
+
+TEST_CASE("bad values for the geometry criterion and demodulation are clear errors", "[geometry][validation]") {
+    HierarchicalParams p = geometry_params(3, 4.0);
+    p.primary_spp = 0;
+    CHECK_THROWS_WITH(validate(p), Catch::Contains("primary-spp"));
+    p = geometry_params(3, 4.0);
+    p.normal_threshold = -1.0;
+    CHECK_THROWS_WITH(validate(p), Catch::Contains("T_n"));
+    p.normal_threshold = std::numeric_limits<double>::quiet_NaN();
+    CHECK_THROWS_WITH(validate(p), Catch::Contains("T_n"));
+    p = geometry_params(3, 4.0);
+    p.depth_threshold = -0.1;
+    CHECK_THROWS_WITH(validate(p), Catch::Contains("T_z"));
+    p.depth_threshold = std::numeric_limits<double>::quiet_NaN();
+    CHECK_THROWS_WITH(validate(p), Catch::Contains("T_z"));
+    p = geometry_params(3, 4.0);
+    p.n_fail = 0;
+    CHECK_THROWS_WITH(validate(p), Catch::Contains("n_fail"));
+
+    // A scene whose shader does not split and gives no primary passes.
+    auto plain = test::integrand_renderer([](const SampleContext&) { return test::grey(0.5); });
+    const Lattice lattice(17, 17, 2);
+    HierarchicalParams d;
+    d.levels = 2;
+    d.demodulate = true;
+    CHECK_THROWS_WITH(reconstruct_hierarchical<double>(*plain, lattice, d), Catch::Contains("primary passes"));
+    HierarchicalParams g = geometry_params(2, 4.0);
+    CHECK_THROWS_WITH(reconstruct_hierarchical<double>(*plain, lattice, g), Catch::Contains("primary passes"));
+    CHECK_THROWS_WITH(render_accumulation_buffer_demodulated(*plain, 8, 8, 2, 2), Catch::Contains("primary passes"));
+}
+
+TEST_CASE("criterion 4 on the softshadow scene fires on every pixel whose own samples see two surfaces", "[geometry]") {
+    auto renderer = make_analytic_scene("softshadow", make_sampler(SamplerKind::sobol, 1, 4));
+    const Lattice lattice(96, 96, 4);
+    HierarchicalParams p = geometry_params(4, 4.0);
+    p.radiance_bound = 1.0;
+    const Reconstruction r = reconstruct_hierarchical<double>(*renderer, lattice, p);
+    uint64_t edge_pixels = 0;
+    for (int l = 1; l <= 4; ++l) {
+        for (const Pixel& q : lattice.new_points(l)) {
+            const size_t i = lattice.padded_index(q);
+            if (r.geometry[i].id != kMixedObject) continue;
+            ++edge_pixels;
+            INFO("pixel (" << q.x << ", " << q.y << ")");
+            CHECK((r.reasons[i] & reason_geometry) != 0);
+        }
+    }
+    CHECK(edge_pixels > 50);
+}
