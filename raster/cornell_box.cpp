@@ -39,7 +39,7 @@ Vec3f normalized(const Vec3f& a) {
 // The local square z = 0, (x, y) in [-1, 1]^2 (normal +z), under `m`, or one face of the cube:
 // local point = origin + x·ex + y·ey with ex × ey the outward normal.
 void add_square(TriangleScene& scene, const Matrix& m, const Vec3f& origin, const Vec3f& ex, const Vec3f& ey,
-                const Vec3f& albedo, bool emitter) {
+                const Vec3f& albedo, bool emitter, int id) {
     const auto local = [&](double x, double y) {
         return transform_point(m, origin[0] + x * ex[0] + y * ey[0], origin[1] + x * ex[1] + y * ey[1],
                                origin[2] + x * ex[2] + y * ey[2]);
@@ -47,21 +47,28 @@ void add_square(TriangleScene& scene, const Matrix& m, const Vec3f& origin, cons
     const Vec3f a = local(-1, -1), b = local(1, -1), c = local(1, 1), d = local(-1, 1);
     // The world normal from the transformed corners (equal to the inverse transpose's).
     const Vec3f n = normalized(cross(sub(b, a), sub(d, a)));
-    scene.triangles.push_back(SceneTriangle{{a, b, c}, n, albedo, emitter});
-    scene.triangles.push_back(SceneTriangle{{a, c, d}, n, albedo, emitter});
+    for (const std::array<Vec3f, 3>& corners : {std::array<Vec3f, 3>{a, b, c}, std::array<Vec3f, 3>{a, c, d}}) {
+        SceneTriangle t{corners, n, albedo, emitter};
+        t.id = id;
+        scene.triangles.push_back(t);
+    }
 }
 
+// Each rectangle and cube is one object of its own (ids 0, 1, … in the order they are added).
+int next_id(const TriangleScene& scene) { return scene.triangles.empty() ? 0 : scene.triangles.back().id + 1; }
+
 void add_rectangle(TriangleScene& scene, const Matrix& m, const Vec3f& albedo, bool emitter = false) {
-    add_square(scene, m, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, albedo, emitter);
+    add_square(scene, m, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, albedo, emitter, next_id(scene));
 }
 
 void add_cube(TriangleScene& scene, const Matrix& m, const Vec3f& albedo) {
-    add_square(scene, m, {0, 0, 1}, {1, 0, 0}, {0, 1, 0}, albedo, false);    // +z
-    add_square(scene, m, {0, 0, -1}, {0, 1, 0}, {1, 0, 0}, albedo, false);   // -z
-    add_square(scene, m, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, albedo, false);    // +x
-    add_square(scene, m, {-1, 0, 0}, {0, 0, 1}, {0, 1, 0}, albedo, false);   // -x
-    add_square(scene, m, {0, 1, 0}, {0, 0, 1}, {1, 0, 0}, albedo, false);    // +y
-    add_square(scene, m, {0, -1, 0}, {1, 0, 0}, {0, 0, 1}, albedo, false);   // -y
+    const int id = next_id(scene);
+    add_square(scene, m, {0, 0, 1}, {1, 0, 0}, {0, 1, 0}, albedo, false, id);    // +z
+    add_square(scene, m, {0, 0, -1}, {0, 1, 0}, {1, 0, 0}, albedo, false, id);   // -z
+    add_square(scene, m, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, albedo, false, id);    // +x
+    add_square(scene, m, {-1, 0, 0}, {0, 0, 1}, {0, 1, 0}, albedo, false, id);   // -x
+    add_square(scene, m, {0, 1, 0}, {0, 0, 1}, {1, 0, 0}, albedo, false, id);    // +y
+    add_square(scene, m, {0, -1, 0}, {1, 0, 0}, {0, 0, 1}, albedo, false, id);   // -y
 }
 
 }  // namespace
@@ -69,10 +76,16 @@ void add_cube(TriangleScene& scene, const Matrix& m, const Vec3f& albedo) {
 const SceneInfo& cornell_box_info() {
     // L_max: nothing the camera sees is brighter than the light itself (max channel of L_e);
     // a single light sample reflected by the box tops stays below 2.
-    static const SceneInfo info{"cornell",
-                                "Mitsuba 3's built-in Cornell box (mitsuba.cornell_box()), direct illumination from "
-                                "its ceiling area light, rasterized with Vulkan (shadow maps for soft shadows)",
-                                4, 18.387f, 256, 256};
+    static const SceneInfo info = [] {
+        SceneInfo i{"cornell",
+                    "Mitsuba 3's built-in Cornell box (mitsuba.cornell_box()), direct illumination from its ceiling "
+                    "area light, rasterized with Vulkan (shadow maps for soft shadows)",
+                    4, 18.387f, 256, 256};
+        QuadLight light;
+        light.radiance = {18.387, 13.9873, 6.75357};
+        declare_split_shading(i, {light});
+        return i;
+    }();
     return info;
 }
 

@@ -156,7 +156,10 @@ public:
             const json& objects = root["objects"];
             if (!objects.is_array()) throw fail("/objects", "must be an array, got " + type_of(objects));
             if (objects.size() > kMaxObjects) throw fail("/objects", "more than " + std::to_string(kMaxObjects) + " objects");
-            for (size_t i = 0; i < objects.size(); ++i) object(objects[i], "/objects/" + std::to_string(i), scene);
+            for (size_t i = 0; i < objects.size(); ++i) {
+                object_id_ = static_cast<int>(i);  // ALGORITHM.md §9: each entry is one object
+                object(objects[i], "/objects/" + std::to_string(i), scene);
+            }
         }
 
         if (!root.contains("lights")) throw fail("", "no lights (a scene needs at least one)");
@@ -187,6 +190,7 @@ public:
             scene.info.radiance_bound = static_cast<float>(bound);
         }
         scene.info.sample_dimensions = sample_layout(scene).dimensions;
+        declare_split_shading(scene.info, scene.lights);
         if (stats_ != nullptr) stats_->degenerate_triangles_dropped = dropped_;
         return scene;
     }
@@ -542,6 +546,7 @@ private:
             for (SceneTriangle* t : {&t1, &t2}) {
                 t->texture = mat.texture;
                 t->object = object;
+                t->id = object_id_;
                 scene.triangles.push_back(*t);
             }
         }
@@ -656,6 +661,7 @@ private:
             tri.albedo = mat.albedo;
             tri.texture = mat.texture;
             tri.object = object_index;
+            tri.id = object_id_;
             scene.triangles.push_back(tri);
         }
         if (scene.triangles.size() == before) throw fail(pointer + "/mesh", "no triangles of non-zero area");
@@ -739,6 +745,7 @@ private:
     std::string source_;
     SceneFileStats* stats_;
     size_t dropped_ = 0;
+    int object_id_ = 0;  // the entry of "objects" being read: its triangles' object id
     std::map<std::string, Material> materials_;
     std::map<std::string, int> textures_;
 };

@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <span>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -102,20 +104,29 @@ Target make_target(const Lattice& lattice, const PixelSet& set, const std::vecto
     return t;
 }
 
-// Begins dynamic rendering into one colour attachment (cleared to (clear_red, 0, 0, 0), kept;
-// none when `color_view` is null) and one depth attachment (cleared to `depth_clear`, kept only
-// when `keep_depth`) over `region`, with the viewport covering `extent` (the whole target: it
-// fixes the window coordinates, hence the rasterization) and the scissor `region` (fragments
-// outside it are never shaded).
-void begin_rendering(VkCommandBuffer cmd, VkImageView color_view, VkImageView depth_view, VkExtent2D extent,
-                     VkRect2D region, float clear_red, float depth_clear = 1.0f, bool keep_depth = false) {
-    VkRenderingAttachmentInfo color_att{};
-    color_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
-    color_att.imageView = color_view;
-    color_att.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-    color_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-    color_att.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    color_att.clearValue.color = {{clear_red, 0, 0, 0}};
+// A colour attachment of a rendering and the value it is cleared to.
+struct ColorAttachment {
+    VkImageView view = VK_NULL_HANDLE;
+    VkClearColorValue clear{};
+};
+
+// Begins dynamic rendering into the colour attachments (cleared, kept; none for a depth-only
+// pass) and one depth attachment (cleared to `depth_clear`, kept only when `keep_depth`) over
+// `region`, with the viewport covering `extent` (the whole target: it fixes the window
+// coordinates, hence the rasterization) and the scissor `region` (fragments outside it are
+// never shaded).
+void begin_rendering(VkCommandBuffer cmd, std::span<const ColorAttachment> colors, VkImageView depth_view,
+                     VkExtent2D extent, VkRect2D region, float depth_clear = 1.0f, bool keep_depth = false) {
+    std::array<VkRenderingAttachmentInfo, 4> color_atts{};
+    for (size_t k = 0; k < colors.size(); ++k) {
+        VkRenderingAttachmentInfo& a = color_atts[k];
+        a.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
+        a.imageView = colors[k].view;
+        a.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+        a.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+        a.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+        a.clearValue.color = colors[k].clear;
+    }
     VkRenderingAttachmentInfo depth_att{};
     depth_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
     depth_att.imageView = depth_view;
@@ -127,13 +138,30 @@ void begin_rendering(VkCommandBuffer cmd, VkImageView color_view, VkImageView de
     rendering.sType = VK_STRUCTURE_TYPE_RENDERING_INFO;
     rendering.renderArea = region;
     rendering.layerCount = 1;
-    rendering.colorAttachmentCount = color_view != VK_NULL_HANDLE ? 1 : 0;
-    rendering.pColorAttachments = color_view != VK_NULL_HANDLE ? &color_att : nullptr;
+    rendering.colorAttachmentCount = static_cast<uint32_t>(colors.size());
+    rendering.pColorAttachments = colors.empty() ? nullptr : color_atts.data();
     rendering.pDepthAttachment = &depth_att;
     vkCmdBeginRendering(cmd, &rendering);
     const VkViewport viewport{0, 0, static_cast<float>(extent.width), static_cast<float>(extent.height), 0, 1};
     vkCmdSetViewport(cmd, 0, 1, &viewport);
     vkCmdSetScissor(cmd, 0, 1, &region);
+}
+
+// What a target pass computes, and into how many colour attachments (RGBA32F each, read back
+// one after the other per pass).
+enum class PassKind {
+    shade,            // (Ls, depth)
+    shade_reflected,  // (Ls, depth), (D, 0): ALGORITHM.md §10
+    primary,          // (normal, depth), (albedo, object), (emission, 0): ALGORITHM.md §9
+};
+
+uint32_t attachments_of(PassKind kind) {
+    switch (kind) {
+        case PassKind::shade: return 1;
+        case PassKind::shade_reflected: return 2;
+        case PassKind::primary: return 3;
+    }
+    return 1;
 }
 
 uint32_t total_light_samples_of(const TriangleScene& scene) {
@@ -190,11 +218,14 @@ struct VulkanRenderer::Impl {
     VulkanBuffer mask;
     VulkanBuffer texels;  // rgb floats of every texture, one after the other (a dummy when none)
     VulkanImage color, depth, shadow_depth;  // shadow_depth: the cube faces, sampled by scene.frag
+    std::array<VulkanImage, 2> extra_color;  // attachments 1 and 2 (D; a primary pass's albedo and emission)
     VkSampler shadow_sampler = VK_NULL_HANDLE;
     VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
     VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
     VkDescriptorPool descriptor_pool = VK_NULL_HANDLE;
     VkPipeline raster_pipeline = VK_NULL_HANDLE;
+    VkPipeline raster_reflected_pipeline = VK_NULL_HANDLE;
+    VkPipeline primary_pipeline = VK_NULL_HANDLE;
     VkPipeline shadow_pipeline = VK_NULL_HANDLE;
     VkPipeline raycast_pipeline = VK_NULL_HANDLE;
 
@@ -223,7 +254,7 @@ struct VulkanRenderer::Impl {
             slot.readback.reset();
             slot.pixel_t.reset();
         }
-        for (VkPipeline p : {raycast_pipeline, shadow_pipeline, raster_pipeline}) {
+        for (VkPipeline p : {raycast_pipeline, shadow_pipeline, raster_pipeline, raster_reflected_pipeline, primary_pipeline}) {
             if (p != VK_NULL_HANDLE) vkDestroyPipeline(d, p, nullptr);
         }
         if (descriptor_pool != VK_NULL_HANDLE) vkDestroyDescriptorPool(d, descriptor_pool, nullptr);
@@ -233,6 +264,7 @@ struct VulkanRenderer::Impl {
         shadow_depth.reset();
         depth.reset();
         color.reset();
+        for (VulkanImage& image : extra_color) image.reset();
         mask.reset();
         texels.reset();
         uniforms.reset();
@@ -247,19 +279,26 @@ struct VulkanRenderer::Impl {
     void init();
     void upload_scene();
     void create_pipelines();
-    VkPipeline create_pipeline(const char* vert, const char* frag, VkFormat color_format, bool depth_test,
+    VkPipeline create_pipeline(const char* vert, const char* frag, uint32_t color_attachments, bool depth_test,
                                VkCompareOp depth_compare);
     void transition_shadow_initially();
-    void ensure_capacity(const Target& target, uint32_t batch);
+    void ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments);
     void update_slot_descriptors(Slot& slot);
     void set_camera(const Lattice& lattice, int light);
     gpu::mat4 jittered_projection(const Lattice& lattice, const Target& target, double t0, double t1, double lens_x,
                                   double lens_y) const;
     void record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light);
-    void record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, uint64_t shared_stream,
-                int light);
+    void record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, PassKind kind, int light);
+    // Renders samples [first, end) of the target in submissions of up to `batch` passes, calling
+    // decode(slot, data) for each submission's readback, in submission order.
+    template <class Decode>
+    void run_passes(const Lattice& lattice, const Target& target, const ShadeRequest& request, bool raycast,
+                    PassKind kind, int light, Decode decode);
     void shade(int light, const Lattice& lattice, const ShadeRequest& request, ShadeResult& out);
-    void collect(Slot& slot, const Target& target, ShadeResult& out);
+    void primary(int light, const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out);
+    const float* wait_for(Slot& slot);
+    void decode_shade(const Slot& slot, const float* data, const Target& target, bool reflected, ShadeResult& out);
+    void decode_primary(const Slot& slot, const float* data, const Target& target, PrimaryResult& out);
 };
 
 void VulkanRenderer::Impl::check_scene() const {
@@ -437,12 +476,18 @@ void VulkanRenderer::Impl::upload_scene() {
     // Occluders first, then the emitter triangles light by light (light j's shadow pass draws
     // everything but light j's own emitter: a light does not shadow its own samples).
     std::vector<gpu::Vertex> data;
+    // Object ids (ALGORITHM.md §9): the scene's, and after them one per light for its emitter.
+    int first_emitter_id = 0;
+    for (const SceneTriangle& tri : scene.triangles) {
+        if (!tri.emitter) first_emitter_id = std::max(first_emitter_id, tri.id + 1);
+    }
     const auto add = [&](const SceneTriangle& tri) {
+        const int id = tri.emitter ? first_emitter_id + tri.light : tri.id;
         for (size_t c = 0; c < 3; ++c) {
             data.push_back(gpu::Vertex{vec4_of(tri.p[c], 1.0), vec4_of(tri.normal, 0.0),
                                        vec4_of(tri.albedo, tri.emitter ? 1.0 : 0.0),
                                        {static_cast<float>(tri.uv[c][0]), static_cast<float>(tri.uv[c][1]), 0.0f, 0.0f},
-                                       {tri.texture, tri.object, tri.emitter ? tri.light : 0, 0}});
+                                       {tri.texture, tri.object, tri.emitter ? tri.light : 0, id}});
         }
     };
     for (const SceneTriangle& tri : scene.triangles) {
@@ -492,7 +537,7 @@ void VulkanRenderer::Impl::upload_scene() {
 
 // frag null: no fragment shader (a depth-only pass); color_format VK_FORMAT_UNDEFINED: no
 // colour attachment.
-VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* frag, VkFormat color_format,
+VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* frag, uint32_t color_attachments,
                                                  bool depth_test, VkCompareOp depth_compare) {
     const VkDevice d = ctx->device();
     VkShaderModule modules[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
@@ -541,14 +586,17 @@ VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* f
         depth_state.depthTestEnable = depth_test ? VK_TRUE : VK_FALSE;
         depth_state.depthWriteEnable = depth_test ? VK_TRUE : VK_FALSE;
         depth_state.depthCompareOp = depth_compare;
-        const bool has_color = color_format != VK_FORMAT_UNDEFINED;
-        VkPipelineColorBlendAttachmentState blend_attachment{};
-        blend_attachment.colorWriteMask =
-            VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+        std::array<VkPipelineColorBlendAttachmentState, 3> blend_attachments{};
+        std::array<VkFormat, 3> color_formats{};
+        for (uint32_t k = 0; k < color_attachments; ++k) {
+            blend_attachments[k].colorWriteMask =
+                VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+            color_formats[k] = kColorFormat;
+        }
         VkPipelineColorBlendStateCreateInfo blend{};
         blend.sType = VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO;
-        blend.attachmentCount = has_color ? 1 : 0;
-        blend.pAttachments = has_color ? &blend_attachment : nullptr;
+        blend.attachmentCount = color_attachments;
+        blend.pAttachments = color_attachments > 0 ? blend_attachments.data() : nullptr;
         const VkDynamicState dynamic_states[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
         VkPipelineDynamicStateCreateInfo dynamic{};
         dynamic.sType = VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO;
@@ -556,8 +604,8 @@ VkPipeline VulkanRenderer::Impl::create_pipeline(const char* vert, const char* f
         dynamic.pDynamicStates = dynamic_states;
         VkPipelineRenderingCreateInfo rendering{};
         rendering.sType = VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO;
-        rendering.colorAttachmentCount = has_color ? 1 : 0;
-        rendering.pColorAttachmentFormats = has_color ? &color_format : nullptr;
+        rendering.colorAttachmentCount = color_attachments;
+        rendering.pColorAttachmentFormats = color_attachments > 0 ? color_formats.data() : nullptr;
         rendering.depthAttachmentFormat = kDepthFormat;
         VkGraphicsPipelineCreateInfo info{};
         info.sType = VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO;
@@ -622,10 +670,12 @@ void VulkanRenderer::Impl::create_pipelines() {
     pool_info.pPoolSizes = sizes;
     vk_check(vkCreateDescriptorPool(d, &pool_info, nullptr, &descriptor_pool), "vkCreateDescriptorPool");
 
-    raster_pipeline = create_pipeline("scene.vert", "scene.frag", kColorFormat, true, VK_COMPARE_OP_LESS);
+    raster_pipeline = create_pipeline("scene.vert", "scene.frag", 1, true, VK_COMPARE_OP_LESS);
+    raster_reflected_pipeline = create_pipeline("scene.vert", "scene_reflected.frag", 2, true, VK_COMPARE_OP_LESS);
+    primary_pipeline = create_pipeline("scene.vert", "primary.frag", 3, true, VK_COMPARE_OP_LESS);
     // Depth only, reversed (z = near / w, cleared to 0 = nothing there): the nearest occluder wins.
-    shadow_pipeline = create_pipeline("shadow.vert", nullptr, VK_FORMAT_UNDEFINED, true, VK_COMPARE_OP_GREATER);
-    raycast_pipeline = create_pipeline("fullscreen.vert", "raycast.frag", kColorFormat, false, VK_COMPARE_OP_LESS);
+    shadow_pipeline = create_pipeline("shadow.vert", nullptr, 0, true, VK_COMPARE_OP_GREATER);
+    raycast_pipeline = create_pipeline("fullscreen.vert", "raycast.frag", 1, false, VK_COMPARE_OP_LESS);
 }
 
 void VulkanRenderer::Impl::update_slot_descriptors(Slot& slot) {
@@ -688,20 +738,27 @@ void VulkanRenderer::Impl::transition_shadow_initially() {
     vk_check(vkResetFences(ctx->device(), 1, &slot.fence), "vkResetFences");
 }
 
-void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch) {
+void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments) {
     // Called with nothing in flight.
     // The attachments reach the region's far corner (the whole target for a lattice level); the
     // viewport is always the whole target's, and may extend beyond them.
     const uint32_t need_w = target.region_x + target.region_width, need_h = target.region_y + target.region_height;
+    const auto color_image = [&](uint32_t w, uint32_t h) {
+        return VulkanImage(*ctx, w, h, 1, kColorFormat, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                           VK_IMAGE_ASPECT_COLOR_BIT);
+    };
     if (color.width() < need_w || color.height() < need_h) {
         const uint32_t w = std::max(color.width(), need_w), h = std::max(color.height(), need_h);
-        color = VulkanImage(*ctx, w, h, 1, kColorFormat,
-                            VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
-                            VK_IMAGE_ASPECT_COLOR_BIT);
+        color = color_image(w, h);
         depth = VulkanImage(*ctx, w, h, 1, kDepthFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
                             VK_IMAGE_ASPECT_DEPTH_BIT);
+        for (VulkanImage& image : extra_color) image.reset();  // made again at this size when needed
     }
-    const VkDeviceSize entries = static_cast<VkDeviceSize>(target.pixels()) * batch;
+    for (uint32_t a = 1; a < attachments; ++a) {
+        VulkanImage& image = extra_color[a - 1];
+        if (image.width() != color.width() || image.height() != color.height()) image = color_image(color.width(), color.height());
+    }
+    const VkDeviceSize entries = static_cast<VkDeviceSize>(target.pixels()) * batch * attachments;
     bool mask_changed = false;
     if (mask.size() < target.pixels() * sizeof(uint32_t)) {
         mask = VulkanBuffer(*ctx, target.pixels() * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
@@ -835,7 +892,7 @@ void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::P
     const VkExtent2D atlas{HAB_SHADOW_TILES_X * res, HAB_SHADOW_TILES_Y * res};
     for (int j = 0; j < k; ++j) {
         const uint32_t layer = range.first_sample + static_cast<uint32_t>(j);
-        begin_rendering(cmd, VK_NULL_HANDLE, shadow_depth.layer_view(layer), atlas, {{0, 0}, atlas}, 0.0f, 0.0f, true);
+        begin_rendering(cmd, {}, shadow_depth.layer_view(layer), atlas, {{0, 0}, atlas}, 0.0f, true);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, shadow_pipeline);
         for (int face = 0; face < HAB_SHADOW_FACES; ++face) {
             if ((range.faces >> face & 1) == 0) continue;
@@ -860,8 +917,8 @@ void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::P
     stats.shadow_passes_per_light[static_cast<size_t>(light)] += static_cast<uint64_t>(k);
 }
 
-void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast,
-                                  uint64_t shared_stream, int light) {
+void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, PassKind kind,
+                                  int light) {
     const VkCommandBuffer cmd = slot.cmd;
     vk_check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
     VkCommandBufferBeginInfo begin{};
@@ -869,11 +926,25 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
     begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vk_check(vkBeginCommandBuffer(cmd, &begin), "vkBeginCommandBuffer");
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_layout, 0, 1, &slot.set, 0, nullptr);
-    const bool shadow = has_light() && !raycast;
+    const bool primary = kind == PassKind::primary;
+    const bool shadow = has_light() && !raycast && !primary;  // a primary pass has no light
     const int32_t flags = (target.masked ? HAB_FLAG_MASK : 0) | (has_light() ? HAB_FLAG_LIGHT : 0) |
                           (scene.textures.empty() ? 0 : HAB_FLAG_TEXTURES) |
                           (scene.animated.empty() ? 0 : HAB_FLAG_MOTION) | static_cast<int32_t>(options.debug_flags);
     const size_t target_pixels = target.pixels();
+    const uint32_t attachments = attachments_of(kind);
+    const VkPipeline pipeline = raycast                            ? raycast_pipeline
+                                : kind == PassKind::primary        ? primary_pipeline
+                                : kind == PassKind::shade_reflected ? raster_reflected_pipeline
+                                                                    : raster_pipeline;
+    // A primary pass's "nothing here": depth +inf, object -1 (ALGORITHM.md §9).
+    const float inf = std::numeric_limits<float>::infinity();
+    std::array<ColorAttachment, 3> colors{};
+    const VkImage images[3] = {color.image(), extra_color[0].image(), extra_color[1].image()};
+    colors[0] = {color.view(), {{0.0f, 0.0f, 0.0f, primary ? inf : 0.0f}}};
+    if (attachments > 1) colors[1] = {extra_color[0].view(), {{0.0f, 0.0f, 0.0f, primary ? -1.0f : 0.0f}}};
+    if (attachments > 2) colors[2] = {extra_color[1].view(), {{0.0f, 0.0f, 0.0f, 0.0f}}};
+    const uint64_t shared_stream = 0;
 
     for (uint32_t b = 0; b < slot.count; ++b) {
         const uint32_t i = slot.first + b;
@@ -919,10 +990,11 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                           VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
         }
 
-        image_barrier(cmd, color.image(), VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT,
-                      VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                      VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                      VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
+        for (uint32_t a = 0; a < attachments; ++a) {
+            image_barrier(cmd, images[a], VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE,
+                          VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                          VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
+        }
         image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
                       VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
@@ -930,37 +1002,62 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                       VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
         const VkRect2D region{{static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y)},
                               {target.region_width, target.region_height}};
-        begin_rendering(cmd, color.view(), depth.view(), {target.width, target.height}, region, 0.0f);
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, raycast ? raycast_pipeline : raster_pipeline);
+        begin_rendering(cmd, std::span<const ColorAttachment>(colors.data(), attachments), depth.view(),
+                        {target.width, target.height}, region);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
         vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(pc), &pc);
         vkCmdDraw(cmd, raycast ? 3 : vertex_count, 1, 0, 0);
         vkCmdEndRendering(cmd);
-        image_barrier(cmd, color.image(), VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                      VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
-                      VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                      VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-        VkBufferImageCopy copy{};
-        copy.bufferOffset = static_cast<VkDeviceSize>(b) * target_pixels * 16;
-        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        copy.imageOffset = {region.offset.x, region.offset.y, 0};
-        copy.imageExtent = {target.region_width, target.region_height, 1};
-        vkCmdCopyImageToBuffer(cmd, color.image(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.readback.buffer(), 1,
-                               &copy);
+        for (uint32_t a = 0; a < attachments; ++a) {
+            image_barrier(cmd, images[a], VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                          VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                          VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                          VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+            // Pass b's attachment a: the region's pixels at ((b · attachments) + a) · pixels.
+            VkBufferImageCopy copy{};
+            copy.bufferOffset = (static_cast<VkDeviceSize>(b) * attachments + a) * target_pixels * 16;
+            copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+            copy.imageOffset = {region.offset.x, region.offset.y, 0};
+            copy.imageExtent = {target.region_width, target.region_height, 1};
+            vkCmdCopyImageToBuffer(cmd, images[a], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.readback.buffer(), 1, &copy);
+        }
         ++stats.passes;
+        if (primary) ++stats.primary_passes;
     }
     memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
                    VK_ACCESS_2_HOST_READ_BIT);
     vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
 }
 
-void VulkanRenderer::Impl::collect(Slot& slot, const Target& target, ShadeResult& out) {
+const float* VulkanRenderer::Impl::wait_for(Slot& slot) {
     vk_check(vkWaitForFences(ctx->device(), 1, &slot.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
     vk_check(vkResetFences(ctx->device(), 1, &slot.fence), "vkResetFences");
     slot.in_flight = false;
     slot.readback.invalidate();
-    const float* data = static_cast<const float*>(slot.readback.mapped());
+    return static_cast<const float*>(slot.readback.mapped());
+}
+
+namespace {
+
+// Replaces NaN/Inf channels by 0; true when there was one.
+bool zero_nonfinite(Rgb& v) {
+    bool found = false;
+    for (int c = 0; c < kChannels; ++c) {
+        if (!std::isfinite(v[c])) {
+            v[c] = 0.0f;
+            found = true;
+        }
+    }
+    return found;
+}
+
+}  // namespace
+
+void VulkanRenderer::Impl::decode_shade(const Slot& slot, const float* data, const Target& target, bool reflected,
+                                        ShadeResult& out) {
     const size_t target_pixels = target.pixels();
+    const uint32_t attachments = reflected ? 2 : 1;
     // Results are pixel-major, the readback pass-major: go through the pixels in blocks small
     // enough that a block's entries for every pass of the batch stay in cache.
     constexpr size_t kBlock = 64;
@@ -968,22 +1065,120 @@ void VulkanRenderer::Impl::collect(Slot& slot, const Target& target, ShadeResult
         const size_t k1 = std::min(out.pixels.size(), k0 + kBlock);
         for (uint32_t b = 0; b < slot.count; ++b) {
             const uint32_t i = slot.first + b;
-            const float* pass = data + static_cast<size_t>(b) * target_pixels * 4;
+            const float* pass = data + static_cast<size_t>(b) * attachments * target_pixels * 4;
             for (size_t k = k0; k < k1; ++k) {
                 const float* v = pass + static_cast<size_t>(target.index[k]) * 4;
                 Rgb radiance{{v[0], v[1], v[2]}};
                 float d = v[3];
-                if (!all_finite(radiance) || !std::isfinite(d)) {
-                    ++stats.nonfinite_samples;
-                    for (int c = 0; c < kChannels; ++c) {
-                        if (!std::isfinite(radiance[c])) radiance[c] = 0.0f;
-                    }
-                    if (!std::isfinite(d)) d = 0.0f;
+                bool nonfinite = zero_nonfinite(radiance);
+                if (!std::isfinite(d)) {
+                    d = 0.0f;
+                    nonfinite = true;
                 }
-                out.radiance[out.index(k, i)] = radiance;
-                out.depth[out.index(k, i)] = d;
+                const size_t e = out.index(k, i);
+                if (reflected) {
+                    const float* r = v + target_pixels * 4;
+                    Rgb value{{r[0], r[1], r[2]}};
+                    nonfinite |= zero_nonfinite(value);
+                    out.reflected[e] = value;
+                }
+                if (nonfinite) ++stats.nonfinite_samples;
+                out.radiance[e] = radiance;
+                out.depth[e] = d;
             }
         }
+    }
+}
+
+void VulkanRenderer::Impl::decode_primary(const Slot& slot, const float* data, const Target& target, PrimaryResult& out) {
+    const size_t target_pixels = target.pixels();
+    for (uint32_t b = 0; b < slot.count; ++b) {
+        const uint32_t i = slot.first + b;
+        const float* pass = data + static_cast<size_t>(b) * 3 * target_pixels * 4;
+        for (size_t k = 0; k < out.pixels.size(); ++k) {
+            const float* n = pass + static_cast<size_t>(target.index[k]) * 4;
+            const float* a = n + target_pixels * 4;
+            const float* e = a + target_pixels * 4;
+            PrimarySample& s = out.hits[out.index(k, i)];
+            s = PrimarySample{};
+            s.object = static_cast<int32_t>(a[3]);
+            if (s.object == kNoObject) continue;  // the clear value: nothing there
+            s.depth = n[3];
+            s.normal = {n[0], n[1], n[2]};
+            s.albedo = Rgb{{a[0], a[1], a[2]}};
+            s.emission = Rgb{{e[0], e[1], e[2]}};
+        }
+    }
+}
+
+template <class Decode>
+void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& target, const ShadeRequest& request,
+                                      bool raycast, PassKind kind, int light, Decode decode) {
+    const bool per_pixel = request.stream == SampleStream::per_pixel;
+    const uint32_t attachments = attachments_of(kind);
+    const VkDeviceSize pass_bytes = static_cast<VkDeviceSize>(target.pixels()) * 16 * attachments;
+    const uint32_t batch = static_cast<uint32_t>(std::clamp<VkDeviceSize>(
+        kMaxReadbackBytes / pass_bytes, 1, std::min(options.max_samples_per_submission, request.sample_count())));
+    ensure_capacity(target, batch, attachments);
+    set_camera(lattice, light);
+    const int dims = sampler->dimensions();
+    const int entry_floats = 4 * static_cast<int>(t_stride);
+
+    // Target pixel -> padded pixel, for the per-pixel t uploads (only shaded pixels need one).
+    std::vector<uint32_t> shaded_targets;
+    std::vector<uint64_t> streams;
+    if (raycast) {
+        for (size_t k = 0; k < target.pixels(); ++k) {
+            if (target.masked && target.listed[k] == 0) continue;
+            const int a = static_cast<int>(target.region_x + k % target.region_width);
+            const int b = static_cast<int>(target.region_y + k / target.region_width);
+            shaded_targets.push_back(static_cast<uint32_t>(k));
+            streams.push_back(per_pixel ? pixel_stream(a * target.stride, b * target.stride) : 0);
+        }
+    }
+
+    try {
+        for (uint32_t first = request.first_sample; first < request.end_sample;) {
+            const uint32_t count = std::min(batch, request.end_sample - first);
+            Slot& slot = slots[next_slot];
+            next_slot = (next_slot + 1) % slots.size();
+            if (slot.in_flight) decode(slot, wait_for(slot));
+            slot.first = first;
+            slot.count = count;
+            if (raycast) {
+                auto* t = static_cast<float*>(slot.pixel_t.mapped());
+                for (uint32_t b = 0; b < count; ++b) {
+                    const uint32_t i = first + b;
+                    for (size_t j = 0; j < shaded_targets.size(); ++j) {
+                        float* e = t + (static_cast<size_t>(b) * target.pixels() + shaded_targets[j]) *
+                                           static_cast<size_t>(entry_floats);
+                        for (int d = 0; d < entry_floats; ++d) e[d] = d < dims ? sampler->sample(i, d, streams[j]) : 0.0f;
+                    }
+                }
+                slot.pixel_t.flush();
+            }
+            record(slot, lattice, target, raycast, kind, light);
+            VkSubmitInfo submit{};
+            submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+            submit.commandBufferCount = 1;
+            submit.pCommandBuffers = &slot.cmd;
+            vk_check(vkQueueSubmit(ctx->queue(), 1, &submit, slot.fence), "vkQueueSubmit");
+            slot.in_flight = true;
+            ++stats.submissions;
+            first += count;
+        }
+        // Collect in submission order.
+        for (size_t k = 0; k < slots.size(); ++k) {
+            Slot& slot = slots[(next_slot + k) % slots.size()];
+            if (slot.in_flight) decode(slot, wait_for(slot));
+        }
+    } catch (...) {
+        vkDeviceWaitIdle(ctx->device());
+        for (Slot& slot : slots) {
+            if (slot.in_flight) vkResetFences(ctx->device(), 1, &slot.fence);
+            slot.in_flight = false;
+        }
+        throw;
     }
 }
 
@@ -1013,6 +1208,18 @@ void VulkanRenderer::shade_light(int light, const Lattice& lattice, const ShadeR
     impl_->shade(light, lattice, request, out);
 }
 
+void VulkanRenderer::primary(const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) {
+    impl_->primary(impl_->options.light, lattice, request, out);
+}
+
+void VulkanRenderer::primary_light(int light, const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) {
+    if (light < -1 || light >= light_count()) {
+        throw std::invalid_argument("scene '" + impl_->scene.info.name + "': no light " + std::to_string(light) +
+                                    " (it has " + std::to_string(light_count()) + ")");
+    }
+    impl_->primary(light, lattice, request, out);
+}
+
 int VulkanRenderer::light_count() const { return static_cast<int>(impl_->scene.lights.size()); }
 
 VulkanLightRenderer::VulkanLightRenderer(VulkanRenderer& renderer, int light) : renderer_(renderer), light_(light) {
@@ -1027,85 +1234,42 @@ void VulkanRenderer::Impl::shade(int light, const Lattice& lattice, const ShadeR
         throw std::invalid_argument("empty sample range [" + std::to_string(request.first_sample) + ", " +
                                     std::to_string(request.end_sample) + ")");
     }
-    Impl& m = *this;
+    const bool raycast = request.stream == SampleStream::per_pixel || options.raycast_shared_stream;
+    if (request.reflected && raycast) {
+        throw std::invalid_argument("Vulkan renderer: D (demodulated shading) comes from the raster pass, the shared "
+                                    "stream only");
+    }
     out.pixels = resolve_pixels(lattice, request.pixels);
     out.first_sample = request.first_sample;
     out.sample_count = request.sample_count();
     const size_t entries = out.pixels.size() * out.sample_count;
     out.radiance.assign(entries, Rgb{});
     out.depth.assign(entries, 0.0f);
+    out.reflected.assign(request.reflected ? entries : 0, Rgb{});
     if (out.pixels.empty()) return;
-
     const Target target = make_target(lattice, request.pixels, out.pixels);
-    const bool per_pixel = request.stream == SampleStream::per_pixel;
-    const bool raycast = per_pixel || m.options.raycast_shared_stream;
-    const VkDeviceSize pass_bytes = static_cast<VkDeviceSize>(target.pixels()) * 16;
-    const uint32_t batch = static_cast<uint32_t>(std::clamp<VkDeviceSize>(
-        kMaxReadbackBytes / pass_bytes, 1, std::min(m.options.max_samples_per_submission, out.sample_count)));
-    m.ensure_capacity(target, batch);
-    m.set_camera(lattice, light);
-    const int dims = m.sampler->dimensions();
-    const int entry_floats = 4 * static_cast<int>(m.t_stride);
+    const PassKind kind = request.reflected ? PassKind::shade_reflected : PassKind::shade;
+    run_passes(lattice, target, request, raycast, kind, light,
+               [&](const Slot& slot, const float* data) { decode_shade(slot, data, target, request.reflected, out); });
+    stats.shaded_samples += entries;
+}
 
-    // Target pixel -> padded pixel, for the per-pixel t uploads (only shaded pixels need one).
-    std::vector<uint32_t> shaded_targets;
-    std::vector<uint64_t> streams;
-    if (raycast) {
-        for (size_t k = 0; k < target.pixels(); ++k) {
-            if (target.masked && target.listed[k] == 0) continue;
-            const int a = static_cast<int>(target.region_x + k % target.region_width);
-            const int b = static_cast<int>(target.region_y + k / target.region_width);
-            shaded_targets.push_back(static_cast<uint32_t>(k));
-            streams.push_back(per_pixel ? pixel_stream(a * target.stride, b * target.stride) : 0);
-        }
+void VulkanRenderer::Impl::primary(int light, const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) {
+    if (request.end_sample <= request.first_sample) {
+        throw std::invalid_argument("empty sample range [" + std::to_string(request.first_sample) + ", " +
+                                    std::to_string(request.end_sample) + ")");
     }
-
-    try {
-        for (uint32_t first = request.first_sample; first < request.end_sample;) {
-            const uint32_t count = std::min(batch, request.end_sample - first);
-            Slot& slot = m.slots[m.next_slot];
-            m.next_slot = (m.next_slot + 1) % m.slots.size();
-            if (slot.in_flight) m.collect(slot, target, out);
-            slot.first = first;
-            slot.count = count;
-            if (raycast) {
-                auto* t = static_cast<float*>(slot.pixel_t.mapped());
-                for (uint32_t b = 0; b < count; ++b) {
-                    const uint32_t i = first + b;
-                    for (size_t j = 0; j < shaded_targets.size(); ++j) {
-                        float* e = t + (static_cast<size_t>(b) * target.pixels() + shaded_targets[j]) *
-                                           static_cast<size_t>(entry_floats);
-                        for (int d = 0; d < entry_floats; ++d) {
-                            e[d] = d < dims ? m.sampler->sample(i, d, streams[j]) : 0.0f;
-                        }
-                    }
-                }
-                slot.pixel_t.flush();
-            }
-            m.record(slot, lattice, target, raycast, 0, light);
-            VkSubmitInfo submit{};
-            submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
-            submit.commandBufferCount = 1;
-            submit.pCommandBuffers = &slot.cmd;
-            vk_check(vkQueueSubmit(m.ctx->queue(), 1, &submit, slot.fence), "vkQueueSubmit");
-            slot.in_flight = true;
-            ++m.stats.submissions;
-            first += count;
-        }
-        // Collect in submission order.
-        for (size_t k = 0; k < m.slots.size(); ++k) {
-            Slot& slot = m.slots[(m.next_slot + k) % m.slots.size()];
-            if (slot.in_flight) m.collect(slot, target, out);
-        }
-    } catch (...) {
-        vkDeviceWaitIdle(m.ctx->device());
-        for (Slot& slot : m.slots) {
-            if (slot.in_flight) vkResetFences(m.ctx->device(), 1, &slot.fence);
-            slot.in_flight = false;
-        }
-        throw;
+    if (request.stream != SampleStream::shared) {
+        throw std::invalid_argument("Vulkan renderer: primary passes are raster passes of the shared stream");
     }
-    m.stats.shaded_samples += entries;
+    out.pixels = resolve_pixels(lattice, request.pixels);
+    out.first_sample = request.first_sample;
+    out.sample_count = request.sample_count();
+    out.hits.assign(out.pixels.size() * out.sample_count, PrimarySample{});
+    if (out.pixels.empty()) return;
+    const Target target = make_target(lattice, request.pixels, out.pixels);
+    run_passes(lattice, target, request, false, PassKind::primary, light,
+               [&](const Slot& slot, const float* data) { decode_primary(slot, data, target, out); });
 }
 
 RigidPose pose_at(const AnimatedTransform& motion, double tau) {

@@ -78,6 +78,10 @@ public:
     // Only light `light`'s contribution (-1: all lights): its direct illumination and its own
     // emitters seen directly. The sum over the lights of these is shade()'s image.
     void shade_light(int light, const Lattice& lattice, const ShadeRequest& request, ShadeResult& out);
+    // Primary passes (ALGORITHM.md §9): one raster pass per sample without light; the emission
+    // is that of all lights, or of light `light` alone (its own emitters).
+    void primary(const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) override;
+    void primary_light(int light, const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out);
     int light_count() const;
 
     const VulkanRenderStats& stats() const;
@@ -97,6 +101,9 @@ public:
     const SceneInfo& scene() const override { return renderer_.scene(); }
     void shade(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) override {
         renderer_.shade_light(light_, lattice, request, out);
+    }
+    void primary(const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out) override {
+        renderer_.primary_light(light_, lattice, request, out);
     }
     int light() const { return light_; }
 

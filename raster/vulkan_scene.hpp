@@ -6,6 +6,7 @@
 // The scene declares only the sample dimensions it needs (sample_layout): 2 for the pixel,
 // then 2 for the light when it has lights (all lights share them; each light is its own
 // integral), 2 for the lens when the aperture is open, 1 for time when something moves.
+#include <algorithm>
 #include <array>
 #include <optional>
 #include <string>
@@ -28,6 +29,8 @@ struct SceneTriangle {
     std::array<Vec2d, 3> uv{};  // texture coordinates of the corners (OBJ convention: v up)
     int texture = -1;         // index into TriangleScene::textures, or -1: untextured
     int object = -1;          // index into TriangleScene::animated, or -1: static
+    int id = 0;               // the scene object it belongs to (ALGORITHM.md §9's object id; emitters get
+                              // ids of their own from the renderer)
 };
 
 // A diffuse reflectance texture: linear RGB, row 0 is the top row of the image file, so
@@ -100,6 +103,17 @@ struct TriangleScene {
     std::vector<Texture> textures;
     std::vector<AnimatedTransform> animated;
 };
+
+// The Vulkan renderer gives primary passes and splits its shading Ls = Le + ρ·D for every scene
+// (ALGORITHM.md §9-§10); a hierarchy on D is bounded by the lights' radiance: the exact D of a
+// one-sided light is at most its L_e, so the sum over the lights of their largest channel.
+inline void declare_split_shading(SceneInfo& info, const std::vector<QuadLight>& lights) {
+    info.primary_passes = true;
+    info.splits_shading = true;
+    double bound = 0.0;
+    for (const QuadLight& l : lights) bound += std::max({l.radiance[0], l.radiance[1], l.radiance[2]});
+    info.reflected_bound = static_cast<float>(bound > 0.0 ? bound : 1.0);
+}
 
 // Which sample dimension holds what (-1: the scene does not need it).
 struct SampleLayout {

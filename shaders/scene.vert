@@ -9,7 +9,7 @@ layout(location = 0) out vec3 out_position;
 layout(location = 1) flat out vec3 out_normal;
 layout(location = 2) flat out vec4 out_albedo;
 layout(location = 3) out vec2 out_uv;
-layout(location = 4) flat out ivec2 out_info;  // texture, light of an emitter
+layout(location = 4) flat out ivec4 out_info;  // texture, light of an emitter, object id, 0
 // The whole triangle, posed (flat: the provoking vertex's), for the fragment shader's ray test.
 layout(location = 5) flat out vec3 out_corner0;
 layout(location = 6) flat out vec3 out_corner1;
@@ -32,7 +32,7 @@ void main() {
     out_normal = n;
     out_albedo = v.albedo;
     out_uv = v.uv.xy;
-    out_info = ivec2(v.info.x, v.info.z);
+    out_info = ivec4(v.info.x, v.info.z, v.info.w, 0);
     // The triangle's corners under the same pose (they do not depend on the projection).
     int first = 3 * (gl_VertexIndex / 3);
     vec3 c[3];

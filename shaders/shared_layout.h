@@ -34,7 +34,7 @@ struct Vertex {
     vec4 normal;    // xyz unit geometric normal of the triangle (front side), same space, w = 0
     vec4 albedo;    // rgb diffuse reflectance, w = 1 for an emitter triangle
     vec4 uv;        // xy texture coordinates (v up), zw = 0
-    ivec4 info;     // texture (-1: none), object (-1: static), light of an emitter, 0
+    ivec4 info;     // texture (-1: none), animated object (-1: static), light of an emitter, object id (§9)
 };
 
 // One quad light: corner + u * edge_u + v * edge_v, (u, v) in [0,1)^2.
