@@ -379,6 +379,21 @@ ViewMode view_option(const std::string& name, const std::string& master) {
 
 namespace hab::cli {
 
+std::optional<Image> master_option(const std::string& path, int width, int height) {
+    if (path.empty()) return std::nullopt;
+    Image master;
+    try {
+        master = read_exr(path);
+    } catch (const std::runtime_error& error) {
+        throw std::runtime_error(std::string("--master: ") + error.what());
+    }
+    if (master.width != width || master.height != height) {
+        throw std::runtime_error(
+            fmt::format("--master '{}' is {}x{} but the render is {}x{}", path, master.width, master.height, width, height));
+    }
+    return master;
+}
+
 int n_fail_option(const std::string& text, double spp) {
     constexpr double kMaxCount = 2.0e9;
     if (text.empty()) return static_cast<int>(std::max(1.0, std::round(std::min(spp, kMaxCount))));  // the paper's N_fail = N

@@ -116,17 +116,7 @@ RenderPlan plan_render(const RenderOptions& options) {
     if (!options.flags_png.empty()) check_out_option(options.flags_png, "--flags-png");
     if (!options.dump.empty()) check_out_option(options.dump, "--dump");
     if (!options.report.empty()) check_out_option(options.report, "--report");
-    if (!options.master.empty()) {
-        try {
-            plan.master = read_exr(options.master);
-        } catch (const std::runtime_error& error) {
-            throw std::runtime_error(std::string("--master: ") + error.what());
-        }
-        if (plan.master->width != plan.width || plan.master->height != plan.height) {
-            throw std::runtime_error(fmt::format("--master '{}' is {}x{} but the render is {}x{}", options.master,
-                                                 plan.master->width, plan.master->height, plan.width, plan.height));
-        }
-    }
+    plan.master = master_option(options.master, plan.width, plan.height);
     return plan;
 }
 

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "cli/report.hpp"
 #include "cli/exr_io.hpp"
 #include "cli/level_dump.hpp"
 #include "cli/png_io.hpp"
@@ -31,6 +32,7 @@ struct SimPlan {
     int height = 0;
     HierarchicalParams params;
     std::optional<Lattice> lattice;
+    std::optional<Image> master;
     ctl::ControllerConfig hardware;
     ctl::SchedulePolicy schedule = ctl::SchedulePolicy::sample_major;
     ctl::TraceWindow trace_window;
@@ -72,8 +74,11 @@ SimPlan plan_sim(const SimOptions& o) {
 
     plan.params = hierarchical_params_option(o.hierarchical, o.spp, info);
     const HierarchicalParams& p = plan.params;
-    if (p.primary_passes()) {
-        throw UsageError("--geometry-criterion and --demodulate: the controller model does not have them yet (hab render does)");
+    if (p.demodulate && !info.splits_shading) {
+        throw UsageError("--demodulate: scene '" + info.name + "': its shader does not split Ls = Le + rho D");
+    }
+    if (p.geometry_criterion && !info.primary_passes) {
+        throw UsageError("--geometry-criterion: scene '" + info.name + "' gives no primary passes");
     }
     try {
         validate(p);
@@ -125,7 +130,7 @@ SimPlan plan_sim(const SimOptions& o) {
     check_out_option(o.out);
     for (const auto& [option, path] : {std::pair{"--stats", &o.stats}, std::pair{"--dump", &o.dump}, std::pair{"--trace", &o.trace},
                                        std::pair{"--chrome-trace", &o.chrome_trace}, std::pair{"--png", &o.png},
-                                       std::pair{"--flags-png", &o.flags_png}}) {
+                                       std::pair{"--flags-png", &o.flags_png}, std::pair{"--report", &o.report}}) {
         if (path->empty()) continue;
         try {
             check_output_path(*path);
@@ -133,28 +138,8 @@ SimPlan plan_sim(const SimOptions& o) {
             throw std::runtime_error(std::string(option) + ": " + error.what());
         }
     }
+    plan.master = master_option(o.master, plan.width, plan.height);
     return plan;
-}
-
-// Writes `text` to "<path>.tmp-<pid>" and renames it over `path` once complete.
-void write_text_file(const std::string& path, const std::string& text) {
-    const std::string temporary = path + ".tmp-" + std::to_string(::getpid());
-    {
-        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-        out << text;
-        out.flush();
-        if (!out) {
-            std::error_code ignored;
-            std::filesystem::remove(temporary, ignored);
-            throw std::runtime_error("cannot write '" + path + "'");
-        }
-    }
-    std::error_code error;
-    std::filesystem::rename(temporary, path, error);
-    if (error) {
-        std::filesystem::remove(temporary, error);
-        throw std::runtime_error("cannot rename the temporary file over '" + path + "'");
-    }
 }
 
 // The Vulkan renderer's options (the shadow maps at --shadow-resolution or its default).
@@ -190,6 +175,9 @@ CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
     command->add_flag("--view", o.view, "Show the progressive scan-out in a window while the model runs (needs a display)");
     command->add_flag("--view-close", o.view_close, "With --view: close the window when the frame is done");
     command->add_option("--view-scale", o.view_scale, "With --view: screen pixels per image pixel [default: the largest that fits]");
+    command->add_option("--master", o.master, "Master EXR of the same size: print every error measure against it");
+    command->add_option("--report", o.report,
+                        "Write every figure printed, typed, with the resolved parameters and statistics, as JSON");
     return command;
 }
 
@@ -276,6 +264,12 @@ int run_sim(const SimOptions& options) {
     fmt::print("N_l (levels 0..{}):{}\n", plan.lattice->levels(), n_per_level);
     fmt::print("spp shaded: {} ({} samples, {} failsafe extra)\n", format_number(r.spp()), r.shaded_samples,
                r.failsafe_extra_samples);
+    if (r.primary_samples > 0) {
+        fmt::print("primary spp: {} ({} primary samples; the G-buffer and the Z pyramid: {} cycles of work)\n",
+                   format_number(r.primary_spp()), r.primary_samples,
+                   result.stats.at("geometry.accumulate_cycles").get<uint64_t>() +
+                       result.stats.at("geometry.build_cycles").get<uint64_t>());
+    }
     const auto counts = r.flag_counts();
     std::string shares;
     for (int f = 0; f < kPointFlagCount; ++f) {
@@ -297,6 +291,11 @@ int run_sim(const SimOptions& options) {
     fmt::print("wall time: {:.3g} s ({:.3g} s in the renderer, {:.3g} s in the model)\n", result.wall_seconds,
                result.renderer_seconds, model_seconds);
     fmt::print("simulated cycles per second: {:.4g}\n", cycles_per_second);
+    std::optional<MeasuredErrors> errors;
+    if (plan.master) {
+        errors = measure_errors(*scene_renderer, r.cropped(), *plan.master);
+        for (const std::string& line : error_lines(*errors)) fmt::print("{}\n", line);
+    }
 
     if (!options.stats.empty()) {
         const nlohmann::json report = {
@@ -319,14 +318,9 @@ int run_sim(const SimOptions& options) {
         {"spp_shaded", format_number(r.spp())},
         {"sampler", std::string(to_string(plan.sampler))},
         {"seed", std::to_string(options.seed)},
-        {"alpha", format_number(plan.params.alpha)},
-        {"levels", std::to_string(plan.params.levels)},
-        {"nfail", std::to_string(plan.params.n_fail)},
-        {"thresholds", format_thresholds(plan.params.thresholds)},
-        {"t1_scale", format_number(plan.params.t1_scale)},
-        {"t2_scale", format_number(plan.params.t2_scale)},
-        {"lmax", format_number(plan.params.radiance_bound)},
-        {"propagate_localization", plan.params.propagate_localization ? "on" : "off"},
+    };
+    add_hierarchical_attributes(attributes, plan.params);
+    attributes.insert(attributes.end(), {
         {"schedule", ctl::to_string(plan.schedule)},
         {"word_format", plan.hardware.word_format.name()},
         {"config_hash", hash},
@@ -334,7 +328,7 @@ int run_sim(const SimOptions& options) {
         {"width", std::to_string(plan.width)},
         {"height", std::to_string(plan.height)},
         {"version", kHabVersion},
-    };
+    });
     if (shadow_resolution != 0) attributes.emplace_back("shadow_resolution", std::to_string(shadow_resolution));
     write_exr(options.out, r.cropped(), attributes);
     if (!options.png.empty()) {
@@ -350,6 +344,34 @@ int run_sim(const SimOptions& options) {
         dump->attributes = attributes;
         write_level_dump(options.dump, *dump);
         fmt::print("wrote: {}\n", options.dump);
+    }
+    if (!options.report.empty()) {
+        ordered_json report = {{"command", "sim"},
+                               {"version", kHabVersion},
+                               {"scene", info.name},
+                               {"width", plan.width},
+                               {"height", plan.height},
+                               {"method", "controller"},
+                               {"sampler", to_string(plan.sampler)},
+                               {"seed", options.seed},
+                               {"attributes", ordered_json::object()},
+                               {"spp_requested", options.spp},
+                               {"spp_shaded", r.spp()},
+                               {"light_samples", r.shaded_samples},
+                               {"primary_spp", r.primary_spp()},
+                               {"primary_samples", r.primary_samples},
+                               {"wall_seconds", result.wall_seconds},
+                               {"parameters", parameters_json(plan.params)},
+                               {"details", reconstruction_json(r)},
+                               {"configuration_hash", hash},
+                               {"cycles", result.cycles},
+                               {"cycles_reconstruction", result.reconstruction_cycles},
+                               {"stats", result.stats},
+                               {"renderer", renderer_json(*scene_renderer)},
+                               {"errors", errors ? errors_json(*errors) : ordered_json(nullptr)}};
+        for (const auto& [name, value] : attributes) report["attributes"][name] = value;
+        write_text_file(options.report, report.dump(2) + "\n");
+        fmt::print("wrote: {}\n", options.report);
     }
     if (!options.trace.empty()) fmt::print("wrote: {}\n", options.trace);
     if (!options.chrome_trace.empty()) fmt::print("wrote: {}\n", options.chrome_trace);

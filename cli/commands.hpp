@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -133,6 +134,8 @@ struct SimOptions {
     bool view = false;        // show the progressive scan-out in a window while it runs
     bool view_close = false;  // close the window when the frame is done (else it stays)
     int view_scale = 0;       // screen pixels per image pixel; 0: the largest that fits
+    std::string master;       // empty: no error measures
+    std::string report;       // empty: no JSON report
 
     CLI::Option* width_option = nullptr;
     CLI::Option* height_option = nullptr;
@@ -262,6 +265,9 @@ std::shared_ptr<const Sampler> scene_sampler(SamplerKind kind, uint64_t seed, co
 CLI::Validator no_minus_sign();
 // check_output_path, its message prefixed with "--out".
 void check_out_option(const std::string& path, const char* option_name = "--out");
+// --master: the image (std::runtime_error naming it when unreadable or not width x height);
+// nothing when the path is empty.
+std::optional<Image> master_option(const std::string& path, int width, int height);
 
 // Registers the hierarchical method's options on `command`; `note` ends each description
 // (render: " (hierarchical)").

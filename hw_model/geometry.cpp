@@ -147,6 +147,27 @@ void support_corners(const Lattice& lattice, Pixel p, int level, Pixel out[4]) {
     out[3] = {x1, y1};
 }
 
+ZAggregate z_aggregate(const Lattice& lattice, const std::vector<PixelGeometry>& pixels, const ZPyramid& z, Pixel p,
+                       int level) {
+    const int m = lattice.levels();
+    if (level == m) {  // the 3x3 pixels of the support, raster order
+        const int w = lattice.padded_width(), h = lattice.padded_height();
+        const PixelGeometry* support[9];
+        int count = 0;
+        for (int yy = std::max(0, p.y - 1); yy <= std::min(h - 1, p.y + 1); ++yy) {
+            for (int xx = std::max(0, p.x - 1); xx <= std::min(w - 1, p.x + 1); ++xx) {
+                support[count++] = &pixels[lattice.padded_index({xx, yy})];
+            }
+        }
+        return aggregate_pixels(support, count);
+    }
+    Pixel child[4];
+    const int count = z_children(lattice, p, level, child);
+    const ZAggregate* children[4];
+    for (int k = 0; k < count; ++k) children[k] = &z.at(lattice, child[k], level + 1);
+    return combine_z_children(children, count);
+}
+
 ZPyramid build_z_pyramid(const Lattice& lattice, const std::vector<PixelGeometry>& pixels) {
     if (pixels.size() != static_cast<size_t>(lattice.padded_pixels())) {
         throw std::invalid_argument("the Z pyramid needs the geometry of every padded pixel");
@@ -154,32 +175,10 @@ ZPyramid build_z_pyramid(const Lattice& lattice, const std::vector<PixelGeometry
     const int m = lattice.levels();
     ZPyramid z;
     z.levels.resize(static_cast<size_t>(m) + 1);
-    // Z_m: the 3x3 pixels of each support.
-    std::vector<ZAggregate>& finest = z.levels[static_cast<size_t>(m)];
-    finest.resize(pixels.size());
-    const int w = lattice.padded_width(), h = lattice.padded_height();
-    for (int y = 0; y < h; ++y) {
-        for (int x = 0; x < w; ++x) {
-            const PixelGeometry* support[9];
-            int count = 0;
-            for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1); ++yy) {
-                for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) {
-                    support[count++] = &pixels[lattice.padded_index({xx, yy})];
-                }
-            }
-            finest[lattice.level_index({x, y}, m)] = aggregate_pixels(support, count);
-        }
-    }
-    for (int l = m - 1; l >= 0; --l) {
-        std::vector<ZAggregate>& level = z.levels[static_cast<size_t>(l)];
-        level.resize(static_cast<size_t>(lattice.points(l)));
-        for (const Pixel& p : lattice.lattice_points(l)) {
-            Pixel child[4];
-            const int count = z_children(lattice, p, l, child);
-            const ZAggregate* children[4];
-            for (int k = 0; k < count; ++k) children[k] = &z.at(lattice, child[k], l + 1);
-            level[lattice.level_index(p, l)] = combine_z_children(children, count);
-        }
+    for (int l = m; l >= 1; --l) {
+        z.levels[static_cast<size_t>(l)].resize(static_cast<size_t>(lattice.points(l)));
+        for (const Pixel& p : lattice.new_points(l)) z.levels[static_cast<size_t>(l)][lattice.level_index(p, l)] =
+            z_aggregate(lattice, pixels, z, p, l);
     }
     return z;
 }

@@ -79,7 +79,9 @@ ZAggregate aggregate_pixels(const PixelGeometry* const* pixels, int count);
 // exactly), nmin the normal-cone bound.
 ZAggregate combine_z_children(const ZAggregate* const* children, int count);
 
-// The Z pyramid: Z_l(p) for every p ∈ Λ_l, level raster order (Lattice::level_index).
+// The Z pyramid: Z_l(p) for the points criterion 4 decides, p ∈ Δ_l, l >= 1 (whose children,
+// cell centres of Δ_(l+1), are all Z_l needs), in level raster order (Lattice::level_index);
+// the old points' entries and level 0 stay empty.
 struct ZPyramid {
     std::vector<std::vector<ZAggregate>> levels;
     const ZAggregate& at(const Lattice& lattice, Pixel p, int level) const {
@@ -89,6 +91,9 @@ struct ZPyramid {
 
 // Built bottom-up from the per-pixel aggregates (padded raster order).
 ZPyramid build_z_pyramid(const Lattice& lattice, const std::vector<PixelGeometry>& pixels);
+// One aggregate Z_l(p), p ∈ Δ_l: from the pixels on level m, from Z_(l+1) of its children above.
+ZAggregate z_aggregate(const Lattice& lattice, const std::vector<PixelGeometry>& pixels, const ZPyramid& z, Pixel p,
+                       int level);
 
 // The lattice points of level l + 1 whose aggregates make Z_l(p) (combine_z_children's inputs).
 int z_children(const Lattice& lattice, Pixel p, int level, Pixel out[4]);

@@ -42,6 +42,44 @@ Integrand noisy_integrand() {
     };
 }
 
+// The same with the geometry of ALGORITHM.md §9 (two objects along the edge, a crease and a
+// depth step of one of them, a strip that emits) and the split Ls = Le + ρ D of §10 (an albedo
+// that changes inside the objects): criterion 4 and demodulation have something to act on.
+std::unique_ptr<FunctionRenderer> noisy_geometry_renderer() {
+    SceneInfo info{"noisy-geometry", "a noisy integrand with geometry", 3, 1.0f, 0, 0};
+    info.primary_passes = true;
+    info.splits_shading = true;
+    info.reflected_bound = 2.0f;
+    const auto albedo = [](double u, double v) { return u < 0.45 ? 0.5f : (v < 0.5 ? 0.8f : 0.6f); };
+    const auto emits = [](double u, double v) { return v < 0.12 && u > 0.2 && u < 0.4; };
+    Integrand shade = [albedo, emits, base = noisy_integrand()](const SampleContext& s) {
+        const double u = s.film_x / s.image_width, v = s.film_y / std::max(1, s.image_height);
+        ShadedSample out = base(s);
+        const float a = albedo(u, v);
+        for (int c = 0; c < kChannels; ++c) out.reflected[c] = out.radiance[c] / a;
+        if (emits(u, v)) {
+            out.reflected = Rgb{};
+            out.radiance = Rgb{{0.9f, 0.9f, 0.9f}};
+        }
+        return out;
+    };
+    PrimaryFunction primary = [albedo, emits](const SampleContext& s) {
+        const double u = s.film_x / s.image_width, v = s.film_y / std::max(1, s.image_height);
+        PrimarySample h;
+        const bool far = u + 0.3 * v > 0.6;
+        h.object = emits(u, v) ? 2 : far ? 1 : 0;
+        h.depth = static_cast<float>(far ? 2.0 + (v > 0.7 ? 0.5 : 0.0) : 1.0 + 0.2 * u);
+        h.normal = u > 0.8 ? std::array<float, 3>{0.6f, 0.0f, 0.8f} : std::array<float, 3>{0.0f, 0.0f, 1.0f};
+        if (emits(u, v)) {
+            h.emission = Rgb{{0.9f, 0.9f, 0.9f}};
+        } else {
+            h.albedo = Rgb::splat(albedo(u, v));
+        }
+        return h;
+    };
+    return std::make_unique<FunctionRenderer>(info, make_sampler(SamplerKind::random, 11, 3), shade, primary);
+}
+
 bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
 bool same_bits(const Rgb& a, const Rgb& b) {
     return same_bits(a[0], b[0]) && same_bits(a[1], b[1]) && same_bits(a[2], b[2]);
@@ -68,10 +106,12 @@ struct Differences {
     }
 };
 
-// Reference fp32 prefix statistics of every pixel, straight from the renderer.
+// Reference fp32 prefix statistics of every pixel, straight from the renderer (of D when
+// demodulated).
 class Reference {
 public:
-    Reference(Renderer& renderer, const Lattice& lattice, const std::vector<uint32_t>& samples) : lattice_(lattice) {
+    Reference(Renderer& renderer, const Lattice& lattice, const std::vector<uint32_t>& samples, bool demodulated = false)
+        : lattice_(lattice) {
         prefix_.resize(static_cast<size_t>(lattice.padded_pixels()));
         ShadeResult result;
         for (int y = 0; y < lattice.padded_height(); ++y) {
@@ -81,10 +121,10 @@ public:
                 auto& prefix = prefix_[lattice.padded_index(p)];
                 prefix.resize(static_cast<size_t>(n) + 1);
                 if (n == 0) continue;
-                renderer.shade(lattice, ShadeRequest{0, n, PixelSet::list({p}), SampleStream::shared}, result);
+                renderer.shade(lattice, ShadeRequest{0, n, PixelSet::list({p}), SampleStream::shared, demodulated}, result);
                 SampleStatistics<float> s;
                 for (uint32_t i = 0; i < n; ++i) {
-                    s.add(result.radiance[result.index(0, i)]);
+                    s.add((demodulated ? result.reflected : result.radiance)[result.index(0, i)]);
                     prefix[i + 1] = s;
                 }
             }
@@ -119,10 +159,13 @@ struct Case {
     double spp, alpha;
     int n_fail;
     bool propagate = false;
+    bool geometry = false;     // criterion 4 (ALGORITHM.md §9)
+    bool demodulate = false;   // §10
 };
 
 std::unique_ptr<Renderer> make_renderer(const std::string& scene) {
     if (scene == "noisy") return integrand_renderer(noisy_integrand(), 3, 11, SamplerKind::random);
+    if (scene == "noisy-geometry") return noisy_geometry_renderer();
     const SceneInfo& info = find_analytic_scene(scene).info;
     return make_analytic_scene(scene, make_sampler(SamplerKind::sobol, 3, info.sample_dimensions));
 }
@@ -131,7 +174,8 @@ const std::vector<Case>& cases();
 
 std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy policy) {
     INFO(c.scene << " " << c.width << "x" << c.height << " m=" << c.levels << " spp=" << c.spp << " alpha=" << c.alpha
-                 << " nfail=" << c.n_fail << " propagate=" << c.propagate << " schedule=" << to_string(policy));
+                 << " nfail=" << c.n_fail << " propagate=" << c.propagate << " geometry=" << c.geometry
+                 << " demodulate=" << c.demodulate << " schedule=" << to_string(policy));
     auto renderer = make_renderer(c.scene);
     const Lattice lattice(c.width, c.height, c.levels);
     HierarchicalParams params;
@@ -140,9 +184,12 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     params.alpha = c.alpha;
     params.n_fail = c.n_fail;
     params.propagate_localization = c.propagate;
-    params.radiance_bound = renderer->scene().radiance_bound;
+    params.geometry_criterion = c.geometry;
+    params.demodulate = c.demodulate;
+    params.primary_spp = 3;
+    params.radiance_bound = c.demodulate ? renderer->scene().reflected_bound : renderer->scene().radiance_bound;
     const Reconstruction golden = reconstruct_hierarchical<float>(*renderer, lattice, params);
-    const Reference reference(*renderer, lattice, golden.samples);
+    const Reference reference(*renderer, lattice, golden.samples, c.demodulate);
 
     ControllerConfig config;
     config.memory.latency_cycles = 7;
@@ -150,8 +197,25 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     Controller controller(*renderer, lattice, params, config, policy);
     Differences lockstep;
     uint64_t boundaries = 0;
+    bool geometry_compared = false;
     controller.on_pass_done = [&](const PassRequest& pass, uint64_t, const PyramidStore& store) {
         ++boundaries;
+        if (pass.kind == PassKind::primary) {  // the G-buffer and the Z pyramid, built
+            geometry_compared = true;
+            for (size_t i = 0; i < golden.geometry.size(); ++i) {
+                const PixelGeometry& a = store.all_geometry()[i];
+                const PixelGeometry& b = golden.geometry[i];
+                if (std::memcmp(&a, &b, sizeof(PixelGeometry)) != 0) lockstep.add("G-buffer pixel " + std::to_string(i));
+            }
+            for (int l = 1; l <= lattice.levels() && c.geometry; ++l) {
+                for (const Pixel& p : lattice.new_points(l)) {
+                    if (!(store.z(p, l) == golden.z_pyramid.at(lattice, p, l))) {
+                        lockstep.add("Z level " + std::to_string(l) + " (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ")");
+                    }
+                }
+            }
+            return;
+        }
         for (const Pixel& p : resolve_pixels(lattice, pass.pixels)) {
             const int own = lattice.level_of(p);
             const std::string key = "pass " + std::to_string(pass.id) + " level " + std::to_string(own) + " pixel (" +
@@ -176,6 +240,7 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     };
     const ControllerResult result = controller.run();
     CHECK(boundaries >= 1);
+    CHECK(geometry_compared == params.primary_passes());
     INFO("lockstep at pass boundaries: " << lockstep.report());
     CHECK(lockstep.count == 0);
 
@@ -204,6 +269,9 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     INFO("final state: " << final_state.report());
     CHECK(final_state.count == 0);
     CHECK(r.shaded_samples == golden.shaded_samples);
+    CHECK(r.primary_samples == golden.primary_samples);
+    CHECK(r.geometry_parts == golden.geometry_parts);
+    CHECK(r.reflected == golden.reflected);  // D̂ (demodulated; both empty otherwise)
     CHECK(r.failsafe_extra_samples == golden.failsafe_extra_samples);
     CHECK(r.flag_counts() == golden.flag_counts());
     CHECK(r.corrector == golden.corrector);
@@ -252,6 +320,15 @@ const std::vector<Case>& cases() {
         {"noisy", 33, 17, 4, 0.5, 0.3, 4, true},
         // alpha above the lattice dimension: N_l grows with l
         {"noisy", 17, 9, 2, 8.0, 3.0, 2},
+        // ALGORITHM.md §9-§10: every combination of the two switches, also where N_l = 0
+        {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 4, false, true, false},
+        {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 4, false, false, true},
+        {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 8, false, true, true},
+        {"noisy-geometry", 33, 17, 4, 0.7, 0.3, 3, false, true, true},
+        {"noisy-geometry", 33, 17, 4, 0.7, 0.3, 3, true, true, false},
+        {"noisy-geometry", 40, 1, 4, 3.0, 0.5, 6, false, true, true},
+        {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true},
+        {"softshadow", 33, 33, 4, 2.5, 1.0, 4, false, true, false},
     };
     return all;
 }

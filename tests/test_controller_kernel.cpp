@@ -438,7 +438,7 @@ TEST_CASE("the renderer port streams fragments_per_cycle after submission_setup_
             auto& passes = sim.add_link<PassRequest>("passes", LinkParams{1, 1, 2});
             auto& fragments = sim.add_link<Fragment>("fragments", LinkParams{1, rate, 64});
             sim.add_unit<OnePass>(passes, PassRequest{0, PassKind::estimation, 2, 0, 3, hab::PixelSet::lattice_level(2)});
-            sim.add_unit<RendererPort>("port", RendererPortConfig{rate, setup}, *renderer, lattice, passes, fragments, sim.stats());
+            sim.add_unit<RendererPort>("port", RendererPortConfig{rate, setup}, *renderer, lattice, passes, fragments, nullptr, false, sim.stats());
             auto& sink = sim.add_unit<FragmentSink>(fragments, 3 * 153);
             sim.run([&] { return all_done(sim); }, 100000);
             INFO("rate " << rate << ", setup " << setup);

@@ -127,8 +127,8 @@ TEST_CASE("the Z pyramid built bottom-up equals a brute force over each support 
         auto renderer = geometry_scene(surface);
         const std::vector<PixelGeometry> pixels = render_primary_passes(*renderer, lattice, 3);
         const ZPyramid z = build_z_pyramid(lattice, pixels);
-        for (int l = 0; l <= m; ++l) {
-            for (const Pixel& p : lattice.lattice_points(l)) {
+        for (int l = 1; l <= m; ++l) {
+            for (const Pixel& p : lattice.new_points(l)) {
                 const ZAggregate built = z.at(lattice, p, l);
                 const ZAggregate exact = brute_force_support(lattice, pixels, p, l);
                 INFO("level " << l << " point (" << p.x << ", " << p.y << ")");

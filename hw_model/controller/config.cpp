@@ -159,6 +159,12 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
         r.read("max_outstanding", c.accumulator.max_outstanding, 1, 65536);
         r.finish();
     }
+    if (const nlohmann::json* j = top.object("geometry")) {
+        Reader r(*j, source, "geometry");
+        r.read("max_outstanding", c.geometry.max_outstanding, 1, 65536);
+        r.read("compute_latency_cycles", c.geometry.compute_latency_cycles, 0, kMaxCount);
+        r.finish();
+    }
     if (const nlohmann::json* j = top.object("refiner")) {
         Reader r(*j, source, "refiner");
         r.read("max_outstanding_points", c.refiner.max_outstanding_points, 1, 65536);
@@ -181,6 +187,7 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
         Reader r(*j, source, "links");
         read_link(r, "pass_requests", c.links.pass_requests);
         read_link(r, "fragments", c.links.fragments);
+        read_link(r, "primary_fragments", c.links.primary_fragments);
         read_link(r, "memory_requests", c.links.memory_requests);
         read_link(r, "memory_responses", c.links.memory_responses);
         read_link(r, "control", c.links.control);
@@ -221,6 +228,9 @@ nlohmann::json to_json(const ControllerConfig& c) {
          {{"fragments_per_cycle", c.renderer_port.fragments_per_cycle},
           {"submission_setup_cycles", c.renderer_port.submission_setup_cycles}}},
         {"accumulator", {{"max_outstanding", c.accumulator.max_outstanding}}},
+        {"geometry",
+         {{"max_outstanding", c.geometry.max_outstanding},
+          {"compute_latency_cycles", c.geometry.compute_latency_cycles}}},
         {"refiner",
          {{"max_outstanding_points", c.refiner.max_outstanding_points},
           {"compute_latency_cycles", c.refiner.compute_latency_cycles}}},
@@ -232,6 +242,7 @@ nlohmann::json to_json(const ControllerConfig& c) {
         {"links",
          {{"pass_requests", link_json(c.links.pass_requests)},
           {"fragments", link_json(c.links.fragments)},
+          {"primary_fragments", link_json(c.links.primary_fragments)},
           {"memory_requests", link_json(c.links.memory_requests)},
           {"memory_responses", link_json(c.links.memory_responses)},
           {"control", link_json(c.links.control)}}},

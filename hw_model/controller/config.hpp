@@ -30,6 +30,12 @@ struct AccumulatorConfig {
     uint32_t max_outstanding = 64;  // read-modify-writes in flight
 };
 
+// GeometryBuilder (ALGORITHM.md §9): the G-buffer and the Z pyramid.
+struct GeometryConfig {
+    uint32_t max_outstanding = 64;        // read-modify-writes, or points being built, in flight
+    uint32_t compute_latency_cycles = 4;  // one aggregate (a pixel's finish, a Z_l record)
+};
+
 struct RefinerConfig {
     uint32_t max_outstanding_points = 16;
     uint32_t compute_latency_cycles = 8;  // predictor, corrector, criteria, decision
@@ -48,6 +54,7 @@ struct ScanOutConfig {
 struct LinksConfig {
     LinkParams pass_requests{1, 1, 4};
     LinkParams fragments{1, 4, 16};
+    LinkParams primary_fragments{1, 4, 16};
     LinkParams memory_requests{1, 1, 8};
     LinkParams memory_responses{1, 1, 256};
     LinkParams control{1, 1, 8};
@@ -59,6 +66,7 @@ struct ControllerConfig {
     MemoryConfig memory;
     RendererPortConfig renderer_port;
     AccumulatorConfig accumulator;
+    GeometryConfig geometry;
     RefinerConfig refiner;
     FailsafeConfig failsafe;
     ScanOutConfig scan_out;

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "hw_model/controller/failsafe_requester.hpp"
+#include "hw_model/controller/geometry_builder.hpp"
 #include "hw_model/controller/pyramid_memory.hpp"
 #include "hw_model/controller/refiner.hpp"
 #include "hw_model/controller/renderer_port.hpp"
@@ -38,7 +39,9 @@ struct Controller::Impl {
           drawn(samples_drawn_per_level(n)),
           timed(renderer),
           sim(config.watchdog_cycles),
-          store(lattice, config.word_format, n, static_cast<uint32_t>(params.n_fail)) {
+          store(lattice, config.word_format, n, static_cast<uint32_t>(params.n_fail), params.demodulate,
+                params.geometry_criterion) {
+        require_renderer_supports(renderer, params);
         require_level_zero_samples(lattice, params, n);
         const LinksConfig& lc = config.links;
         auto& pass_requests = sim.add_link<PassRequest>("pass_requests", lc.pass_requests);
@@ -55,12 +58,30 @@ struct Controller::Impl {
         auto& failsafe = sim.add_link<FailsafeRequest>("failsafe_requests", lc.control);
         auto& level_done = sim.add_link<LevelDone>("level_done", lc.control);
         auto& level_done_display = sim.add_link<LevelDone>("level_done_display", lc.control);
+        // ALGORITHM.md §9-§10: the primary pass feeds the G-buffer and the Z pyramid.
+        const bool primary = params.primary_passes();
+        Link<PrimaryFragment>* primary_fragments = nullptr;
+        Link<PassDone>* geometry_done = nullptr;
+        Link<MemRequest>* geo_req = nullptr;
+        Link<MemResponse>* geo_resp = nullptr;
+        if (primary) {
+            primary_fragments = &sim.add_link<PrimaryFragment>("primary_fragments", lc.primary_fragments);
+            geometry_done = &sim.add_link<PassDone>("geometry_done", lc.control);
+            geo_req = &sim.add_link<MemRequest>("geometry.memory_requests", lc.memory_requests);
+            geo_resp = &sim.add_link<MemResponse>("geometry.memory_responses", lc.memory_responses);
+        }
 
         StatsRegistry& stats = sim.stats();
         // Pipeline order (producers first); the simulator ticks them in reverse.
-        scheduler = &sim.add_unit<PassScheduler>("pass_scheduler", policy, lattice, drawn, pass_requests, refine, pass_done,
-                                                 failsafe, level_done, stats);
-        sim.add_unit<RendererPort>("renderer_port", config.renderer_port, timed, lattice, pass_requests, fragments, stats);
+        scheduler = &sim.add_unit<PassScheduler>("pass_scheduler", policy, lattice, drawn,
+                                                 primary ? params.primary_spp : 0u, pass_requests, refine, pass_done,
+                                                 geometry_done, failsafe, level_done, stats);
+        sim.add_unit<RendererPort>("renderer_port", config.renderer_port, timed, lattice, pass_requests, fragments,
+                                   primary_fragments, params.demodulate, stats);
+        if (primary) {
+            sim.add_unit<GeometryBuilder>("geometry_builder", config.geometry, store, params.primary_spp, *primary_fragments,
+                                          *geo_req, *geo_resp, *geometry_done, stats);
+        }
         sim.add_unit<SampleAccumulator>("sample_accumulator", config.accumulator, store, fragments, acc_req, acc_resp,
                                         pass_done, stats);
         sim.add_unit<Refiner>("refiner", config.refiner, params, store, refine, ref_req, ref_resp, localized, level_done,
@@ -71,11 +92,11 @@ struct Controller::Impl {
                                         failsafe, stats);
         scan_out = &sim.add_unit<ScanOut>("scan_out", config.scan_out, config.clock_mhz, store, level_done_display, scan_req,
                                           scan_resp, stats);
-        sim.add_unit<PyramidMemory>("pyramid_memory", config.memory,
-                                    std::vector<PyramidMemory::Client>{{"accumulator", &acc_req, &acc_resp},
-                                                                       {"refiner", &ref_req, &ref_resp},
-                                                                       {"scan_out", &scan_req, &scan_resp}},
-                                    stats);
+        std::vector<PyramidMemory::Client> clients{{"accumulator", &acc_req, &acc_resp},
+                                                   {"refiner", &ref_req, &ref_resp},
+                                                   {"scan_out", &scan_req, &scan_resp}};
+        if (primary) clients.push_back({"geometry", geo_req, geo_resp});
+        sim.add_unit<PyramidMemory>("pyramid_memory", config.memory, clients, stats);
         stats.add_counter("memory.footprint_bytes") = store.footprint_bytes();
         sim.start();
     }
@@ -153,10 +174,21 @@ ControllerResult Controller::run() {
         }
     }
     r.samples.resize(static_cast<size_t>(lattice.padded_pixels()));
+    if (s.params.primary_passes()) {
+        r.geometry = s.store.all_geometry();
+        r.z_pyramid = s.store.z_pyramid();
+        r.primary_samples = static_cast<uint64_t>(s.params.primary_spp) * static_cast<uint64_t>(lattice.padded_pixels());
+        for (size_t part = 0; part < kGeometryParts.size(); ++part) {
+            r.geometry_parts[part] = s.sim.stats().get(std::string("localization.geometry.") + kGeometryParts[part].id);
+        }
+    }
+    r.demodulated = s.params.demodulate;
+    if (r.demodulated) r.reflected = Image(lattice.padded_width(), lattice.padded_height());
     for (int y = 0; y < lattice.padded_height(); ++y) {
         for (int x = 0; x < lattice.padded_width(); ++x) {
             const Pixel p{x, y};
-            r.padded.at(x, y) = s.store.value(p);
+            r.padded.at(x, y) = s.store.output(p);
+            if (r.demodulated) r.reflected.at(x, y) = s.store.value(p);
             const uint32_t count = s.store.running(p).count;
             r.samples[lattice.padded_index(p)] = count;
             r.shaded_samples += count;
@@ -187,7 +219,12 @@ nlohmann::json to_json(const HierarchicalParams& p) {
             {"t1_scale", p.t1_scale},
             {"t2_scale", p.t2_scale},
             {"radiance_bound", p.radiance_bound},
-            {"propagate_localization", p.propagate_localization}};
+            {"propagate_localization", p.propagate_localization},
+            {"geometry_criterion", p.geometry_criterion},
+            {"demodulate", p.demodulate},
+            {"primary_spp", p.primary_passes() ? p.primary_spp : 0u},
+            {"normal_threshold", p.normal_threshold},
+            {"depth_threshold", p.depth_threshold}};
 }
 
 }  // namespace hab::ctl

@@ -9,7 +9,7 @@
 
 namespace hab::ctl {
 
-enum class PassKind : uint8_t { estimation, failsafe };
+enum class PassKind : uint8_t { estimation, failsafe, primary };
 
 // PassScheduler -> RendererPort: shade samples [first_sample, end_sample) of `pixels`.
 struct PassRequest {
@@ -21,12 +21,22 @@ struct PassRequest {
     PixelSet pixels;
 };
 
-// RendererPort -> SampleAccumulator: one shaded sample.
+// RendererPort -> SampleAccumulator: one shaded sample (demodulated: D of Ls = Le + ρ·D too).
 struct Fragment {
     Pixel pixel;
     uint32_t sample = 0;
     Rgb radiance;
     float depth = 0.0f;
+    uint32_t pass_id = 0;
+    bool last_of_pass = false;
+    Rgb reflected{};
+};
+
+// RendererPort -> GeometryBuilder: one sample of a primary pass (ALGORITHM.md §9).
+struct PrimaryFragment {
+    Pixel pixel;
+    uint32_t sample = 0;
+    PrimarySample hit;
     uint32_t pass_id = 0;
     bool last_of_pass = false;
 };
@@ -46,7 +56,8 @@ struct MemResponse {
     uint32_t tag = 0;
 };
 
-// SampleAccumulator -> PassScheduler: every sample of the pass is in the pyramid.
+// SampleAccumulator -> PassScheduler: every sample of the pass is in the pyramid (and
+// GeometryBuilder -> PassScheduler: the primary pass is in and the Z pyramid is built).
 struct PassDone {
     uint32_t pass_id = 0;
 };

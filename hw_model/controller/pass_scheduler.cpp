@@ -15,14 +15,15 @@ SchedulePolicy parse_schedule_policy(const std::string& name) {
 }
 
 PassScheduler::PassScheduler(std::string name, SchedulePolicy policy, const Lattice& lattice,
-                             const std::vector<uint32_t>& drawn, Link<PassRequest>& passes, Link<RefineCommand>& refine,
-                             Link<PassDone>& pass_done, Link<FailsafeRequest>& failsafe, Link<LevelDone>& level_done,
-                             StatsRegistry& stats)
+                             const std::vector<uint32_t>& drawn, uint32_t primary_spp, Link<PassRequest>& passes,
+                             Link<RefineCommand>& refine, Link<PassDone>& pass_done, Link<PassDone>* geometry_done,
+                             Link<FailsafeRequest>& failsafe, Link<LevelDone>& level_done, StatsRegistry& stats)
     : Unit(std::move(name)),
       lattice_(lattice),
       passes_(passes),
       refine_(refine),
       pass_done_(pass_done),
+      geometry_done_(geometry_done),
       failsafe_(failsafe),
       level_done_(level_done),
       estimation_cycles_(stats.add_counter("phase.estimation.cycles")),
@@ -36,6 +37,10 @@ PassScheduler::PassScheduler(std::string name, SchedulePolicy policy, const Latt
     auto add = [&](int level, uint32_t first, uint32_t end, PixelSet pixels) {
         if (first < end) plan_.push_back(PassRequest{0, PassKind::estimation, level, first, end, std::move(pixels)});
     };
+    if (primary_spp > 0) {  // first of all: every level waits for it
+        if (geometry_done == nullptr) throw std::logic_error("scheduler: a primary pass with no geometry builder");
+        plan_.push_back(PassRequest{0, PassKind::primary, m, 0, primary_spp, PixelSet::lattice_level(m)});
+    }
     if (policy == SchedulePolicy::sample_major) {
         for (int l = m; l >= 0; --l) {
             add(l, l == m ? 0 : drawn[static_cast<size_t>(l) + 1], drawn[static_cast<size_t>(l)], PixelSet::lattice_level(l));
@@ -59,6 +64,7 @@ PassScheduler::PassScheduler(std::string name, SchedulePolicy policy, const Latt
     produces(passes_);
     produces(refine_);
     consumes(pass_done_);
+    if (geometry_done_ != nullptr) consumes(*geometry_done_);
     consumes(failsafe_);
     consumes(level_done_);
 }
@@ -71,13 +77,13 @@ void PassScheduler::tick(uint64_t cycle) {
     bool worked = false;
     bool stalled = false;
     // Pass boundaries.
-    while (pass_done_.can_pop()) {
-        const PassDone d = pass_done_.pop();
+    while (pass_done_waiting()) {
+        const PassDone d = pass_done_.can_pop() ? pass_done_.pop() : geometry_done_->pop();
         const auto it = in_flight_.find(d.pass_id);
         if (it == in_flight_.end()) throw std::logic_error("scheduler: completion of unknown pass " + std::to_string(d.pass_id));
         const PassRequest pass = std::move(it->second);
         in_flight_.erase(it);
-        if (pass.kind == PassKind::estimation) {
+        if (pass.kind != PassKind::failsafe) {  // estimation and primary passes: the plan
             estimation_done_[pass.id] = true;
             while (estimation_done_prefix_ < estimation_done_.size() && estimation_done_[estimation_done_prefix_]) {
                 ++estimation_done_prefix_;
@@ -178,7 +184,7 @@ void PassScheduler::tick(uint64_t cycle) {
 Unit::Quiet PassScheduler::quiet(uint64_t from) {
     const Quiet busy{from, state(), false};
     if (finished_) return Quiet{UINT64_MAX, UnitState::idle, false};
-    if (pass_done_.can_pop()) return busy;
+    if (pass_done_waiting()) return busy;
     if ((failsafe_pass_ || next_pass_ < plan_.size()) && !passes_.full()) return busy;
     switch (stage_) {
         case Stage::waiting_estimates:

@@ -30,9 +30,13 @@ SchedulePolicy parse_schedule_policy(const std::string& name);
 
 class PassScheduler : public Unit {
 public:
+    // `primary_spp` > 0: first a primary pass of that many samples over the whole image
+    // (ALGORITHM.md §9), whose completion (the Z pyramid built) comes on `geometry_done`; no
+    // level is refined before it.
     PassScheduler(std::string name, SchedulePolicy policy, const Lattice& lattice, const std::vector<uint32_t>& drawn_per_level,
-                  Link<PassRequest>& passes, Link<RefineCommand>& refine, Link<PassDone>& pass_done,
-                  Link<FailsafeRequest>& failsafe, Link<LevelDone>& level_done, StatsRegistry& stats);
+                  uint32_t primary_spp, Link<PassRequest>& passes, Link<RefineCommand>& refine, Link<PassDone>& pass_done,
+                  Link<PassDone>* geometry_done, Link<FailsafeRequest>& failsafe, Link<LevelDone>& level_done,
+                  StatsRegistry& stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
@@ -40,6 +44,7 @@ public:
     Quiet quiet(uint64_t from) override;
     void skip(uint64_t cycles) override;
     bool finished() const { return finished_; }
+    bool pass_done_waiting() const { return pass_done_.can_pop() || (geometry_done_ != nullptr && geometry_done_->can_pop()); }
     int levels_complete() const { return level_; }
 
     // Called at every pass boundary: the pass whose samples are all in the pyramid.
@@ -54,6 +59,7 @@ private:
     Link<PassRequest>& passes_;
     Link<RefineCommand>& refine_;
     Link<PassDone>& pass_done_;
+    Link<PassDone>* geometry_done_;
     Link<FailsafeRequest>& failsafe_;
     Link<LevelDone>& level_done_;
 

@@ -5,11 +5,11 @@
 namespace hab::ctl {
 
 PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, const std::vector<uint32_t>& n_per_level,
-                           uint32_t n_fail)
+                           uint32_t n_fail, bool demodulated, bool geometry)
     : lattice_(lattice),
       format_(format),
       padded_width_(static_cast<size_t>(lattice.padded_width())),
-      record_bytes_(4 + 9 * format.bytes() + 8),
+      record_bytes_(4 + 9 * format.bytes() + 8 + (demodulated ? 3 * format.bytes() : 0)),
       value_bytes_(3 * format.bytes() + 1),
       n_(n_per_level),
       running_(static_cast<size_t>(lattice.padded_pixels())),
@@ -18,7 +18,9 @@ PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, con
       value_(static_cast<size_t>(lattice.padded_pixels())),
       flag_(static_cast<size_t>(lattice.padded_pixels()), PointFlag::base),
       reasons_(static_cast<size_t>(lattice.padded_pixels()), reason_none),
-      corrector_(static_cast<size_t>(lattice.padded_pixels())) {
+      corrector_(static_cast<size_t>(lattice.padded_pixels())),
+      demodulated_(demodulated),
+      z_pyramid_(geometry) {
     uint64_t address = static_cast<uint64_t>(lattice.padded_pixels()) * record_bytes();
     for (size_t l = 0; l < n_.size(); ++l) {
         localized_count_.push_back(std::max(n_[l], n_fail));
@@ -33,22 +35,50 @@ PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, con
     address += static_cast<uint64_t>(lattice.padded_pixels()) * record_bytes();
     value_base_ = address;
     address += static_cast<uint64_t>(lattice.padded_pixels()) * value_bytes();
+    const auto pixels = static_cast<size_t>(lattice.padded_pixels());
+    if (demodulated) {
+        output_.resize(pixels);
+        output_base_ = address;
+        address += pixels * uint64_t{value_bytes()};
+    }
+    if (demodulated || geometry) {  // the primary passes' G-buffer: ρ̄ and L̄e for the output, 1/z
+        geometry_accumulators_.resize(pixels);
+        geometry_.resize(pixels);
+        geometry_base_ = address;
+        address += pixels * uint64_t{kGeometryRecordBytes};
+        iz_base_ = address;
+        address += pixels * 4;
+    }
+    z_base_.assign(n_.size(), address);
+    if (geometry) {
+        z_.levels.resize(n_.size());
+        for (int l = 1; l <= lattice.levels(); ++l) {
+            z_.levels[static_cast<size_t>(l)].resize(static_cast<size_t>(lattice.points(l)));
+            z_base_[static_cast<size_t>(l)] = address;
+            address += static_cast<uint64_t>(lattice.points(l)) * kZRecordBytes;
+        }
+    }
     end_ = address;
 }
 
-uint32_t PyramidStore::accumulate(Pixel p, const Rgb& radiance, float depth) {
+uint32_t PyramidStore::accumulate(Pixel p, const Rgb& value, float depth, const Rgb& radiance) {
     PointRecord& r = running(p);
     const bool first = r.count == 0;
     uint32_t saturated = 0;
-    for (int c = 0; c < kChannels; ++c) {
-        // The sample enters in the word format; the sum is rounded to it after the add (for
-        // fp32 the double add rounded to float equals the float add: 53 >= 2*24 + 2).
+    // The sample enters in the word format; the sum is rounded to it after the add (for fp32
+    // the double add rounded to float equals the float add: 53 >= 2*24 + 2).
+    const auto add = [&](float& sum, float sample) {
         bool sample_saturated = false, sum_saturated = false;
-        const float v = format_.quantize(static_cast<double>(radiance[c]), sample_saturated);
-        r.sum[c] = format_.quantize(static_cast<double>(r.sum[c]) + static_cast<double>(v), sum_saturated);
+        const float v = format_.quantize(static_cast<double>(sample), sample_saturated);
+        sum = format_.quantize(static_cast<double>(sum) + static_cast<double>(v), sum_saturated);
+        saturated += static_cast<uint32_t>(sample_saturated) + static_cast<uint32_t>(sum_saturated);
+        return v;
+    };
+    for (int c = 0; c < kChannels; ++c) {
+        const float v = add(r.sum[c], value[c]);
         r.min[c] = first ? v : std::min(r.min[c], v);
         r.max[c] = first ? v : std::max(r.max[c], v);
-        saturated += static_cast<uint32_t>(sample_saturated) + static_cast<uint32_t>(sum_saturated);
+        if (demodulated_) add(r.radiance_sum[c], radiance[c]);
     }
     r.depth_min = first ? depth : std::min(r.depth_min, depth);
     r.depth_max = first ? depth : std::max(r.depth_max, depth);
@@ -81,7 +111,7 @@ PyramidSnapshot PyramidStore::snapshot(int64_t pass) const {
         for (const Pixel& p : lattice_.lattice_points(l)) {
             const bool scattered = has_level_store(l) && at_level(p, l).count == level.n;
             const SampleStatistics<float> e = scattered ? at_level(p, l).statistics() : SampleStatistics<float>{};
-            level.reconstructed.push_back(value(p));
+            level.reconstructed.push_back(output(p));
             level.estimate.push_back(scattered ? e.mean() : Rgb{});
             level.min.push_back(e.min);
             level.max.push_back(e.max);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hw_model/color.hpp"
+#include "hw_model/geometry.hpp"
 #include "hw_model/golden_model.hpp"
 #include "hw_model/lattice.hpp"
 #include "hw_model/pyramid_snapshot.hpp"
@@ -17,7 +18,8 @@
 namespace hab::ctl {
 
 // One pyramid word group: count, per-channel Σ, min and max (in the word format), and the
-// minimum and maximum depth (fp32: the hierarchical Z part).
+// minimum and maximum depth of the shading passes' samples (fp32). Demodulated (ALGORITHM.md
+// §10) the statistics are of D, and the record holds the sum of the point's own Ls beside.
 struct PointRecord {
     uint32_t count = 0;
     Rgb sum{};
@@ -25,23 +27,29 @@ struct PointRecord {
     Rgb max{};
     float depth_min = 0.0f;
     float depth_max = 0.0f;
+    Rgb radiance_sum{};  // demodulated only
 
     SampleStatistics<float> statistics() const { return SampleStatistics<float>{count, sum, min, max}; }
 };
 
 class PyramidStore {
 public:
+    // `demodulated`: records hold Ls beside D and the output L̂ is a region of its own;
+    // `geometry`: the G-buffer of the primary passes and the Z pyramid (ALGORITHM.md §9).
     PyramidStore(const Lattice& lattice, const WordFormat& format, const std::vector<uint32_t>& n_per_level,
-                 uint32_t n_fail);
+                 uint32_t n_fail, bool demodulated = false, bool geometry = false);
 
     const Lattice& lattice() const { return lattice_; }
     const WordFormat& format() const { return format_; }
     const std::vector<uint32_t>& n_per_level() const { return n_; }
     uint32_t localized_count(int level) const { return localized_count_[static_cast<size_t>(level)]; }
 
-    // Adds one sample to p's running record in the word format (quantize after each add).
-    // Returns the number of words that saturated.
-    uint32_t accumulate(Pixel p, const Rgb& radiance, float depth);
+    // Adds one sample to p's running record in the word format (quantize after each add):
+    // `value` to the statistics (Ls, or D when demodulated), `radiance` (Ls) beside them when
+    // demodulated. Returns the number of words that saturated.
+    uint32_t accumulate(Pixel p, const Rgb& value, float depth, const Rgb& radiance = {});
+    bool demodulated() const { return demodulated_; }
+    bool has_z_pyramid() const { return z_pyramid_; }
 
     int level_of(Pixel p) const { return lattice_.level_of(p); }
     size_t level_index(Pixel p, int level) const { return lattice_.level_index(p, level); }
@@ -67,12 +75,36 @@ public:
     Rgb& corrector(Pixel p) { return corrector_[lattice_.padded_index(p)]; }
     const Rgb& corrector(Pixel p) const { return corrector_[lattice_.padded_index(p)]; }
 
+    // Demodulated: L̂ as output (the scan-out reads it), while value() holds D̂ for the predictors.
+    Rgb& output(Pixel p) { return demodulated_ ? output_[lattice_.padded_index(p)] : value(p); }
+    const Rgb& output(Pixel p) const { return demodulated_ ? output_[lattice_.padded_index(p)] : value(p); }
+    uint64_t output_address(Pixel p) const {
+        return demodulated_ ? output_base_ + padded_index(p) * uint64_t{value_bytes_} : value_address(p);
+    }
+
+    // The G-buffer (per pixel: the primary samples' accumulator, then its PixelGeometry), 1/z
+    // per pixel as the refiner reads it, and Z_l(p) (fp32 words, ALGORITHM.md §9).
+    PixelGeometryAccumulator& geometry_accumulator(Pixel p) { return geometry_accumulators_[lattice_.padded_index(p)]; }
+    PixelGeometry& geometry(Pixel p) { return geometry_[lattice_.padded_index(p)]; }
+    const PixelGeometry& geometry(Pixel p) const { return geometry_[lattice_.padded_index(p)]; }
+    const std::vector<PixelGeometry>& all_geometry() const { return geometry_; }
+    ZAggregate& z(Pixel p, int level) { return z_.levels[static_cast<size_t>(level)][level_index(p, level)]; }
+    const ZAggregate& z(Pixel p, int level) const { return z_.at(lattice_, p, level); }
+    const ZPyramid& z_pyramid() const { return z_; }
+    static constexpr uint32_t kGeometryRecordBytes = 64;  // count, z range, Σ1/z, Σn, Σρ, ΣLe, id, emitters
+    static constexpr uint32_t kZRecordBytes = 32;         // 1/z range, Σn, nmin, id (and a pad word)
+    uint64_t geometry_address(Pixel p) const { return geometry_base_ + padded_index(p) * uint64_t{kGeometryRecordBytes}; }
+    uint64_t iz_address(Pixel p) const { return iz_base_ + padded_index(p) * 4; }
+    uint64_t z_address(Pixel p, int level) const {
+        return z_base_[static_cast<size_t>(level)] + level_index(p, level) * uint64_t{kZRecordBytes};
+    }
+
     // Quantizes an RGB value to the word format (counting saturations into `saturations`).
     Rgb quantize(const RgbT<float>& v, uint64_t& saturations) const;
 
     // Address map (bytes): running records, then the level stores, the localized records, the
     // values L̂ (three words and a flag byte each).
-    uint32_t record_bytes() const { return record_bytes_; }  // 4 + 9 w + 8
+    uint32_t record_bytes() const { return record_bytes_; }  // 4 + 9 w + 8 (+ 3 w demodulated)
     uint32_t value_bytes() const { return value_bytes_; }    // 3 w + 1
     uint64_t running_address(Pixel p) const { return padded_index(p) * uint64_t{record_bytes_}; }
     uint64_t level_address(Pixel p, int level) const {
@@ -106,9 +138,19 @@ private:
     std::vector<PointFlag> flag_;
     std::vector<uint8_t> reasons_;
     std::vector<Rgb> corrector_;
+    bool demodulated_ = false;
+    bool z_pyramid_ = false;  // criterion 4: the Z pyramid
+    std::vector<Rgb> output_;
+    std::vector<PixelGeometryAccumulator> geometry_accumulators_;
+    std::vector<PixelGeometry> geometry_;
+    ZPyramid z_;
     std::vector<uint64_t> level_base_;
     uint64_t localized_base_ = 0;
     uint64_t value_base_ = 0;
+    uint64_t output_base_ = 0;
+    uint64_t geometry_base_ = 0;
+    uint64_t iz_base_ = 0;
+    std::vector<uint64_t> z_base_;
     uint64_t end_ = 0;
 };
 

@@ -45,6 +45,9 @@ Refiner::Refiner(std::string name, const RefinerConfig& config, const Hierarchic
     for (int l = 0; l <= store.lattice().levels(); ++l) {
         level_localized_.push_back(&stats.add_counter("level." + std::to_string(l) + ".localized_points"));
     }
+    for (size_t part = 0; part < kGeometryParts.size(); ++part) {
+        geometry_part_counts_[part] = &stats.add_counter(std::string("localization.geometry.") + kGeometryParts[part].id);
+    }
     consumes(commands_);
     produces(requests_);
     consumes(responses_);
@@ -73,6 +76,15 @@ void Refiner::start_context(uint32_t tag, Pixel p) {
             read(store_.value_address(nb.q[j]), store_.value_bytes());
             if (estimates) read(store_.level_address(nb.q[j], l), store_.record_bytes());
         }
+        if (params_.geometry_criterion) {  // criterion 4: Z_l(p), and 1/z of p, its neighbours and corners
+            read(store_.z_address(p, l), PyramidStore::kZRecordBytes);
+            read(store_.iz_address(p), 4);
+            for (int j = 0; j < nb.count; ++j) read(store_.iz_address(nb.q[j]), 4);
+            Pixel corners[4];
+            support_corners(store_.lattice(), p, l, corners);
+            for (const Pixel& c : corners) read(store_.iz_address(c), 4);
+        }
+        if (store_.demodulated()) read(store_.geometry_address(p), kRemodulationBytes);  // ρ̄ and L̄e
     }
 }
 
@@ -116,11 +128,21 @@ Rgb out_of(const RgbT<Real>& v) {
 }  // namespace
 
 template <class Real>
+Rgb Refiner::own_radiance(const PointRecord& record) {
+    const RgbT<Real> sum = in<Real>(record.radiance_sum);
+    RgbT<Real> mean;
+    for (int c = 0; c < kChannels; ++c) mean[c] = sum[c] / static_cast<Real>(record.count);
+    return store_.quantize(out_of(mean), saturations_);
+}
+
+template <class Real>
 void Refiner::decide_in(Pixel p) {
     const int l = command_.level;
     ++points_decided_;
     if (l == 0) {
-        store_.value(p) = store_.quantize(out_of(estimate_value(in<Real>(store_.at_level(p, 0).statistics()))), saturations_);
+        const PointRecord& record = store_.at_level(p, 0);
+        store_.value(p) = store_.quantize(out_of(estimate_value(in<Real>(record.statistics()))), saturations_);
+        if (store_.demodulated()) store_.output(p) = own_radiance<Real>(record);
         store_.flag(p) = PointFlag::base;
         ++*flag_counts_[static_cast<int>(PointFlag::base)];
         return;
@@ -140,12 +162,25 @@ void Refiner::decide_in(Pixel p) {
             inputs.neighbour_localized |= f == PointFlag::local || f == PointFlag::failsafe;
         }
     }
+    equations::GeometryInputs geometry;
+    if (params_.geometry_criterion) {
+        geometry = geometry_inputs(store_.lattice(), store_.z(p, l), p, l, nb,
+                                   [&](Pixel q) { return store_.geometry(q).iz; });
+        inputs.geometry = &geometry;
+    }
     // The thresholds and the valid range are constants of the comparators, exact (an infinite
     // threshold stays infinite), as in float.
     const PointDecision<Real> d = decide_point(inputs, converted<Real>(constants_));
+    for (size_t part = 0; part < kGeometryParts.size(); ++part) {
+        if (d.geometry_parts & kGeometryParts[part].bit) ++*geometry_part_counts_[part];
+    }
     if (inputs.has_estimates) store_.corrector(p) = out_of(d.lambda);
     if (d.outcome != PointOutcome::localized) {
         store_.value(p) = store_.quantize(out_of(d.value), saturations_);
+        if (store_.demodulated()) {  // L̂ = L̄e + ρ̄ · D̂ (ALGORITHM.md §10)
+            const PixelGeometry& g = store_.geometry(p);
+            store_.output(p) = store_.quantize(out_of(equations::remodulated(g.emission, g.albedo, d.value)), saturations_);
+        }
         const PointFlag f = d.outcome == PointOutcome::hierarchical ? PointFlag::hierarchical : PointFlag::interpolated;
         store_.flag(p) = f;
         ++*flag_counts_[static_cast<int>(f)];
@@ -165,7 +200,9 @@ template <class Real>
 void Refiner::finalize_in(Pixel p) {
     const int l = command_.level;
     ++points_finalized_;
-    store_.value(p) = store_.quantize(out_of(estimate_value(in<Real>(store_.localized(p).statistics()))), saturations_);
+    const PointRecord& record = store_.localized(p);
+    store_.value(p) = store_.quantize(out_of(estimate_value(in<Real>(record.statistics()))), saturations_);
+    if (store_.demodulated()) store_.output(p) = own_radiance<Real>(record);
     const bool enough = store_.n_per_level()[static_cast<size_t>(l)] >= static_cast<uint32_t>(params_.n_fail);
     store_.flag(p) = enough ? PointFlag::local : PointFlag::failsafe;
     ++*flag_counts_[static_cast<int>(store_.flag(p))];
@@ -180,6 +217,10 @@ void Refiner::compute(Context& ctx, uint32_t tag) {
     queue_.push_back(MemRequest{MemOp::write, store_.value_address(ctx.pixel), store_.value_bytes(), tag});
     ctx.stage = Stage::writing;
     ctx.pending = 1;
+    if (store_.demodulated()) {  // L̂ beside D̂
+        queue_.push_back(MemRequest{MemOp::write, store_.output_address(ctx.pixel), store_.value_bytes(), tag});
+        ++ctx.pending;
+    }
 }
 
 void Refiner::tick(uint64_t cycle) {

@@ -1,9 +1,11 @@
 #pragma once
-// Refiner: per new point of a level, the predictor, the corrector, the three criteria of
-// ALGORITHM.md §5 (and the optional fourth, depth contrast) and the decision, computed with
-// hw_model/equations.hpp in float on the words read from the pyramid, so that with fp32 words
-// it is the golden model's fp32 path bit for bit. Localized points go to the
-// FailsafeRequester; after their masked pass (if any) a finalize command writes their L̂.
+// Refiner: per new point of a level, the predictor, the corrector, the criteria of ALGORITHM.md
+// §5 (and §9's criterion 4 from the Z pyramid when it is on) and the decision, through the
+// shared decision step (hw_model/localization.hpp) in float on the words read from the pyramid,
+// so that with fp32 words it is the golden model's fp32 path bit for bit. Localized points go
+// to the FailsafeRequester; after their masked pass (if any) a finalize command writes their
+// L̂. Demodulated (§10) the records hold D with Ls beside, and it writes the output L̂ (own
+// mean Ls, or L̄e + ρ̄ · D̂ from the G-buffer) beside D̂.
 //
 // Each point is a context: it reads its records (level-l records of p and its neighbours,
 // L̂ of the neighbours), waits compute_latency_cycles, writes L̂ and the flag.
@@ -59,6 +61,10 @@ private:
     RgbT<Real> in(const RgbT<float>& v) const;
     template <class Real>
     SampleStatistics<Real> in(const SampleStatistics<float>& e) const;
+    // Demodulated: the mean of the point's own Ls of a record, in the word format.
+    template <class Real>
+    Rgb own_radiance(const PointRecord& record);
+    static constexpr uint32_t kRemodulationBytes = 24;  // ρ̄ and L̄e of a G-buffer record
 
     RefinerConfig config_;
     HierarchicalParams params_;
@@ -100,6 +106,7 @@ private:
     uint64_t* flag_counts_[kPointFlagCount];
     uint64_t* reason_counts_[kLocalizationReasons.size()];
     std::vector<uint64_t*> level_localized_;
+    uint64_t* geometry_part_counts_[kGeometryParts.size()];
 };
 
 }  // namespace hab::ctl

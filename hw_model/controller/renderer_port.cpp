@@ -1,6 +1,7 @@
 #include "hw_model/controller/renderer_port.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace hab::ctl {
 
@@ -9,22 +10,35 @@ constexpr size_t kMaxChunkEntries = size_t{1} << 20;
 }
 
 RendererPort::RendererPort(std::string name, const RendererPortConfig& config, Renderer& renderer, const Lattice& lattice,
-                           Link<PassRequest>& requests, Link<Fragment>& fragments, StatsRegistry& stats)
+                           Link<PassRequest>& requests, Link<Fragment>& fragments,
+                           Link<PrimaryFragment>* primary_fragments, bool reflected, StatsRegistry& stats)
     : Unit(std::move(name)),
       config_(config),
       renderer_(renderer),
       lattice_(lattice),
       requests_(requests),
       fragments_(fragments),
+      primary_fragments_(primary_fragments),
+      reflected_(reflected),
       passes_(stats.add_counter("renderer.passes")),
       estimation_passes_(stats.add_counter("renderer.estimation_passes")),
       failsafe_passes_(stats.add_counter("renderer.failsafe_passes")),
+      primary_passes_(stats.add_counter("renderer.primary_passes")),
       submissions_(stats.add_counter("renderer.geometry_submissions")),
       fragments_sent_(stats.add_counter("renderer.fragments")),
       setup_cycles_(stats.add_counter("renderer.setup_cycles")),
       stall_cycles_(stats.add_counter("renderer.output_stall_cycles")) {
     consumes(requests_);
     produces(fragments_);
+    if (primary_fragments_ != nullptr) produces(*primary_fragments_);
+}
+
+bool RendererPort::full() const {
+    return pass_ && pass_->kind == PassKind::primary ? primary_fragments_->full() : fragments_.full();
+}
+
+bool RendererPort::can_push() const {
+    return pass_ && pass_->kind == PassKind::primary ? primary_fragments_->can_push() : fragments_.can_push();
 }
 
 void RendererPort::load_chunk() {
@@ -33,7 +47,13 @@ void RendererPort::load_chunk() {
     const auto per_chunk = static_cast<uint32_t>(std::max<size_t>(1, kMaxChunkEntries / std::max<size_t>(pixels, 1)));
     const uint32_t begin = sample_;
     chunk_end_ = begin + std::min(per_chunk, pass_->end_sample - begin);
-    renderer_.shade(lattice_, ShadeRequest{begin, chunk_end_, pass_->pixels, SampleStream::shared}, chunk_);
+    if (pass_->kind == PassKind::primary) {
+        if (primary_fragments_ == nullptr) throw std::logic_error("renderer port: a primary pass with no G-buffer to feed");
+        renderer_.primary(lattice_, ShadeRequest{begin, chunk_end_, pass_->pixels, SampleStream::shared, false},
+                          primary_chunk_);
+    } else {
+        renderer_.shade(lattice_, ShadeRequest{begin, chunk_end_, pass_->pixels, SampleStream::shared, reflected_}, chunk_);
+    }
 }
 
 void RendererPort::tick(uint64_t) {
@@ -44,7 +64,9 @@ void RendererPort::tick(uint64_t) {
         }
         pass_ = requests_.pop();
         ++passes_;
-        ++(pass_->kind == PassKind::estimation ? estimation_passes_ : failsafe_passes_);
+        ++(pass_->kind == PassKind::estimation ? estimation_passes_
+           : pass_->kind == PassKind::failsafe ? failsafe_passes_
+                                               : primary_passes_);
         sample_ = pass_->first_sample;
         pixel_ = 0;
         chunk_end_ = sample_;
@@ -60,12 +82,20 @@ void RendererPort::tick(uint64_t) {
         return;
     }
     uint32_t sent = 0;
-    while (sent < config_.fragments_per_cycle && fragments_.can_push()) {
+    const bool primary = pass_->kind == PassKind::primary;
+    const size_t pixels = primary ? primary_chunk_.pixels.size() : chunk_.pixels.size();
+    while (sent < config_.fragments_per_cycle && can_push()) {
         const size_t k = pixel_;
-        const bool last_pixel = k + 1 == chunk_.pixels.size();
+        const bool last_pixel = k + 1 == pixels;
         const bool last = last_pixel && sample_ + 1 == pass_->end_sample;
-        const size_t e = chunk_.index(k, sample_);
-        fragments_.push(Fragment{chunk_.pixels[k], sample_, chunk_.radiance[e], chunk_.depth[e], pass_->id, last});
+        if (primary) {
+            const size_t e = primary_chunk_.index(k, sample_);
+            primary_fragments_->push(PrimaryFragment{primary_chunk_.pixels[k], sample_, primary_chunk_.hits[e], pass_->id, last});
+        } else {
+            const size_t e = chunk_.index(k, sample_);
+            fragments_.push(Fragment{chunk_.pixels[k], sample_, chunk_.radiance[e], chunk_.depth[e], pass_->id, last,
+                                     reflected_ ? chunk_.reflected[e] : Rgb{}});
+        }
         ++fragments_sent_;
         ++sent;
         if (last) {
@@ -89,7 +119,7 @@ Unit::Quiet RendererPort::quiet(uint64_t from) {
     if (!pass_) return Quiet{requests_.can_pop() ? from : UINT64_MAX, UnitState::idle, false};
     if (sample_ >= chunk_end_) return Quiet{from, state(), false};  // a chunk to shade
     if (setup_left_ > 0) return Quiet{from + setup_left_, UnitState::busy, true};
-    return Quiet{fragments_.full() ? UINT64_MAX : from, UnitState::stalled, false};
+    return Quiet{full() ? UINT64_MAX : from, UnitState::stalled, false};
 }
 
 void RendererPort::skip(uint64_t n) {

@@ -33,18 +33,22 @@ void SampleAccumulator::on_read(uint32_t tag) {
     Slot& slot = slots_[tag];
     const Fragment& f = slot.fragment;
     Rgb radiance = f.radiance;
+    Rgb reflected = f.reflected;
     float depth = f.depth;
     // Radiance a shader returns as NaN or Inf must not poison the pyramid (ALGORITHM.md §8).
-    if (!all_finite(radiance) || !std::isfinite(depth)) {
+    if (!all_finite(radiance) || !all_finite(reflected) || !std::isfinite(depth)) {
         for (int c = 0; c < kChannels; ++c) {
             if (!std::isfinite(radiance[c])) radiance[c] = 0.0f;
+            if (!std::isfinite(reflected[c])) reflected[c] = 0.0f;
         }
         if (!std::isfinite(depth)) depth = 0.0f;
         ++nonfinite_;
     }
     const PointRecord& r = store_.running(f.pixel);
     if (r.count != f.sample) throw std::logic_error("accumulator: samples of a point must arrive in index order");
-    saturations_ += store_.accumulate(f.pixel, radiance, depth);
+    // Demodulated (ALGORITHM.md §10) the hierarchy's statistics are of D, with Ls summed beside.
+    saturations_ += store_.demodulated() ? store_.accumulate(f.pixel, reflected, depth, radiance)
+                                         : store_.accumulate(f.pixel, radiance, depth);
     ++samples_;
     const int own = store_.level_of(f.pixel);
     const std::vector<uint32_t>& n = store_.n_per_level();

@@ -62,7 +62,7 @@ void ScanOut::tick(uint64_t cycle) {
         --outstanding_;
         worked = true;
         if (!frame_active_ || response.tag != frame_tag_) continue;
-        values_[received_] = store_.value(points_[received_]);
+        values_[received_] = store_.output(points_[received_]);
         ++received_;
     }
     if (!config_.enabled || final_frame_done_) {
@@ -88,7 +88,7 @@ void ScanOut::tick(uint64_t cycle) {
         budget_ = 0.0;
     }
     while (issued_ < points_.size() && outstanding_ < config_.max_outstanding && requests_.can_push()) {
-        requests_.push(MemRequest{MemOp::read, store_.value_address(points_[issued_]), store_.value_bytes(), frame_tag_});
+        requests_.push(MemRequest{MemOp::read, store_.output_address(points_[issued_]), store_.value_bytes(), frame_tag_});
         ++issued_;
         ++outstanding_;
         worked = true;
