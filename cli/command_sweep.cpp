@@ -68,24 +68,6 @@ std::vector<std::string> render_args(const SweepRun& run) {
 }
 
 // "key: value" lines of hab's report (docs/formats.md).
-std::map<std::string, std::string> report_lines(const std::string& text) {
-    std::map<std::string, std::string> lines;
-    std::istringstream in(text);
-    for (std::string line; std::getline(in, line);) {
-        const size_t colon = line.find(": ");
-        if (colon != std::string::npos) lines[line.substr(0, colon)] = line.substr(colon + 2);
-    }
-    return lines;
-}
-
-double leading_number(const std::string& text) {
-    try {
-        return std::stod(text);
-    } catch (const std::exception&) {
-        throw std::runtime_error("unexpected report value '" + text + "'");
-    }
-}
-
 // The `hab master` command of half h (0 or 1) of a master.
 std::vector<std::string> master_args(const std::string& scene, int width, int height, const MasterSpec& spec, int h,
                                      const std::string& out) {
@@ -107,8 +89,12 @@ Master ensure_master(const fs::path& cache, const std::string& scene, int width,
     for (char& c : scene_file_name) {
         if (c == '/' || c == '\\') c = '_';
     }
-    const fs::path path = fs::absolute(cache) / fmt::format("master-{}-{}x{}-{}-seed{}-{}spp.exr", scene_file_name, width,
-                                                            height, spec.sampler, spec.seed, spec.spp);
+    const bool mitsuba = spec.renderer == "mitsuba";
+    const fs::path path =
+        fs::absolute(cache) / (mitsuba ? fmt::format("master-mitsuba-{}-{}x{}-seed{}-{}spp.exr", scene_file_name, width,
+                                                     height, spec.seed, spec.spp)
+                                       : fmt::format("master-{}-{}x{}-{}-seed{}-{}spp.exr", scene_file_name, width,
+                                                     height, spec.sampler, spec.seed, spec.spp));
     if (fs::exists(path)) {
         for (const auto& [key, value] : read_exr_attributes(path.string())) {
             if (key == "error_estimate") return Master{path.string(), std::stod(value)};
@@ -118,7 +104,13 @@ Master ensure_master(const fs::path& cache, const std::string& scene, int width,
     Image halves[2];
     for (int h = 0; h < 2; ++h) {
         const fs::path half = scratch / fmt::format("half{}.exr", h);
-        const Subprocess run = run_hab(master_args(scene, width, height, spec, h, half.string()), scratch);
+        const Subprocess run =
+            mitsuba ? run_program(project_python(),
+                                  {project_tool("mitsuba_master.py"), "--width", std::to_string(width), "--height",
+                                   std::to_string(height), "--spp", std::to_string(spec.spp / 2), "--seed",
+                                   std::to_string(spec.seed + static_cast<uint64_t>(h)), "--out", half.string()},
+                                  scratch)
+                    : run_hab(master_args(scene, width, height, spec, h, half.string()), scratch);
         if (run.exit_code != 0) throw std::runtime_error("making the master failed: " + run.err);
         halves[h] = read_exr(half.string());
         fs::remove(half);
@@ -132,7 +124,7 @@ Master ensure_master(const fs::path& cache, const std::string& scene, int width,
     const double error = 0.5 * rmse(halves[0], halves[1]);
     write_exr(path.string(), master,
               {{"scene", scene},
-               {"method", "master"},
+               {"method", mitsuba ? "mitsuba master" : "master"},
                {"spp_requested", std::to_string(spec.spp)},
                {"sampler", spec.sampler},
                {"seed", fmt::format("{} and {}", spec.seed, spec.seed + 1)},
@@ -228,6 +220,10 @@ void check_plan(const SweepPlan& plan) {
                                     "seed={})",
                                     plan.file, run.index, key.scene, key.width, key.height, plan.master.spp,
                                     plan.master.sampler, plan.master.seed);
+                if (plan.master.renderer == "mitsuba" && key.scene != "cornell") {
+                    throw UsageError("master.renderer mitsuba renders the built-in Cornell box only, not scene '" +
+                                     key.scene + "'");
+                }
                 check_command<MasterOptions>(master_args(key.scene, key.width, key.height, plan.master, 0, out),
                                              add_master_command, check_master_options);
             }
@@ -259,79 +255,51 @@ ordered_json run_row(const SweepRun& run, const Master& master, const fs::path& 
     const std::string image_name = fmt::format("run-{}.exr", run.index);
     const fs::path image = (images.empty() ? scratch : images) / image_name;
     const bool controller = is_controller(run);
-    const std::string stats_name = fmt::format("run-{}.stats.json", run.index);
-    const fs::path stats = (images.empty() ? scratch : images) / stats_name;
-    if (controller) {
-        args.insert(args.end(), {"--out", image.string(), "--stats", stats.string()});  // sim takes no master
-    } else {
-        args.insert(args.end(), {"--master", master.path, "--out", image.string()});
-    }
+    const std::string report_name = fmt::format("run-{}.report.json", run.index);
+    const fs::path report_path = (images.empty() ? scratch : images) / report_name;
+    args.insert(args.end(), {"--master", master.path, "--out", image.string(), "--report", report_path.string()});
     const Subprocess result = run_hab(args, scratch);
     if (result.exit_code != 0) {
         throw std::runtime_error(fmt::format("run {} failed ({}): {}", run.index, command_line(args), result.err));
     }
-    const auto report = report_lines(result.out);
+    // Every figure comes from the run's own --report (docs/formats.md, "Reports").
+    const nlohmann::json report = nlohmann::json::parse(read_file(report_path));
+    if (images.empty()) {
+        fs::remove(image);
+        fs::remove(report_path);
+    }
     ordered_json row;
     row["index"] = run.index;
     for (const auto& [option, value] : run.options) row[option.substr(2)] = typed(value);
-    row["spp_shaded"] = leading_number(report.at("spp shaded"));
-    if (controller) {
-        row["rmse"] = rmse(read_exr(image.string()), read_exr(master.path));
-    } else {
-        row["rmse"] = leading_number(report.at("RMSE vs MASTER"));
-    }
-    if (images.empty()) fs::remove(image);
+    row["spp_shaded"] = report.at("spp_shaded").get<double>();
+    row["primary_spp"] = report.at("primary_spp").get<double>();
+    const nlohmann::json& errors = report.at("errors");
+    for (const char* measure : {"rmse", "display_rmse", "relmse", "flip", "rmse_without_emitters"}) row[measure] = errors.at(measure);
     row["master_rmse_estimate"] = master.error_estimate;
-    row["wall_time_s"] = leading_number(report.at("wall time"));
+    row["wall_time_s"] = report.at("wall_seconds").get<double>();
+    const nlohmann::json& details = report.at("details");
+    if (details.contains("points")) {  // the hierarchical method: the shares of the padded points
+        double points = 0;
+        for (const auto& [flag, count] : details.at("points").items()) points += count.get<double>();
+        for (const auto& [flag, count] : details.at("points").items()) {
+            row["share_" + flag] = points > 0 ? count.get<double>() / points : 0.0;
+        }
+        for (const auto& [reason, count] : details.at("reasons").items()) row["localized_" + reason] = count;
+    }
     if (controller) {
         // The simulated hardware's cost (docs/controller.md): cycles and what the renderer did.
-        const nlohmann::json doc = nlohmann::json::parse(read_file(stats));
-        const nlohmann::json& s = doc.at("stats");
+        const nlohmann::json& s = report.at("stats");
         row["cycles"] = s.at("cycles.total").get<uint64_t>();
         row["cycles_reconstruction"] = s.at("cycles.reconstruction").get<uint64_t>();
         row["passes"] = s.at("renderer.passes").get<uint64_t>();
         row["failsafe_passes"] = s.at("renderer.failsafe_passes").get<uint64_t>();
         row["geometry_submissions"] = s.at("renderer.geometry_submissions").get<uint64_t>();
         row["memory_bytes"] = s.at("memory.read_bytes").get<uint64_t>() + s.at("memory.write_bytes").get<uint64_t>();
-        // "schedule: sample-major, word format: fp32, configuration hash: …"
-        const std::string& schedule = report.at("schedule");
-        const size_t format_at = schedule.find("word format: ");
-        if (format_at != std::string::npos) {
-            const size_t begin = format_at + std::string("word format: ").size();
-            row["word_format"] = schedule.substr(begin, schedule.find(',', begin) - begin);
-        }
-        if (images.empty()) fs::remove(stats);
-        // "points: BASE n, HIERARCHICAL n, …" (counts of the padded points)
-        std::vector<std::pair<std::string, double>> counts;
-        double points = 0;
-        std::istringstream items(report.at("points"));
-        for (std::string item; std::getline(items, item, ',');) {
-            std::istringstream words(item);
-            std::string flag, count;
-            words >> flag >> count;
-            counts.emplace_back(flag, leading_number(count));
-            points += counts.back().second;
-        }
-        for (const auto& [flag, count] : counts) row["share_" + flag] = points > 0 ? count / points : 0.0;
-    }
-    for (const auto& [key, value] : report) {
-        if (key.rfind("points (", 0) != 0) continue;  // "points (P padded): FLAG p% (n), …"
-        const double points = leading_number(key.substr(8));
-        std::istringstream shares(value);
-        for (std::string item; std::getline(shares, item, ',');) {
-            std::istringstream words(item);
-            std::string flag, percent, count;
-            words >> flag >> percent >> count;
-            if (count.size() > 2) row["share_" + flag] = leading_number(count.substr(1)) / points;
-        }
+        row["word_format"] = report.at("attributes").at("word_format");
     }
     if (images.empty()) {  // the image was not kept: write it where you like
-        if (controller) {
-            args[args.size() - 3] = image_name;
-            args.back() = stats_name;
-        } else {
-            args.back() = image_name;
-        }
+        args[args.size() - 3] = image_name;
+        args.back() = report_name;
     }
     row["command"] = command_line(args);
     return row;

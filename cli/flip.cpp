@@ -15,11 +15,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string python_executable() {
-    if (const char* given = std::getenv("HAB_PYTHON"); given != nullptr && given[0] != '\0') return given;
-    return std::string(HAB_SOURCE_DIR) + "/.venv/bin/python";
-}
-
 // A private scratch folder, removed with everything in it when it goes.
 struct ScratchDirectory {
     fs::path path;
@@ -37,8 +32,8 @@ struct ScratchDirectory {
 }  // namespace
 
 FlipResult flip_error(const Image& image, const Image& master) {
-    const std::string python = python_executable();
-    const std::string script = std::string(HAB_SOURCE_DIR) + "/tools/flip_error.py";
+    const std::string python = project_python();
+    const std::string script = project_tool("flip_error.py");
     if (!fs::exists(python)) return {std::nullopt, "no Python at " + python + " (run tools/install-deps, or set HAB_PYTHON)"};
     if (!fs::exists(script)) return {std::nullopt, "no " + script};
     const ScratchDirectory scratch;

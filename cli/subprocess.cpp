@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -28,6 +29,13 @@ std::string read_file(const fs::path& path) {
 }
 
 std::string self_executable() { return fs::canonical("/proc/self/exe").string(); }
+
+std::string project_python() {
+    if (const char* given = std::getenv("HAB_PYTHON"); given != nullptr && given[0] != '\0') return given;
+    return std::string(HAB_SOURCE_DIR) + "/.venv/bin/python";
+}
+
+std::string project_tool(const std::string& name) { return std::string(HAB_SOURCE_DIR) + "/tools/" + name; }
 
 Subprocess run_program(const std::string& exe, const std::vector<std::string>& args, const fs::path& scratch,
                        const fs::path& input) {

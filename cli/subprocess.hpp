@@ -20,6 +20,11 @@ Subprocess run_program(const std::string& exe, const std::vector<std::string>& a
 // This hab binary.
 std::string self_executable();
 
+// The Python of the project's tools (FLIP, Mitsuba masters): $HAB_PYTHON, else the checkout's
+// .venv/bin/python (tools/install-deps makes it); and a script of the checkout's tools/.
+std::string project_python();
+std::string project_tool(const std::string& name);
+
 std::string read_file(const std::filesystem::path& path);
 
 }  // namespace hab::cli

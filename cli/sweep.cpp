@@ -39,6 +39,11 @@ const std::vector<KeySpec>& grid_keys() {
         {"t2-scale", {"hierarchical", "controller"}},
         {"lmax", {"hierarchical", "controller"}},
         {"propagate-localization", {"hierarchical", "controller"}},
+        {"geometry-criterion", {"hierarchical", "controller"}},  // ALGORITHM.md §9-§10
+        {"demodulate", {"hierarchical", "accum", "controller"}},
+        {"primary-spp", {"hierarchical", "accum", "controller"}},
+        {"tn", {"hierarchical", "controller"}},
+        {"tz", {"hierarchical", "controller"}},
         {"precision", {"hierarchical"}},
         {"hierarchy", {"hierarchical"}},
         {"hw", {"controller"}},
@@ -62,6 +67,11 @@ std::string option_text(const json& value, const std::string& file, const std::s
     throw sweep_error(file, key, "values must be strings, numbers or booleans, got " + value.dump());
 }
 
+// The keys that are flags of the command line (true: given, false: absent).
+bool is_flag(const std::string& key) {
+    return key == "propagate-localization" || key == "geometry-criterion" || key == "demodulate";
+}
+
 std::vector<std::string> values_of(const json& doc, const KeySpec& spec, const std::string& file) {
     if (!doc.contains(spec.key)) return {};
     const json& v = doc.at(spec.key);
@@ -72,7 +82,7 @@ std::vector<std::string> values_of(const json& doc, const KeySpec& spec, const s
     } else {
         out.push_back(option_text(v, file, spec.key));
     }
-    if (std::string(spec.key) == "propagate-localization") {
+    if (is_flag(spec.key)) {
         for (const std::string& s : out) {
             if (s != "true" && s != "false") throw sweep_error(file, spec.key, "must be true or false, got " + s);
         }
@@ -108,11 +118,11 @@ void expand(const json& doc, const std::string& file, size_t key_index, std::vec
         return;
     }
     for (const std::string& value : values) {
-        if (std::string(spec.key) == "propagate-localization" && value == "false") {
+        if (is_flag(spec.key) && value == "false") {
             expand(doc, file, key_index + 1, current, runs);  // the flag is simply absent
             continue;
         }
-        current.emplace_back(std::string("--") + spec.key, std::string(spec.key) == "propagate-localization" ? "" : value);
+        current.emplace_back(std::string("--") + spec.key, is_flag(spec.key) ? "" : value);
         expand(doc, file, key_index + 1, current, runs);
         current.pop_back();
     }
@@ -174,10 +184,13 @@ SweepPlan read_sweep_plan(const std::string& path) {
                 plan.master.sampler = value.get<std::string>();
             } else if (key == "seed" && value.is_number_unsigned()) {
                 plan.master.seed = value.get<uint64_t>();
+            } else if (key == "renderer" && value.is_string() &&
+                       (value.get<std::string>() == "hab" || value.get<std::string>() == "mitsuba")) {
+                plan.master.renderer = value.get<std::string>();
             } else {
                 throw sweep_error(path, "master." + key,
                                   "expected spp (an even whole number >= 2: the master is two halves), sampler "
-                                  "(a name) or seed (a whole number), got " + value.dump());
+                                  "(a name), seed (a whole number) or renderer (hab or mitsuba), got " + value.dump());
             }
         }
     }

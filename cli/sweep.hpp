@@ -15,6 +15,9 @@ struct MasterSpec {
     uint32_t spp = 2500;
     std::string sampler = "sobol";
     uint64_t seed = 1000003;
+    // "hab" (hab master: per-pixel streams, ray-cast shadows) or "mitsuba" (Mitsuba 3's
+    // direct integrator, tools/mitsuba_master.py: the built-in Cornell box only).
+    std::string renderer = "hab";
 };
 
 // One `hab render` run of the grid: its option values as the command line spells them.

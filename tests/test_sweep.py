@@ -257,7 +257,7 @@ def test_controller_rows_run_hab_sim_and_record_cycles_passes_and_submissions(tm
     assert len(controller) == 2 * 2 * 2 and len(golden) == 2 * 2
     for r in controller:
         assert "precision" not in r and "schedule" in r  # each method gets only its own options
-        assert r["command"].split()[1] == "sim" and "--stats" in r["command"]
+        assert r["command"].split()[1] == "sim" and "--report" in r["command"] and "--master" in r["command"]
         assert r["word_format"] == "fp32"
         assert r["cycles"] >= r["cycles_reconstruction"] > 0
         assert r["passes"] >= 1 and r["geometry_submissions"] >= r["passes"] and r["memory_bytes"] > 0
@@ -278,7 +278,7 @@ def test_controller_rows_run_hab_sim_and_record_cycles_passes_and_submissions(tm
     r = controller[-1]
     again = subprocess.run(r["command"], shell=True, cwd=tmp_path, capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
-    stats = json.loads((tmp_path / f"run-{r['index']}.stats.json").read_text())["stats"]
+    stats = json.loads((tmp_path / f"run-{r['index']}.report.json").read_text())["stats"]
     assert stats["cycles.total"] == r["cycles"] and stats["renderer.passes"] == r["passes"]
     plot = subprocess.run([sys.executable, str(PLOT), "r.json", "--out-dir", "plots"], cwd=tmp_path,
                           capture_output=True, text=True)

@@ -14,6 +14,10 @@ Writes (each name after --prefix):
   localized share against that option, one line per spp (mean over seeds and the other
   options), only when there is such an option.
 
+With --measure M (rmse, display_rmse, relmse, flip, rmse_without_emitters: the error measures
+of ALGORITHM.md §11 that the rows hold) the plots and the table use that measure instead of
+RMSE; --all-measures prints the work-saved table once per measure the rows hold.
+
 Prints, as Markdown, the work saved at equal RMSE: for each hierarchical series and each
 other method's series of the same scene, size, sampler and splitting, the shaded spp (and the
 wall time) that method needs to reach the RMSE the hierarchical series reaches, interpolated
@@ -32,9 +36,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-MEASURED = {"index", "spp_shaded", "rmse", "master_rmse_estimate", "wall_time_s", "command", "cycles",
+MEASURES = ("rmse", "display_rmse", "relmse", "flip", "rmse_without_emitters")
+MEASURED = {"index", "spp_shaded", "primary_spp", "master_rmse_estimate", "wall_time_s", "command", "cycles",
             "cycles_reconstruction", "passes", "failsafe_passes", "geometry_submissions", "memory_bytes",
-            "word_format"}
+            "word_format", *MEASURES}
 # What a comparison at equal RMSE holds fixed: the scene, its size, the sample sequence and the
 # light sampling. Everything else (the method and its own options) is what is compared.
 CONTEXT = ("scene", "width", "height", "sampler", "splitting")
@@ -45,7 +50,7 @@ DPI = 90
 def series_key(row):
     """Everything that names a series: the options other than spp and seed."""
     return tuple(sorted((k, v) for k, v in row.items()
-                        if k not in MEASURED and k not in ("spp", "seed") and not k.startswith("share_")))
+                        if k not in MEASURED and k not in ("spp", "seed") and not k.startswith(("share_", "localized_"))))
 
 
 def label(key, skip=("scene", "width", "height")):
@@ -65,8 +70,10 @@ def mean(values):
     return sum(values) / len(values)
 
 
-def summarize(rows):
-    """series -> points sorted by spp: dicts of mean shaded spp, rmse (mean, min, max), time, localized share, cycles."""
+def summarize(rows, measure="rmse"):
+    """series -> points sorted by spp: dicts of mean shaded spp, the measure (as "rmse": mean,
+    min, max), time, localized share, cycles; rows without the measure are left out."""
+    rows = [dict(r, rmse=r[measure]) for r in rows if r.get(measure) is not None]
     groups = defaultdict(lambda: defaultdict(list))
     for row in rows:
         groups[series_key(row)][row["spp"]].append(row)
@@ -77,6 +84,7 @@ def summarize(rows):
             rmse = [r["rmse"] for r in runs]
             points.append({
                 "spp": mean(r["spp_shaded"] for r in runs),
+                "primary_spp": mean(r.get("primary_spp", 0.0) for r in runs),
                 "rmse": mean(rmse), "min": min(rmse), "max": max(rmse),
                 "time": mean(r["wall_time_s"] for r in runs),
                 "localized": mean(r.get("share_LOCAL", 0.0) + r.get("share_FAILSAFE", 0.0) for r in runs),
@@ -132,7 +140,7 @@ def plot_parameters(rows, path, scene):
     """RMSE and localized share against each hierarchical option that takes several values."""
     hier = [r for r in rows if r.get("method") == "hierarchical"]
     options = sorted({k for r in hier for k in r if k not in MEASURED and k not in ("spp", "seed", "method")
-                      and not k.startswith("share_")})
+                      and not k.startswith(("share_", "localized_"))})
     # the options of the grid: present in every hierarchical row, with several values
     varying = [k for k in options if all(k in r for r in hier) and len({str(r[k]) for r in hier}) > 1
                and k not in CONTEXT]
@@ -167,8 +175,8 @@ def plot_parameters(rows, path, scene):
     return True
 
 
-def work_saved_table(series, master_error):
-    lines = ["| hierarchical series | its spp | its RMSE | method (same scene, sampler, splitting) | spp for that RMSE | work saved (spp) | time saved |",
+def work_saved_table(series, master_error, measure="RMSE"):
+    lines = [f"| hierarchical series | its spp | its {measure} | method (same scene, sampler, splitting) | spp for that {measure} | work saved (spp) | time saved |",
              "|---|---|---|---|---|---|---|"]
     for key, pts in sorted(series.items(), key=lambda kv: label(kv[0])):
         if dict(key).get("method") not in HIERARCHICAL:
@@ -217,6 +225,8 @@ def main(argv):
     parser.add_argument("results", nargs="+", help="results JSON written by hab sweep (or hab sweep --merge)")
     parser.add_argument("--out-dir", default=".", help="where the PNG files go")
     parser.add_argument("--prefix", default="", help="prefix of the PNG file names")
+    parser.add_argument("--measure", default="rmse", choices=MEASURES, help="the error measure of the plots and table")
+    parser.add_argument("--all-measures", action="store_true", help="print the work-saved table for every measure")
     args = parser.parse_args(argv)
     rows = []
     for path in args.results:
@@ -231,19 +241,27 @@ def main(argv):
         return 2
     os.makedirs(args.out_dir, exist_ok=True)
     out = lambda name: os.path.join(args.out_dir, args.prefix + name)  # noqa: E731
-    series = summarize(rows)
-    master_error = min(r["master_rmse_estimate"] for r in rows)
+    series = summarize(rows, args.measure)
+    if not series:
+        print(f"plot_sweep: no row holds the measure {args.measure}", file=sys.stderr)
+        return 2
+    # The master's own error is estimated in RMSE: it sets a floor for that measure only.
+    master_error = min(r["master_rmse_estimate"] for r in rows) if args.measure == "rmse" else 0.0
+    name = {"rmse": "RMSE", "display_rmse": "display RMSE", "relmse": "relMSE", "flip": "FLIP",
+            "rmse_without_emitters": "RMSE without emitter pixels"}[args.measure]
     scene = rows[0].get("scene", "")
     size = f"{rows[0]['width']}x{rows[0]['height']}" if "width" in rows[0] and "height" in rows[0] else ""
 
-    plot_lines(series, "spp", out("rmse_vs_spp.png"), "samples per pixel shaded",
-               f"{scene} {size}: RMSE against spp (mean and min-max over seeds)", master_error, spread=True)
-    plot_lines(series, "time", out("rmse_vs_time.png"), "wall time per run (s; a shared, loaded machine)",
-               f"{scene} {size}: RMSE against wall time")
+    stem = "rmse" if args.measure == "rmse" else args.measure
+    plot_lines(series, "spp", out(f"{stem}_vs_spp.png"), "light samples per pixel shaded",
+               f"{scene} {size}: {name} against spp (mean and min-max over seeds)",
+               master_error if master_error > 0 else None, spread=True, ylabel=f"{name} against the master")
+    plot_lines(series, "time", out(f"{stem}_vs_time.png"), "wall time per run (s; a shared, loaded machine)",
+               f"{scene} {size}: {name} against wall time", ylabel=f"{name} against the master")
     if any(p["cycles"] for pts in series.values() for p in pts):
-        plot_lines(series, "cycles", out("rmse_vs_cycles.png"), "simulated controller cycles (to the end of the frame)",
-                   f"{scene} {size}: RMSE against controller cycles (hab sim)",
-                   only=lambda key, pts: all(p["cycles"] for p in pts))
+        plot_lines(series, "cycles", out(f"{stem}_vs_cycles.png"), "simulated controller cycles (to the end of the frame)",
+                   f"{scene} {size}: {name} against controller cycles (hab sim)",
+                   only=lambda key, pts: all(p["cycles"] for p in pts), ylabel=f"{name} against the master")
 
     fig, ax = plt.subplots(figsize=(7, 5))
     for key, pts in sorted(series.items(), key=lambda kv: label(kv[0])):
@@ -259,7 +277,15 @@ def main(argv):
     plt.close(fig)
     plot_parameters(rows, out("parameters.png"), scene)
 
-    print("\n".join(work_saved_table(series, master_error)))
+    if args.all_measures:
+        for measure in MEASURES:
+            if not any(r.get(measure) is not None for r in rows):
+                continue
+            floor = min(r["master_rmse_estimate"] for r in rows) if measure == "rmse" else 0.0
+            print(f"\n**{measure}**\n")
+            print("\n".join(work_saved_table(summarize(rows, measure), floor, measure)))
+    else:
+        print("\n".join(work_saved_table(series, master_error, name)))
     samplers = sampler_table(series, master_error)
     if samplers:
         print()
