@@ -22,13 +22,43 @@ bool is_new_point(const LevelSnapshot& level, size_t index) {
     return a % 2 == 1 || b % 2 == 1;
 }
 
-const std::vector<Rgb>& channel_values(const LevelSnapshot& level, const std::string& name) {
+constexpr const char* kChannelNames = "L, E, min, max, corrector, D, zmin, zmax, id, cone";
+
+// The values of a channel as an image of the level's points: the RGB groups as they are, the
+// Z pyramid's scalars (ALGORITHM.md §9) as grey scaled to the largest finite value (infinite
+// depths, and ids below 0, black).
+std::vector<Rgb> channel_values(const LevelSnapshot& level, const std::string& name) {
     if (name == "L") return level.reconstructed;
     if (name == "E") return level.estimate;
     if (name == "min") return level.min;
     if (name == "max") return level.max;
     if (name == "corrector") return level.corrector;
-    throw UsageError("--channel: unknown channel '" + name + "' (known: L, E, min, max, corrector)");
+    const std::vector<float>* scalars = name == "zmin" ? &level.z_min
+                                        : name == "zmax" ? &level.z_max
+                                        : name == "id"   ? &level.z_id
+                                        : name == "cone" ? &level.z_cone
+                                                         : nullptr;
+    if (name == "D" || scalars != nullptr) {
+        if (level.reconstructed.empty()) return {};  // the name check alone
+        if (name == "D") {
+            if (level.reflected.empty()) throw UsageError("--channel D: the dump holds no D (a run without --demodulate)");
+            return level.reflected;
+        }
+        if (scalars->empty()) {
+            throw UsageError("--channel " + name + ": the dump holds no Z pyramid (a run without --geometry-criterion)");
+        }
+        float most = 0.0f;
+        for (float v : *scalars) {
+            if (std::isfinite(v)) most = std::max(most, v);
+        }
+        std::vector<Rgb> grey(scalars->size());
+        for (size_t i = 0; i < grey.size(); ++i) {
+            const float v = (*scalars)[i];
+            grey[i] = Rgb::splat(std::isfinite(v) && v > 0.0f && most > 0.0f ? v / most : 0.0f);
+        }
+        return grey;
+    }
+    throw UsageError("--channel: unknown channel '" + name + "' (known: " + kChannelNames + ")");
 }
 
 int run_inspect_view(const InspectOptions& options) {
@@ -62,11 +92,14 @@ CLI::App* add_inspect_command(CLI::App& app, InspectOptions& o) {
     command->add_option("file", o.file, "Level dump (multipart EXR written by --dump)")->required();
     o.level_option = command->add_option("--level", o.level, "The level to export with --png");
     command->add_option("--png", o.png, "Write that level as a tone-mapped PNG (one pixel per point)");
-    command->add_option("--channel", o.channel, "L | E | min | max | corrector")->capture_default_str();
+    command->add_option("--channel", o.channel,
+                        "L | E | min | max | corrector | D (demodulated) | zmin | zmax | id | cone (the Z pyramid: "
+                        "depth range, object, normal cone angle)")
+        ->capture_default_str();
     command->add_option("--exposure", o.exposure, "Exposure of the PNG")->capture_default_str();
     command->add_option("--view", o.view,
                         "With --png: a display view of the W x H image instead: scanout | level (with --level) | "
-                        "flags | samples | error (with --master)");
+                        "flags | samples | error (with --master) | geometry (the Z pyramid each pixel's criterion 4 read)");
     command->add_option("--master", o.master, "Master EXR for the error view");
     return command;
 }
@@ -86,7 +119,7 @@ int run_inspect(const InspectOptions& options) {
                                          snapshot.levels.size() - 1));
         }
         const LevelSnapshot& level = snapshot.levels[static_cast<size_t>(options.level)];
-        const std::vector<Rgb>& values = channel_values(level, options.channel);
+        const std::vector<Rgb> values = channel_values(level, options.channel);
         check_out_option(options.png, "--png");
         Image image(level.width, level.height);
         image.pixels = values;
@@ -121,10 +154,24 @@ int run_inspect(const InspectOptions& options) {
             flag_text += fmt::format("{}{} {}", flag_text.empty() ? "" : ", ", to_string(static_cast<PointFlag>(f)),
                                      flags[static_cast<size_t>(f)]);
         }
+        std::string z_text;
+        if (level.has_z() && level.level >= 1) {  // the Z pyramid of the level's new points
+            uint64_t mixed = 0, background = 0;
+            float widest = 0.0f;
+            for (size_t i = 0; i < level.z_id.size(); ++i) {
+                if (!is_new_point(level, i)) continue;
+                mixed += level.z_id[i] == static_cast<float>(kMixedObject) ? 1 : 0;
+                background += level.z_id[i] == static_cast<float>(kNoObject) ? 1 : 0;
+                widest = std::max(widest, level.z_cone[i]);
+            }
+            z_text = fmt::format("; Z: {} supports of several objects, {} of nothing, widest normal cone {:.3g} degrees",
+                                 mixed, background, widest);
+        }
         fmt::print("level {}: {}x{} points (stride {}), {} new; N_l {}; samples {}; {}; mean |corrector| {:.6g}; "
-                   "value range [{:.6g}, {:.6g}]\n",
+                   "value range [{:.6g}, {:.6g}]{}{}\n",
                    level.level, level.width, level.height, level.stride, new_points, level.n, samples, flag_text,
-                   new_points ? corrector_sum / (3.0 * static_cast<double>(new_points)) : 0.0, lo, hi);
+                   new_points ? corrector_sum / (3.0 * static_cast<double>(new_points)) : 0.0, lo, hi,
+                   level.reflected.empty() ? "" : "; demodulated (D)", z_text);
     }
     return kExitSuccess;
 }

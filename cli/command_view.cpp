@@ -97,6 +97,7 @@ int show_views(DisplayWindow& window, const PyramidSnapshot& snapshot, int width
             if (key == GLFW_KEY_3) mode = ViewMode::flags;
             if (key == GLFW_KEY_4) mode = ViewMode::samples;
             if (key == GLFW_KEY_5 && master) mode = ViewMode::error;
+            if (key == GLFW_KEY_6 && snapshot.levels.back().has_z()) mode = ViewMode::geometry;
             if (key == GLFW_KEY_UP || key == GLFW_KEY_EQUAL || key == GLFW_KEY_KP_ADD) level = std::min(level + 1, levels - 1);
             if (key == GLFW_KEY_DOWN || key == GLFW_KEY_MINUS || key == GLFW_KEY_KP_SUBTRACT) level = std::max(level - 1, 0);
             if (key == GLFW_KEY_E) exposure *= 2;

@@ -1,6 +1,7 @@
 #include "cli/display_views.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <stdexcept>
 
@@ -24,10 +25,11 @@ const LevelSnapshot& finest(const PyramidSnapshot& snapshot) {
 }  // namespace
 
 ViewMode parse_view_mode(const std::string& name) {
-    for (ViewMode m : {ViewMode::scanout, ViewMode::level, ViewMode::flags, ViewMode::samples, ViewMode::error}) {
+    for (ViewMode m : {ViewMode::scanout, ViewMode::level, ViewMode::flags, ViewMode::samples, ViewMode::error,
+                       ViewMode::geometry}) {
         if (name == to_string(m)) return m;
     }
-    throw std::invalid_argument("unknown view '" + name + "' (known: scanout, level, flags, samples, error)");
+    throw std::invalid_argument("unknown view '" + name + "' (known: scanout, level, flags, samples, error, geometry)");
 }
 
 const char* to_string(ViewMode mode) {
@@ -37,6 +39,7 @@ const char* to_string(ViewMode mode) {
         case ViewMode::flags: return "flags";
         case ViewMode::samples: return "samples";
         case ViewMode::error: return "error";
+        case ViewMode::geometry: return "geometry";
     }
     return "?";
 }
@@ -93,7 +96,8 @@ Image view_image(const PyramidSnapshot& snapshot, int width, int height, ViewMod
             Image out(width, height);
             for (int y = 0; y < height; ++y) {
                 for (int x = 0; x < width; ++x) {
-                    out.at(x, y) = localization_colour(fine.flags[static_cast<size_t>(y) * static_cast<size_t>(fine.width) + static_cast<size_t>(x)]);
+                    const size_t i = static_cast<size_t>(y) * static_cast<size_t>(fine.width) + static_cast<size_t>(x);
+                    out.at(x, y) = localization_colour(fine.flags[i], fine.reasons.empty() ? 0u : fine.reasons[i]);
                 }
             }
             return out;
@@ -127,6 +131,38 @@ Image view_image(const PyramidSnapshot& snapshot, int width, int height, ViewMod
                     double e = 0;
                     for (int c = 0; c < kChannels; ++c) e += std::abs(v[c] - master->at(x, y)[c]) / kChannels;
                     out.at(x, y) = heat(e / 0.1);
+                }
+            }
+            return out;
+        }
+        case ViewMode::geometry: {
+            // Each pixel's own Z_l(p), l = level(p) (what criterion 4 read for it): a colour per
+            // object, white where the support holds several, black where it holds nothing or
+            // the point is of level 0; darker the wider the normal cone (90 degrees: a third).
+            if (!finest(snapshot).has_z()) throw std::invalid_argument("the dump holds no Z pyramid (a run without --geometry-criterion)");
+            const int m = static_cast<int>(snapshot.levels.size()) - 1;
+            Image out(width, height);
+            for (int y = 0; y < height; ++y) {
+                for (int x = 0; x < width; ++x) {
+                    const int bits = x | y;
+                    const int zeros = bits == 0 ? m : std::min(m, std::countr_zero(static_cast<unsigned>(bits)));
+                    const int l = m - zeros;
+                    if (l == 0) continue;
+                    const LevelSnapshot& at = snapshot.levels[static_cast<size_t>(l)];
+                    const size_t i = static_cast<size_t>(y >> zeros) * static_cast<size_t>(at.width) + static_cast<size_t>(x >> zeros);
+                    const int id = static_cast<int>(at.z_id[i]);
+                    Rgb c{};
+                    if (id == kMixedObject) {
+                        c = Rgb{{1.0f, 1.0f, 1.0f}};
+                    } else if (id >= 0) {
+                        const uint32_t h = static_cast<uint32_t>(id) * 2654435761u;
+                        c = Rgb{{0.25f + 0.75f * static_cast<float>(h >> 24) / 255.0f,
+                                 0.25f + 0.75f * static_cast<float>((h >> 16) & 255u) / 255.0f,
+                                 0.25f + 0.75f * static_cast<float>((h >> 8) & 255u) / 255.0f}};
+                    }
+                    const float shade = 1.0f - 0.67f * std::min(at.z_cone[i], 90.0f) / 90.0f;
+                    for (int k = 0; k < kChannels; ++k) c[k] *= shade;
+                    out.at(x, y) = c;
                 }
             }
             return out;

@@ -10,7 +10,7 @@
 
 namespace hab {
 
-enum class ViewMode { scanout, level, flags, samples, error };
+enum class ViewMode { scanout, level, flags, samples, error, geometry };
 ViewMode parse_view_mode(const std::string& name);  // throws std::invalid_argument listing the modes
 const char* to_string(ViewMode mode);
 

@@ -35,6 +35,17 @@ const RgbChannels kRgbChannels[] = {
 };
 const char* const kColour[] = {"R", "G", "B"};
 
+// The optional groups (ALGORITHM.md §9-§10): present in a part when the run had them.
+const RgbChannels kReflected{"D", &LevelSnapshot::reflected};
+struct ScalarChannel {
+    const char* name;
+    std::vector<float> LevelSnapshot::*field;
+};
+const ScalarChannel kZChannels[] = {
+    {"Z.min", &LevelSnapshot::z_min}, {"Z.max", &LevelSnapshot::z_max}, {"Z.id", &LevelSnapshot::z_id},
+    {"Z.cone", &LevelSnapshot::z_cone},
+};
+
 std::string channel(const char* prefix, int c) { return std::string(prefix) + "." + kColour[c]; }
 
 std::string attribute(const Imf::Header& header, const std::string& name, const std::string& path) {
@@ -61,6 +72,13 @@ void write_level_dump(const std::string& path, const PyramidSnapshot& snapshot) 
             }
             h.channels().insert("samples", Imf::Channel(Imf::UINT));
             h.channels().insert("flag", Imf::Channel(Imf::UINT));
+            if (!level.reflected.empty()) {
+                for (int c = 0; c < kChannels; ++c) h.channels().insert(channel(kReflected.prefix, c), Imf::Channel(Imf::FLOAT));
+            }
+            if (level.has_z()) {
+                for (const ScalarChannel& z : kZChannels) h.channels().insert(z.name, Imf::Channel(Imf::FLOAT));
+                h.channels().insert("reasons", Imf::Channel(Imf::UINT));
+            }
             h.insert("hab.level", Imf::StringAttribute(std::to_string(level.level)));
             h.insert("hab.stride", Imf::StringAttribute(std::to_string(level.stride)));
             h.insert("hab.N_l", Imf::StringAttribute(std::to_string(level.n)));
@@ -91,6 +109,25 @@ void write_level_dump(const std::string& path, const PyramidSnapshot& snapshot) 
                 fb.insert("samples", Imf::Slice(Imf::UINT, const_cast<char*>(reinterpret_cast<const char*>(level.samples.data())),
                                                 sizeof(uint32_t), urow));
                 fb.insert("flag", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(flags.data()), sizeof(uint32_t), urow));
+                if (!level.reflected.empty()) {
+                    for (int c = 0; c < kChannels; ++c) {
+                        fb.insert(channel(kReflected.prefix, c),
+                                  Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(level.reflected.data())) +
+                                                             sizeof(float) * static_cast<size_t>(c),
+                                             pixel, row));
+                    }
+                }
+                if (level.has_z()) {
+                    const size_t frow = sizeof(float) * static_cast<size_t>(level.width);
+                    for (const ScalarChannel& z : kZChannels) {
+                        fb.insert(z.name, Imf::Slice(Imf::FLOAT,
+                                                     const_cast<char*>(reinterpret_cast<const char*>((level.*z.field).data())),
+                                                     sizeof(float), frow));
+                    }
+                    fb.insert("reasons", Imf::Slice(Imf::UINT,
+                                                    const_cast<char*>(reinterpret_cast<const char*>(level.reasons.data())),
+                                                    sizeof(uint32_t), urow));
+                }
                 Imf::OutputPart out(file, static_cast<int>(part));
                 out.setFrameBuffer(fb);
                 out.writePixels(level.height);
@@ -168,6 +205,27 @@ PyramidSnapshot read_level_dump(const std::string& path) {
             }
             fb.insert("samples", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(level.samples.data()), sizeof(uint32_t), urow));
             fb.insert("flag", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(flags.data()), sizeof(uint32_t), urow));
+            if (h.channels().findChannel(channel(kReflected.prefix, 0)) != nullptr) {
+                level.reflected.resize(count);
+                for (int c = 0; c < kChannels; ++c) {
+                    const std::string name = channel(kReflected.prefix, c);
+                    if (h.channels().findChannel(name) == nullptr) throw std::runtime_error("a part lacks channel " + name);
+                    fb.insert(name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(level.reflected.data()) +
+                                                          sizeof(float) * static_cast<size_t>(c),
+                                               pixel, row));
+                }
+            }
+            if (h.channels().findChannel(kZChannels[0].name) != nullptr) {
+                const size_t frow = sizeof(float) * static_cast<size_t>(level.width);
+                for (const ScalarChannel& z : kZChannels) {
+                    if (h.channels().findChannel(z.name) == nullptr) throw std::runtime_error(std::string("a part lacks channel ") + z.name);
+                    (level.*z.field).resize(count);
+                    fb.insert(z.name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>((level.*z.field).data()), sizeof(float), frow));
+                }
+                if (h.channels().findChannel("reasons") == nullptr) throw std::runtime_error("a part lacks channel reasons");
+                level.reasons.resize(count);
+                fb.insert("reasons", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(level.reasons.data()), sizeof(uint32_t), urow));
+            }
             Imf::InputPart in(file, part);
             in.setFrameBuffer(fb);
             in.readPixels(0, level.height - 1);

@@ -70,7 +70,9 @@ void write_png_tonemapped(const std::string& path, const Image& image, double ex
     write_png_display(path, tonemapped(image, exposure));
 }
 
-Rgb localization_colour(PointFlag flag) {
+Rgb localization_colour(PointFlag flag, uint32_t reasons) {
+    const bool localized = flag == PointFlag::local || flag == PointFlag::failsafe;
+    if (localized && (reasons & reason_geometry) != 0) return Rgb{{0.85f, 0.2f, 0.85f}};
     switch (flag) {
         case PointFlag::hierarchical: return Rgb{{0.0f, 0.8f, 0.0f}};
         case PointFlag::local: return Rgb{{1.0f, 0.9f, 0.0f}};
@@ -95,7 +97,10 @@ void write_png_display(const std::string& path, const Image& image) {
 void write_localization_png(const std::string& path, const Reconstruction& r) {
     Image map(r.lattice.width(), r.lattice.height());
     for (int y = 0; y < map.height; ++y) {
-        for (int x = 0; x < map.width; ++x) map.at(x, y) = localization_colour(r.flags[r.lattice.padded_index({x, y})]);
+        for (int x = 0; x < map.width; ++x) {
+            const size_t i = r.lattice.padded_index({x, y});
+            map.at(x, y) = localization_colour(r.flags[i], r.reasons[i]);
+        }
     }
     write_png_display(path, map);
 }

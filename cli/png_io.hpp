@@ -23,7 +23,9 @@ void write_png_display(const std::string& path, const Image& image);
 
 // One colour per flag, as in the paper's figure 5: HIERARCHICAL green, LOCAL yellow,
 // FAILSAFE red; BASE white and INTERPOLATED blue (the paper shows neither).
-Rgb localization_colour(PointFlag flag);
+// The paper's figure 5 colours by flag (green HIERARCHICAL, yellow LOCAL, red FAILSAFE, blue
+// INTERPOLATED, white BASE), and magenta for a point localized by the geometry criterion.
+Rgb localization_colour(PointFlag flag, uint32_t reasons = 0);
 
 // The flags of the unpadded W x H part of a reconstruction as a PNG in those colours.
 void write_localization_png(const std::string& path, const Reconstruction& reconstruction);

@@ -10,7 +10,8 @@
 namespace hab::cli {
 
 // Keys: 1 scan-out, 2 one level (Up/Down or +/- choose it), 3 localization map, 4 shaded
-// samples, 5 error against the master (when there is one), E/D exposure up/down, Q or Escape
+// samples, 5 error against the master (when there is one), 6 the Z pyramid (when the run had
+// the geometry criterion), E/D exposure up/down, Q or Escape
 // close. Prints "frame N: <view> view, level L" when a view first appears. Runs until the
 // window closes or `frames` frames (0: no limit) were presented; returns the exit code.
 int show_views(DisplayWindow& window, const PyramidSnapshot& snapshot, int width, int height,

@@ -25,7 +25,21 @@ struct LevelSnapshot {
     std::vector<uint32_t> samples;   // samples shaded at the point so far
     std::vector<Rgb> corrector;      // λ of the level's new points (0 elsewhere)
     std::vector<PointFlag> flags;    // the point's flag (its own level's decision)
+    // ALGORITHM.md §9-§10, each empty when the run did not have it:
+    std::vector<Rgb> reflected;      // demodulated: D̂, what the hierarchy ran on
+    std::vector<uint32_t> reasons;   // geometry criterion on: LocalizationReason bits of the point
+    // Z_l(p) of the level's new points (l >= 1; 0 elsewhere): the depth range zmin, zmax (+inf
+    // where something of the support hits nothing), the object id (-1 nothing, -2 mixed) and
+    // the normal cone's half angle acos(nmin) in degrees.
+    std::vector<float> z_min, z_max, z_id, z_cone;
+
+    bool has_z() const { return !z_min.empty(); }
 };
+
+// Z_l(p) as a dump holds it (depth range, id, cone angle) into `level` at `index`.
+void set_z_entry(LevelSnapshot& level, size_t index, const ZAggregate& z);
+// Sizes the optional groups of a level of `points` points for what the run had.
+void reserve_optional_groups(LevelSnapshot& level, size_t points, bool demodulated, bool geometry);
 
 struct PyramidSnapshot {
     int padded_width = 0;

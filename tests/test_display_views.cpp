@@ -5,6 +5,7 @@
 
 #include "cli/display_views.hpp"
 #include "cli/png_io.hpp"
+#include "raster/analytic_scenes.hpp"
 #include "tests/support.hpp"
 
 using namespace hab;
@@ -107,4 +108,54 @@ TEST_CASE("flag, sample and error views", "[display]") {
     CHECK_THROWS_WITH(view_image(s, 21, 9, ViewMode::error, 0, std::nullopt), Catch::Contains("master"));
     CHECK_THROWS_WITH(view_image(s, 21, 9, ViewMode::level, 7, std::nullopt), Catch::Contains("level 7"));
     CHECK_THROWS_WITH(parse_view_mode("heat"), Catch::Contains("scanout"));
+}
+
+TEST_CASE("the geometry view shows each pixel's own Z aggregate; geometry-localized points are magenta in the map",
+          "[display][geometry]") {
+    auto renderer = make_analytic_scene("softshadow", make_sampler(SamplerKind::sobol, 2, 4));
+    const Lattice lattice(48, 40, 3);
+    HierarchicalParams p;
+    p.levels = 3;
+    p.spp = 4;
+    p.geometry_criterion = true;
+    const Reconstruction r = reconstruct_hierarchical<double>(*renderer, lattice, p);
+    const PyramidSnapshot s = snapshot_of(r);
+    const Image view = view_image(s, 48, 40, ViewMode::geometry, 0, std::nullopt);
+    size_t white = 0, coloured = 0;
+    for (int y = 0; y < 40; ++y) {
+        for (int x = 0; x < 48; ++x) {
+            const Rgb v = view.at(x, y);
+            const int l = lattice.level_of({x, y});
+            if (l == 0) {
+                CHECK(v == Rgb{});
+                continue;
+            }
+            const int id = r.z_pyramid.at(lattice, {x, y}, l).id;
+            if (id == kMixedObject) {
+                CHECK(v == Rgb{{1.0f, 1.0f, 1.0f}});  // every normal is +z: no darkening
+                ++white;
+            } else {
+                CHECK(v[0] > 0.0f);
+                ++coloured;
+            }
+        }
+    }
+    CHECK(white > 0);
+    CHECK(coloured > white);
+    // The flags view colours geometry-localized points apart.
+    const Image flags = view_image(s, 48, 40, ViewMode::flags, 0, std::nullopt);
+    size_t magenta = 0;
+    for (int y = 0; y < 40; ++y) {
+        for (int x = 0; x < 48; ++x) {
+            const size_t i = lattice.padded_index({x, y});
+            const bool geometric = (r.reasons[i] & reason_geometry) != 0;
+            CHECK((flags.at(x, y) == localization_colour(PointFlag::local, reason_geometry)) == geometric);
+            magenta += geometric ? 1 : 0;
+        }
+    }
+    CHECK(magenta > 0);
+    // Without the Z pyramid the view is refused.
+    p.geometry_criterion = false;
+    const PyramidSnapshot plain = snapshot_of(reconstruct_hierarchical<double>(*renderer, lattice, p));
+    CHECK_THROWS_WITH(view_image(plain, 48, 40, ViewMode::geometry, 0, std::nullopt), Catch::Contains("no Z pyramid"));
 }

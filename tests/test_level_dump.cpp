@@ -23,13 +23,16 @@ fs::path scratch_dir(const std::string& name) {
     return dir;
 }
 
-Reconstruction softshadow(int w, int h, int m) {
+Reconstruction softshadow(int w, int h, int m, bool geometry = false, bool demodulate = false) {
     const auto& entry = find_analytic_scene("softshadow");
     auto renderer = make_analytic_scene("softshadow", make_sampler(SamplerKind::sobol, 3, entry.info.sample_dimensions));
     HierarchicalParams p;
     p.levels = m;
     p.spp = 4;
     p.n_fail = 4;
+    p.geometry_criterion = geometry;
+    p.demodulate = demodulate;
+    if (demodulate) p.radiance_bound = entry.info.reflected_bound;
     return reconstruct_hierarchical<double>(*renderer, Lattice(w, h, m), p);
 }
 
@@ -94,6 +97,47 @@ TEST_CASE("a level dump reads back exactly", "[dump]") {
         CHECK(b.samples == a.samples);
         CHECK(b.flags == a.flags);
     }
+    fs::remove_all(dir);
+}
+
+TEST_CASE("with the geometry criterion and demodulation a dump holds D, the Z pyramid and the reasons, and reads back",
+          "[dump][geometry]") {
+    const Reconstruction r = softshadow(41, 27, 3, true, true);
+    const PyramidSnapshot s = snapshot_of(r);
+    for (const LevelSnapshot& level : s.levels) {
+        REQUIRE(level.reflected.size() == level.reconstructed.size());
+        REQUIRE(level.has_z());
+        for (size_t i = 0; i < level.reconstructed.size(); ++i) {
+            const Pixel p{static_cast<int>(i % static_cast<size_t>(level.width)) * level.stride,
+                          static_cast<int>(i / static_cast<size_t>(level.width)) * level.stride};
+            CHECK(level.reflected[i] == r.reflected.at(p.x, p.y));
+            CHECK(level.reasons[i] == r.reasons[r.lattice.padded_index(p)]);
+            if (level.level >= 1 && r.lattice.level_of(p) == level.level) {
+                const ZAggregate& z = r.z_pyramid.at(r.lattice, p, level.level);
+                CHECK(level.z_id[i] == static_cast<float>(z.id));
+                CHECK(level.z_min[i] == Approx(1.0 / z.izmax));  // softshadow hits everywhere: finite depths
+                CHECK(level.z_max[i] >= level.z_min[i]);
+                CHECK(level.z_cone[i] >= 0.0f);
+            }
+        }
+    }
+    const fs::path dir = scratch_dir("geometry");
+    const std::string path = (dir / "d.exr").string();
+    write_level_dump(path, s);
+    const PyramidSnapshot back = read_level_dump(path);
+    REQUIRE(back.levels.size() == s.levels.size());
+    for (size_t l = 0; l < s.levels.size(); ++l) {
+        CHECK(back.levels[l].reflected == s.levels[l].reflected);
+        CHECK(back.levels[l].reasons == s.levels[l].reasons);
+        CHECK(back.levels[l].z_min == s.levels[l].z_min);
+        CHECK(back.levels[l].z_max == s.levels[l].z_max);
+        CHECK(back.levels[l].z_id == s.levels[l].z_id);
+        CHECK(back.levels[l].z_cone == s.levels[l].z_cone);
+    }
+    // Without the switches a dump holds none of them (the old layout).
+    const PyramidSnapshot plain = snapshot_of(softshadow(41, 27, 3));
+    CHECK(plain.levels.back().reflected.empty());
+    CHECK_FALSE(plain.levels.back().has_z());
     fs::remove_all(dir);
 }
 

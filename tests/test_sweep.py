@@ -324,3 +324,56 @@ def test_the_work_saved_table_compares_only_series_of_the_same_sampler(tmp_path)
         assert ("sampler=random" in cells[0]) == ("sampler=random" in cells[3]), line
     assert samplers.startswith("| series | sampler |")
     assert "| sobol |" in samplers and "| random |" not in samplers
+
+
+def test_geometry_and_demodulation_keys_give_every_error_measure_and_a_table_per_measure(tmp_path):
+    doc = {"scene": "softshadow", "width": 24, "height": 20, "method": ["accum", "hierarchical"],
+           "demodulate": [False, True], "geometry-criterion": [False, True], "nfail": "2x",
+           "spp": [2, 4], "seed": 1, "master": {"spp": 32}}
+    sweep = write_sweep(tmp_path, doc)
+    run = hab("sweep", str(sweep), "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    rows = rows_of(tmp_path / "r.json")
+    # accum: demodulated or not; hierarchical: the four combinations of the switches
+    assert len(rows) == (2 + 4) * 2
+    for r in rows:
+        for measure in ("rmse", "display_rmse", "relmse", "flip", "rmse_without_emitters"):
+            assert isinstance(r[measure], float) and r[measure] > 0, (measure, r)
+        demodulated = r.get("demodulate") is True
+        geometric = r.get("geometry-criterion") is True
+        assert ("--demodulate" in r["command"]) == demodulated
+        assert ("--geometry-criterion" in r["command"]) == geometric
+        assert (r["primary_spp"] > 0) == (demodulated or geometric)
+        if r["method"] == "hierarchical":
+            assert (r["localized_geometry"] > 0) == geometric
+    plot = subprocess.run([sys.executable, str(PLOT), "r.json", "--out-dir", "plots", "--measure", "flip",
+                           "--all-measures"], cwd=tmp_path, capture_output=True, text=True)
+    assert plot.returncode == 0, plot.stderr
+    assert (tmp_path / "plots" / "flip_vs_spp.png").exists()
+    for measure in ("rmse", "display_rmse", "relmse", "flip", "rmse_without_emitters"):
+        assert f"**{measure}**" in plot.stdout
+    assert "| hierarchical series | its spp | its flip |" in plot.stdout
+
+
+def test_a_mitsuba_master_is_only_for_the_cornell_box(tmp_path):
+    doc = {"scene": "softshadow", "width": 16, "height": 16, "method": "accum", "spp": 2,
+           "master": {"renderer": "mitsuba", "spp": 16}}
+    run = hab("sweep", str(write_sweep(tmp_path, doc)), "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 2
+    assert "master.renderer mitsuba renders the built-in Cornell box only" in run.stderr
+    assert not (tmp_path / "r.json").exists()
+    doc["master"]["renderer"] = "blender"
+    run = hab("sweep", str(write_sweep(tmp_path, doc)), "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 2 and "master.renderer" in run.stderr
+
+
+def test_a_mitsuba_master_of_the_cornell_box(tmp_path):
+    doc = {"scene": "cornell", "width": 16, "height": 16, "method": "accum", "spp": [2, 8],
+           "master": {"renderer": "mitsuba", "spp": 64, "seed": 3}}
+    run = hab("sweep", str(write_sweep(tmp_path, doc)), "--out", "r.json", "--cache", "m", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    masters = sorted((tmp_path / "m").iterdir())
+    assert [p.name for p in masters] == ["master-mitsuba-cornell-16x16-seed3-64spp.exr"]
+    rows = rows_of(tmp_path / "r.json")
+    assert rows[0]["rmse"] > rows[1]["rmse"] > 0  # 8 spp nearer Mitsuba's image than 2
+    assert 0 < rows[0]["master_rmse_estimate"] < rows[1]["rmse"]

@@ -139,6 +139,29 @@ def test_the_window_shows_each_view_and_keys_switch_them(display, dump):
             proc.kill()
 
 
+def test_key_6_shows_the_z_pyramid_of_a_geometry_run(display, tmp_path):
+    for args in (["render", "--width", str(W), "--height", str(H), "--levels", "3", "--geometry-criterion",
+                  "--dump", "dg.exr", "--out", "r.exr"],
+                 ["inspect", "dg.exr", "--view", "geometry", "--png", "geometry.png"]):
+        run = subprocess.run([HAB, *args], cwd=tmp_path, capture_output=True, text=True)
+        assert run.returncode == 0, run.stderr
+    proc = subprocess.Popen([HAB, "view", "dg.exr", "--view", "scanout", "--scale", str(SCALE)], cwd=tmp_path,
+                            env=env_with(display), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for_line(proc, "scanout view")
+        xdotool(display, "mousemove", "20", "20")
+        xdotool(display, "key", "6")
+        wait_for_line(proc, "geometry view")
+        want = expected(tmp_path, "geometry")
+        assert np.array_equal(window_pixels(display, want.shape), want)
+        assert len(np.unique(want.reshape(-1, 3), axis=0)) > 2  # objects, edges and level-0 points
+        xdotool(display, "key", "q")
+        assert proc.wait(timeout=20) == 0, proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
 def test_without_a_display_view_says_so_and_fails(dump):
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     run = subprocess.run([HAB, "view", "d.exr"], cwd=dump, env=env, capture_output=True, text=True)

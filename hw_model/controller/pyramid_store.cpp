@@ -108,7 +108,15 @@ PyramidSnapshot PyramidStore::snapshot(int64_t pass) const {
         level.width = lattice_.level_width(l);
         level.height = lattice_.level_height(l);
         level.n = n_[static_cast<size_t>(l)];
-        for (const Pixel& p : lattice_.lattice_points(l)) {
+        const std::vector<Pixel> points = lattice_.lattice_points(l);
+        reserve_optional_groups(level, points.size(), demodulated_, z_pyramid_);
+        for (size_t k = 0; k < points.size(); ++k) {
+            const Pixel p = points[k];
+            if (demodulated_) level.reflected[k] = value(p);
+            if (z_pyramid_) {
+                level.reasons[k] = reasons_[lattice_.padded_index(p)];
+                if (l >= 1 && lattice_.level_of(p) == l) set_z_entry(level, k, z(p, l));
+            }
             const bool scattered = has_level_store(l) && at_level(p, l).count == level.n;
             const SampleStatistics<float> e = scattered ? at_level(p, l).statistics() : SampleStatistics<float>{};
             level.reconstructed.push_back(output(p));
