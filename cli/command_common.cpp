@@ -394,28 +394,29 @@ std::optional<Image> master_option(const std::string& path, int width, int heigh
     return master;
 }
 
-int n_fail_option(const std::string& text, double spp) {
+std::optional<int> samples_option(const char* option, const std::string& text, double spp) {
     constexpr double kMaxCount = 2.0e9;
-    if (text.empty()) return static_cast<int>(std::max(1.0, std::round(std::min(spp, kMaxCount))));  // the paper's N_fail = N
+    if (text.empty()) return std::nullopt;
     const bool multiple = text.back() == 'x';
     const std::string number = multiple ? text.substr(0, text.size() - 1) : text;
     char* end = nullptr;
     const double v = std::strtod(number.c_str(), &end);
     const bool parsed = !number.empty() && end == number.c_str() + number.size() && std::isfinite(v);
+    const std::string expected = fmt::format("{}: expected a count of samples or a positive multiple of the spp such as 4x, got '{}'",
+                                             option, text);
     if (multiple) {
-        if (!parsed || !(v > 0.0)) {
-            throw UsageError("--nfail: expected a count of samples or a positive multiple of the spp such as 4x, got '" +
-                             text + "'");
-        }
+        if (!parsed || !(v > 0.0)) throw UsageError(expected);
         return static_cast<int>(std::max(1.0, std::round(std::min(v * spp, kMaxCount))));
     }
-    if (!parsed || v != std::floor(v)) {
-        throw UsageError("--nfail: expected a count of samples or a positive multiple of the spp such as 4x, got '" +
-                         text + "'");
-    }
-    if (v < 0.0) throw UsageError(fmt::format("--nfail: must be a non-negative number of samples, got {}", text));
-    if (v > kMaxCount) throw UsageError(fmt::format("--nfail: {} samples is more than can be counted", text));
+    if (!parsed || v != std::floor(v)) throw UsageError(expected);
+    if (v < 0.0) throw UsageError(fmt::format("{}: must be a non-negative number of samples, got {}", option, text));
+    if (v > kMaxCount) throw UsageError(fmt::format("{}: {} samples is more than can be counted", option, text));
     return static_cast<int>(v);
+}
+
+int n_fail_option(const std::string& text, double spp) {
+    // The paper's measurements fix N_fail = N.
+    return samples_option("--nfail", text, spp).value_or(static_cast<int>(std::max(1.0, std::round(std::min(spp, 2.0e9)))));
 }
 
 void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const std::string& note) {
@@ -441,7 +442,7 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
                       "(ALGORITHM.md 10; hierarchical and accum)");
     command->add_option("--primary-spp", o.primary_spp,
                         "Primary passes N_g (depth, normal, object, albedo per pixel) for --geometry-criterion and "
-                        "--demodulate")
+                        "--demodulate: a count, or a multiple of the spp such as 1x")
         ->capture_default_str();
     command->add_option("--tn", o.normal_threshold, "Criterion 4: normal-cone threshold T_n in degrees" + note)
         ->capture_default_str();
@@ -458,8 +459,9 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     if (o.levels < 0 || o.levels > Lattice::kMaxLevels) {
         throw UsageError(fmt::format("--levels: must be in [0, {}], got {}", Lattice::kMaxLevels, o.levels));
     }
-    if (o.primary_spp < 1) {
-        throw UsageError(fmt::format("--primary-spp: must be at least 1 primary pass, got {}", o.primary_spp));
+    const int primary_spp = samples_option("--primary-spp", o.primary_spp, spp).value_or(0);
+    if (primary_spp < 1) {
+        throw UsageError(fmt::format("--primary-spp: must be at least 1 primary pass, got '{}'", o.primary_spp));
     }
     if (std::isnan(o.normal_threshold) || o.normal_threshold < 0.0 || o.normal_threshold > 180.0) {
         throw UsageError(fmt::format("--tn: must be 0 to 180 degrees, got {}", o.normal_threshold));
@@ -481,7 +483,7 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     }
     p.geometry_criterion = o.geometry_criterion;
     p.demodulate = o.demodulate;
-    p.primary_spp = static_cast<uint32_t>(o.primary_spp);
+    p.primary_spp = static_cast<uint32_t>(primary_spp);
     p.normal_threshold = o.normal_threshold;
     p.depth_threshold = o.depth_threshold;
     const double scene_bound = static_cast<double>(o.demodulate ? scene.reflected_bound : scene.radiance_bound);

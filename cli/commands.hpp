@@ -50,7 +50,7 @@ struct HierarchicalOptions {
     // ALGORITHM.md §9-§10.
     bool geometry_criterion = false;
     bool demodulate = false;  // also for the accumulation buffer (render --method accum)
-    int primary_spp = 4;      // N_g
+    std::string primary_spp = "4";  // N_g: a count, or "Cx" for C times N
     double normal_threshold = 25.0;  // T_n, degrees
     double depth_threshold = 0.02;   // T_z
 };
@@ -277,6 +277,9 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& options, c
 HierarchicalParams hierarchical_params_option(const HierarchicalOptions& options, double spp, const SceneInfo& scene);
 // --nfail: a count, or "Cx" (C > 0) for max(1, round(C N)); empty: max(1, round(N)).
 int n_fail_option(const std::string& text, double spp);
+// A count of samples or a multiple "Cx" of the spp, as --nfail and --primary-spp take them:
+// max(1, round(C N)) for a multiple; `option` names it in errors. Empty: nullopt.
+std::optional<int> samples_option(const char* option, const std::string& text, double spp);
 
 // --view: a display view's name; the error view needs --master.
 ViewMode view_option(const std::string& name, const std::string& master);

@@ -70,4 +70,83 @@ Subprocess run_program(const std::string& exe, const std::vector<std::string>& a
     return out;
 }
 
+namespace {
+
+std::string read_all(int fd) {
+    std::string out;
+    char buffer[65536];
+    for (;;) {
+        const ssize_t n = ::read(fd, buffer, sizeof buffer);
+        if (n > 0) {
+            out.append(buffer, static_cast<size_t>(n));
+        } else if (n == 0 || errno != EINTR) {
+            break;
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
+Subprocess run_program_piped(const std::string& exe, const std::vector<std::string>& args, const std::string& input) {
+    std::vector<std::string> full{exe};
+    full.insert(full.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : full) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    int in[2], out[2], err[2];
+    if (::pipe2(in, O_CLOEXEC) != 0 || ::pipe2(out, O_CLOEXEC) != 0 || ::pipe2(err, O_CLOEXEC) != 0) {
+        throw std::runtime_error("cannot make pipes for " + exe + ": " + std::strerror(errno));
+    }
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, in[0], STDIN_FILENO);
+    posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
+    posix_spawn_file_actions_adddup2(&actions, err[1], STDERR_FILENO);
+    pid_t pid = 0;
+    const int spawned = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(in[0]);
+    ::close(out[1]);
+    ::close(err[1]);
+    if (spawned != 0) {
+        ::close(in[1]);
+        ::close(out[0]);
+        ::close(err[0]);
+        throw std::runtime_error("cannot start " + exe + ": " + std::strerror(spawned));
+    }
+    // A child that exits early closes its end: writing then fails (EPIPE, SIGPIPE ignored here).
+    struct sigaction ignore {}, previous {};
+    ignore.sa_handler = SIG_IGN;
+    ::sigaction(SIGPIPE, &ignore, &previous);
+    size_t written = 0;
+    while (written < input.size()) {
+        const ssize_t n = ::write(in[1], input.data() + written, input.size() - written);
+        if (n > 0) {
+            written += static_cast<size_t>(n);
+        } else if (n < 0 && errno == EINTR) {
+            continue;
+        } else {
+            break;
+        }
+    }
+    ::close(in[1]);
+    ::sigaction(SIGPIPE, &previous, nullptr);
+    Subprocess result;
+    result.out = read_all(out[0]);
+    result.err = read_all(err[0]);
+    ::close(out[0]);
+    ::close(err[0]);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0) {
+        if (errno != EINTR) throw std::runtime_error("waiting for " + exe + " failed");
+    }
+    if (WIFSIGNALED(status)) {
+        ::raise(WTERMSIG(status));
+        throw std::runtime_error(fmt::format("{} was killed by signal {}", exe, WTERMSIG(status)));
+    }
+    result.exit_code = WEXITSTATUS(status);
+    return result;
+}
+
 }  // namespace hab::cli

@@ -17,6 +17,11 @@ struct Subprocess {
 Subprocess run_program(const std::string& exe, const std::vector<std::string>& args, const std::filesystem::path& scratch,
                        const std::filesystem::path& input = {});
 
+// Runs `exe` with `args`, writing `input` to its standard input and collecting its standard
+// output and error through pipes (no file is made: nothing is left behind when a signal ends
+// either process). For programs that read all their input before they write much.
+Subprocess run_program_piped(const std::string& exe, const std::vector<std::string>& args, const std::string& input);
+
 // This hab binary.
 std::string self_executable();
 

@@ -181,6 +181,7 @@ CASES = [
     # --- the geometry criterion and demodulated shading (ALGORITHM.md 9-10)
     case("render-primary-spp-zero", f"render {TINY} --geometry-criterion --primary-spp 0", USAGE, "--primary-spp", "0"),
     case("render-primary-spp-negative", f"render {TINY} --demodulate --primary-spp -2", USAGE, "--primary-spp"),
+    case("render-primary-spp-zero-multiple", f"render {TINY} --demodulate --primary-spp 0x", USAGE, "--primary-spp", "0x"),
     case("render-tn-negative", f"render {TINY} --geometry-criterion --tn -5", USAGE, "--tn", "-5"),
     case("render-tn-too-large", f"render {TINY} --geometry-criterion --tn 200", USAGE, "--tn", "180"),
     case("render-tn-nan", f"render {TINY} --geometry-criterion --tn nan", USAGE, "--tn"),
