@@ -394,6 +394,15 @@ std::optional<Image> master_option(const std::string& path, int width, int heigh
     return master;
 }
 
+void require_scene_supports(const HierarchicalParams& p, const SceneInfo& scene) {
+    if (p.demodulate && !scene.splits_shading) {
+        throw UsageError("--demodulate: scene '" + scene.name + "': its shader does not split Ls = Le + rho D");
+    }
+    if (p.geometry_criterion && !scene.primary_passes) {
+        throw UsageError("--geometry-criterion: scene '" + scene.name + "' gives no primary passes");
+    }
+}
+
 std::optional<int> samples_option(const char* option, const std::string& text, double spp) {
     constexpr double kMaxCount = 2.0e9;
     if (text.empty()) return std::nullopt;
@@ -424,7 +433,7 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     command->add_option("--levels", o.levels, "Hierarchy depth m: tiles of 2^m pixels" + note)->capture_default_str();
     command->add_option("--nfail", o.n_fail,
                         "Failsafe samples N_fail of a localized point: a count, or a multiple of the spp such as 4x" +
-                            note + " [default: max(1, round(spp))]");
+                            note + fmt::format(" [default: {}; with --paper max(1, round(spp))]", kDefaultNfail));
     command->add_option("--thresholds", o.thresholds, "Per-channel contrast thresholds T as r,g,b ('inf' allowed)")
         ->capture_default_str();
     command->add_option("--t1-scale", o.t1_scale, "T1 = t1-scale * T" + note)->capture_default_str();
@@ -434,12 +443,18 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     o.lmax_option = command->add_option(
         "--lmax", o.lmax, "Valid range [0, L_max] of the values the hierarchy runs on" + note +
                               " [default: the scene's bound on radiance, or on D with --demodulate]");
-    command->add_flag("--geometry-criterion", o.geometry_criterion,
+    command->add_flag("--paper", o.paper,
+                      "The paper's method (ALGORITHM.md 5 exactly): no geometry criterion, no demodulation and "
+                      "N_fail = N, unless those options are given" + note);
+    command->add_flag("--geometry-criterion", o.geometry_on,
                       "Criterion 4: localize where the Z pyramid of the primary passes sees an object edge, a crease "
-                      "or a depth step (ALGORITHM.md 9)" + note);
-    command->add_flag("--demodulate", o.demodulate,
-                      "Run the hierarchy on the reflected light D and output Le + albedo * D where D is predicted "
-                      "(ALGORITHM.md 10; hierarchical and accum)");
+                      "or a depth step (ALGORITHM.md 9) [default: on for the hierarchical method, off with --paper]");
+    command->add_flag("--no-geometry-criterion", o.geometry_off, "Criterion 4 off");
+    command->add_flag("--demodulate", o.demodulate_on,
+                      "Run the hierarchy (or the accumulation buffer) on the reflected light D and output Le + albedo "
+                      "* D where D is predicted (ALGORITHM.md 10) [default: on for the hierarchical method, off with "
+                      "--paper and for accum]");
+    command->add_flag("--no-demodulate", o.demodulate_off, "Demodulated shading off");
     command->add_option("--primary-spp", o.primary_spp,
                         "Primary passes N_g (depth, normal, object, albedo per pixel) for --geometry-criterion and "
                         "--demodulate: a count, or a multiple of the spp such as 1x")
@@ -449,7 +464,10 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     command->add_option("--tz", o.depth_threshold, "Criterion 4: relative 1/z threshold T_z" + note)->capture_default_str();
 }
 
-HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, double spp, const SceneInfo& scene) {
+HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, double spp, const SceneInfo& scene,
+                                              bool hierarchical) {
+    if (o.geometry_on && o.geometry_off) throw UsageError("--geometry-criterion and --no-geometry-criterion: give one");
+    if (o.demodulate_on && o.demodulate_off) throw UsageError("--demodulate and --no-demodulate: give one");
     for (const auto& [option, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--t1-scale", o.t1_scale},
                                         std::pair{"--t2-scale", o.t2_scale}}) {
         if (!std::isfinite(value) || value < 0.0) {
@@ -474,19 +492,20 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     p.spp = spp;
     p.alpha = o.alpha;
     p.levels = o.levels;
-    p.n_fail = n_fail_option(o.n_fail, spp);
+    p.n_fail = n_fail_option(o.n_fail.empty() ? std::string(o.paper ? kPaperNfail : kDefaultNfail) : o.n_fail, spp);
     p.t1_scale = o.t1_scale;
     p.t2_scale = o.t2_scale;
     const bool lmax_given = o.lmax_option != nullptr && o.lmax_option->count() > 0;
     if (lmax_given && !(o.lmax > 0.0)) {
         throw UsageError("--lmax: must be a positive radiance bound ('inf' allowed), got " + format_number(o.lmax));
     }
-    p.geometry_criterion = o.geometry_criterion;
-    p.demodulate = o.demodulate;
+    const bool method_default = hierarchical && !o.paper;
+    p.geometry_criterion = o.geometry_on || (method_default && !o.geometry_off);
+    p.demodulate = o.demodulate_on || (method_default && !o.demodulate_off);
     p.primary_spp = static_cast<uint32_t>(primary_spp);
     p.normal_threshold = o.normal_threshold;
     p.depth_threshold = o.depth_threshold;
-    const double scene_bound = static_cast<double>(o.demodulate ? scene.reflected_bound : scene.radiance_bound);
+    const double scene_bound = static_cast<double>(p.demodulate ? scene.reflected_bound : scene.radiance_bound);
     p.radiance_bound = lmax_given ? o.lmax : scene_bound;
     p.propagate_localization = o.propagate_localization;
     return p;

@@ -74,7 +74,7 @@ RenderPlan plan_render(const RenderOptions& options) {
     plan.width = extent_option("--width", options.width_option, options.width, info.default_width);
     plan.height = extent_option("--height", options.height_option, options.height, info.default_height);
 
-    plan.params = hierarchical_params_option(options.hierarchical, options.spp, info);
+    plan.params = hierarchical_params_option(options.hierarchical, options.spp, info, plan.method == Method::hierarchical);
     const HierarchicalParams& params = plan.params;
 
     if (plan.method == Method::hierarchical) {
@@ -89,19 +89,17 @@ RenderPlan plan_render(const RenderOptions& options) {
     }
 
     const HierarchicalOptions& h = options.hierarchical;
-    if (h.demodulate && plan.method != Method::hierarchical && plan.method != Method::accum) {
+    if (h.demodulate_on && plan.method != Method::hierarchical && plan.method != Method::accum) {
         throw UsageError("--demodulate: for the hierarchical method and the accumulation buffer (accum), not " +
                          options.method);
     }
-    if (h.geometry_criterion && plan.method != Method::hierarchical) {
+    if (h.geometry_on && plan.method != Method::hierarchical) {
         throw UsageError("--geometry-criterion: criterion 4 is the hierarchical method's, not " + options.method + "'s");
     }
-    if (h.demodulate && !info.splits_shading) {
-        throw UsageError("--demodulate: scene '" + info.name + "': its shader does not split Ls = Le + rho D");
+    if (h.paper && plan.method != Method::hierarchical) {
+        throw UsageError("--paper: the paper's hierarchical method, not " + options.method);
     }
-    if (h.geometry_criterion && !info.primary_passes) {
-        throw UsageError("--geometry-criterion: scene '" + info.name + "' gives no primary passes");
-    }
+    require_scene_supports(plan.params, info);
     if (!options.dump.empty() && plan.method != Method::hierarchical) {
         throw UsageError("--dump: the per-level dump needs --method hierarchical");
     }

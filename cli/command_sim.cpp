@@ -74,12 +74,7 @@ SimPlan plan_sim(const SimOptions& o) {
 
     plan.params = hierarchical_params_option(o.hierarchical, o.spp, info);
     const HierarchicalParams& p = plan.params;
-    if (p.demodulate && !info.splits_shading) {
-        throw UsageError("--demodulate: scene '" + info.name + "': its shader does not split Ls = Le + rho D");
-    }
-    if (p.geometry_criterion && !info.primary_passes) {
-        throw UsageError("--geometry-criterion: scene '" + info.name + "' gives no primary passes");
-    }
+    require_scene_supports(p, info);
     try {
         validate(p);
         plan.lattice.emplace(plan.width, plan.height, p.levels);

@@ -270,7 +270,13 @@ ordered_json run_row(const SweepRun& run, const Master& master, const fs::path& 
     }
     ordered_json row;
     row["index"] = run.index;
-    for (const auto& [option, value] : run.options) row[option.substr(2)] = typed(value);
+    for (const auto& [option, value] : run.options) {
+        if (option.starts_with("--no-")) {
+            row[option.substr(5)] = false;  // a switch given off
+        } else {
+            row[option.substr(2)] = typed(value);
+        }
+    }
     row["spp_shaded"] = report.at("spp_shaded").get<double>();
     row["primary_spp"] = report.at("primary_spp").get<double>();
     const nlohmann::json& errors = report.at("errors");

@@ -35,21 +35,32 @@ struct UsageError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
+// The hierarchical method's defaults in `render` and `sim`: the geometry criterion and
+// demodulated shading on, N_fail = kDefaultNfail (the study in docs/results.md, "The geometry
+// criterion and demodulated shading", picked them; α stays the paper's 0.3, which the study
+// found as good as 0.6 and 1); --paper gives the paper's method (ALGORITHM.md §5 exactly:
+// both off, N_fail = N). The accumulation buffer is never demodulated unless --demodulate is
+// given.
+inline constexpr const char* kDefaultNfail = "4x";
+inline constexpr const char* kPaperNfail = "1x";
+
 // The hierarchical method's options, as `render` and `sim` both take them
 // (add_hierarchical_options, read by hierarchical_params_option).
 struct HierarchicalOptions {
     double alpha = 0.3;
     int levels = 4;
-    std::string n_fail;  // a count, or "Cx" for C times N; empty: max(1, round(spp))
+    std::string n_fail;  // a count, or "Cx" for C times N; empty: the default (--paper: N)
     std::string thresholds = "0.4,0.3,0.6";
     double t1_scale = 0.8;
     double t2_scale = 2.0;
     bool propagate_localization = false;
     double lmax = 0.0;  // only read when given; else the scene's bound (on D when demodulating)
     CLI::Option* lmax_option = nullptr;
-    // ALGORITHM.md §9-§10.
-    bool geometry_criterion = false;
-    bool demodulate = false;  // also for the accumulation buffer (render --method accum)
+    // ALGORITHM.md §9-§10: each given on (--geometry-criterion), given off (--no-…) or not
+    // given (on for the hierarchical method unless --paper; off for the accumulation buffer).
+    bool paper = false;
+    bool geometry_on = false, geometry_off = false;
+    bool demodulate_on = false, demodulate_off = false;
     std::string primary_spp = "4";  // N_g: a count, or "Cx" for C times N
     double normal_threshold = 25.0;  // T_n, degrees
     double depth_threshold = 0.02;   // T_z
@@ -273,8 +284,13 @@ std::optional<Image> master_option(const std::string& path, int width, int heigh
 // (render: " (hierarchical)").
 void add_hierarchical_options(CLI::App* command, HierarchicalOptions& options, const std::string& note = "");
 // Checks each value (UsageError naming the option) and fills the parameters for a budget of
-// `spp`; validate() and the lattice are the caller's.
-HierarchicalParams hierarchical_params_option(const HierarchicalOptions& options, double spp, const SceneInfo& scene);
+// `spp`, with the defaults of the hierarchical method (`hierarchical`) or of a baseline;
+// validate() and the lattice are the caller's.
+HierarchicalParams hierarchical_params_option(const HierarchicalOptions& options, double spp, const SceneInfo& scene,
+                                              bool hierarchical = true);
+// UsageError unless the scene gives what the parameters need (D, primary passes); for a
+// scene that does not, run --paper or --no-demodulate --no-geometry-criterion.
+void require_scene_supports(const HierarchicalParams& params, const SceneInfo& scene);
 // --nfail: a count, or "Cx" (C > 0) for max(1, round(C N)); empty: max(1, round(N)).
 int n_fail_option(const std::string& text, double spp);
 // A count of samples or a multiple "Cx" of the spp, as --nfail and --primary-spp take them:

@@ -39,6 +39,7 @@ const std::vector<KeySpec>& grid_keys() {
         {"t2-scale", {"hierarchical", "controller"}},
         {"lmax", {"hierarchical", "controller"}},
         {"propagate-localization", {"hierarchical", "controller"}},
+        {"paper", {"hierarchical", "controller"}},
         {"geometry-criterion", {"hierarchical", "controller"}},  // ALGORITHM.md §9-§10
         {"demodulate", {"hierarchical", "accum", "controller"}},
         {"primary-spp", {"hierarchical", "accum", "controller"}},
@@ -67,10 +68,12 @@ std::string option_text(const json& value, const std::string& file, const std::s
     throw sweep_error(file, key, "values must be strings, numbers or booleans, got " + value.dump());
 }
 
-// The keys that are flags of the command line (true: given, false: absent).
+// The keys that are flags of the command line: true gives --<key>; false leaves it out, or,
+// for the switches that are on by default, gives --no-<key>.
 bool is_flag(const std::string& key) {
-    return key == "propagate-localization" || key == "geometry-criterion" || key == "demodulate";
+    return key == "propagate-localization" || key == "geometry-criterion" || key == "demodulate" || key == "paper";
 }
+bool has_negation(const std::string& key) { return key == "geometry-criterion" || key == "demodulate"; }
 
 std::vector<std::string> values_of(const json& doc, const KeySpec& spec, const std::string& file) {
     if (!doc.contains(spec.key)) return {};
@@ -119,7 +122,13 @@ void expand(const json& doc, const std::string& file, size_t key_index, std::vec
     }
     for (const std::string& value : values) {
         if (is_flag(spec.key) && value == "false") {
-            expand(doc, file, key_index + 1, current, runs);  // the flag is simply absent
+            if (has_negation(spec.key)) {
+                current.emplace_back(std::string("--no-") + spec.key, "");
+                expand(doc, file, key_index + 1, current, runs);
+                current.pop_back();
+            } else {
+                expand(doc, file, key_index + 1, current, runs);  // the flag is simply absent
+            }
             continue;
         }
         current.emplace_back(std::string("--") + spec.key, is_flag(spec.key) ? "" : value);

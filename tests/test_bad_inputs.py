@@ -47,7 +47,7 @@ def hab(args, cwd, env=None):
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory):
     d = tmp_path_factory.mktemp("inputs")
-    for args in (["render", "--width", "12", "--height", "10", "--levels", "2", "--spp", "2", "--out", "img.exr",
+    for args in (["render", "--width", "12", "--height", "10", "--levels", "2", "--spp", "2", "--paper", "--out", "img.exr",
                   "--dump", "dump.exr"],):
         run = hab(args, d)
         assert run.returncode == 0, run.stderr

@@ -345,8 +345,22 @@ TEST_CASE("a tiny render of every method writes a readable EXR of the right size
             CHECK(contains(shares, "%"));
             CHECK(contains(output_line(run.out, "localization reasons (points): "), "inherent contrast"));
             CHECK(attribute(box.path("out.exr"), "levels") == "4");
-            CHECK(attribute(box.path("out.exr"), "nfail") == "2");  // max(1, round(spp))
+            // The defaults: criterion 4 and demodulation on, N_fail = 4N (cli/commands.hpp)
+            CHECK(attribute(box.path("out.exr"), "nfail") == "8");
             CHECK(attribute(box.path("out.exr"), "alpha") == "0.3");
+            CHECK(attribute(box.path("out.exr"), "geometry_criterion") == "on");
+            CHECK(attribute(box.path("out.exr"), "demodulate") == "on");
+            CHECK_FALSE(output_line(run.out, "primary spp: ").empty());
+            // --paper: the paper's method, N_fail = max(1, round(spp)), neither switch
+            const Run paper = box.hab(concat(kTinyRender, {"--method", method, "--paper", "--out", "paper.exr"}));
+            REQUIRE(paper.exit_code == 0);
+            CHECK(attribute(box.path("paper.exr"), "nfail") == "2");
+            CHECK(attribute(box.path("paper.exr"), "alpha") == "0.3");
+            for (const auto& [name, value] : hab::read_exr_attributes(box.path("paper.exr"))) {
+                CHECK(name != "geometry_criterion");
+                CHECK(name != "demodulate");
+            }
+            CHECK_FALSE(contains(paper.out, "primary spp: "));
         } else {
             CHECK(spp_shaded == 2.0);
         }
@@ -383,9 +397,14 @@ TEST_CASE("render options reach the model: samplers, fp32, propagation, infinite
         CHECK(image.width == 17);
         CHECK(image.height == 9);
     }
+    // Infinite thresholds switch the radiance criteria off: with the paper's method nothing
+    // localizes, by default only the geometry criterion does.
     Sandbox box;
+    const Run paper = box.hab(concat(kTinyRender, {"--thresholds", "inf,inf,inf", "--paper"}));
+    CHECK(contains(output_line(paper.out, "points (289 padded): "), "LOCAL 0.00% (0)"));
     const Run run = box.hab(concat(kTinyRender, {"--thresholds", "inf,inf,inf"}));
-    CHECK(contains(output_line(run.out, "points (289 padded): "), "LOCAL 0.00% (0)"));
+    CHECK(contains(output_line(run.out, "localization reasons (points): "), "candidate contrast 0, inherent contrast 0"));
+    CHECK_FALSE(contains(output_line(run.out, "localization reasons (points): "), "geometry 0"));
 }
 
 TEST_CASE("defaults: the scene's size, hab-render.exr and hab-master.exr in the working directory") {
@@ -397,7 +416,9 @@ TEST_CASE("defaults: the scene's size, hab-render.exr and hab-master.exr in the 
     const hab::Image image = hab::read_exr(box.path("hab-render.exr"));
     CHECK(image.width == scanline.default_width);
     CHECK(image.height == scanline.default_height);
-    CHECK(contains(render.out, "method: hierarchical (fp64, alpha 0.3, nfail 1,"));
+    CHECK(contains(render.out, "method: hierarchical (fp64, alpha 0.3, nfail 4,"));  // N_fail = 4N
+    CHECK(contains(render.out, "geometry criterion: on"));
+    CHECK(contains(render.out, "demodulated: on"));
 
     const Run master = box.hab({"master", "--scene", "scanline", "--spp", "2"});
     REQUIRE(master.exit_code == 0);

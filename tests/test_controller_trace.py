@@ -9,8 +9,8 @@ import pytest
 from vcd.reader import TokenKind, tokenize
 
 HAB = os.environ.get("HAB_EXE")
-UNITS = {"pass_scheduler", "renderer_port", "sample_accumulator", "refiner", "failsafe_requester", "scan_out",
-         "pyramid_memory"}
+UNITS = {"pass_scheduler", "renderer_port", "geometry_builder", "sample_accumulator", "refiner", "failsafe_requester",
+         "scan_out", "pyramid_memory"}  # the geometry builder: the default hierarchy has the geometry criterion
 
 
 def hab(*args, cwd, expect=0):

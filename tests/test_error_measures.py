@@ -32,8 +32,8 @@ def srgb(v):
     return np.where(v <= 0.0031308, 12.92 * v, 1.055 * np.power(v, 1 / 2.4) - 0.055)
 
 
-@pytest.mark.parametrize("extra", [[], ["--geometry-criterion", "--demodulate", "--nfail", "4x"],
-                                   ["--demodulate", "--primary-spp", "2x"]])
+@pytest.mark.parametrize("extra", [["--paper"], ["--geometry-criterion", "--demodulate", "--nfail", "4x"],
+                                   ["--paper", "--demodulate", "--primary-spp", "2x"]])
 def test_render_report_holds_every_measure_as_computed_from_the_images(tmp_path, extra):
     size = ["--scene", "softshadow", "--width", "48", "--height", "40"]
     hab(["master", *size, "--spp", "256", "--out", "m.exr"], tmp_path)
@@ -59,7 +59,7 @@ def test_render_report_holds_every_measure_as_computed_from_the_images(tmp_path,
     if "--primary-spp" in extra:  # 2x of 4 spp: N_g = 8
         assert report["parameters"]["primary_spp"] == 8 and report["primary_samples"] == 8 * 49 * 49
         assert report["details"]["reasons"]["geometry"] == 0
-    elif extra:
+    elif extra != ["--paper"]:
         assert report["parameters"]["geometry_criterion"] and report["parameters"]["demodulate"]
         assert report["parameters"]["n_fail"] == 16  # 4x of 4 spp
         assert report["primary_samples"] == 4 * 49 * 49  # N_g = 4 over the padded 49x49 image

@@ -49,7 +49,8 @@ def test_render_is_a_float32_rgb_exr_with_hab_attributes(tmp_path):
     assert header["hab.seed"] == "3"
     assert header["hab.alpha"] == "0.3"
     assert header["hab.levels"] == "4"
-    assert header["hab.nfail"] == "4"
+    assert header["hab.nfail"] == "16"  # the default N_fail = 4N
+    assert header["hab.geometry_criterion"] == "on" and header["hab.demodulate"] == "on"
     assert header["hab.thresholds"] == "0.4,0.3,0.6"
     assert header["hab.width"] == "32"
     assert header["hab.height"] == "16"
