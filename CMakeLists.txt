@@ -64,7 +64,14 @@ add_library(hab_cli STATIC ${HAB_CLI_LIB_SOURCES})
 target_link_libraries(hab_cli PUBLIC hab_raster OpenEXR::OpenEXR nlohmann_json::nlohmann_json CLI11::CLI11 fmt::fmt PkgConfig::STB glfw)
 # FLIP runs through the checkout's tools/flip_error.py and .venv (cli/flip.cpp).
 target_compile_definitions(hab_cli PRIVATE HAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-add_executable(hab ${CMAKE_SOURCE_DIR}/cli/main.cpp)
+# `hab --version` names the commit it was built from (cmake/HabCommit.cmake, run at every build).
+add_custom_target(hab_commit
+                  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/hab_commit.cpp
+                          -P ${CMAKE_SOURCE_DIR}/cmake/HabCommit.cmake
+                  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/hab_commit.cpp
+                  COMMENT "hab --version: the checkout's commit")
+add_executable(hab ${CMAKE_SOURCE_DIR}/cli/main.cpp ${CMAKE_BINARY_DIR}/generated/hab_commit.cpp)
+add_dependencies(hab hab_commit)
 target_link_libraries(hab PRIVATE hab_cli)
 
 enable_testing()

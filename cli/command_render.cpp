@@ -293,7 +293,7 @@ void check_one_pyramid(int hierarchies, const RenderOptions& options) {
 }  // namespace
 
 CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
-    CLI::App* command = app.add_subcommand("render", "Render an analytic scene by the hierarchical method or a baseline");
+    CLI::App* command = app.add_subcommand("render", "Render a scene by the hierarchical method (ALGORITHM.md 5, 9, 10) or a baseline; with --master, its error against a master");
     command->add_option("--scene", o.scene, "Scene (see `hab scenes`)")->capture_default_str();
     command->add_option("--method", o.method, "hierarchical | accum | independent | adaptive")->capture_default_str();
     command->add_option("--spp", o.spp, "Average samples per pixel N (whole for the baselines)")->capture_default_str();

@@ -24,6 +24,10 @@ namespace hab::cli {
 
 // Mirrors project(hab VERSION …) in CMakeLists.txt; tests/test_cli.cpp checks that they agree.
 inline constexpr const char* kHabVersion = "0.1.0";
+// The commit `hab` was built from (short hash, "-dirty" when the checkout had changes, or
+// "unknown"): generated at build time, linked into the hab executable only, and named by
+// `hab --version` alone, so images and statistics stay byte-identical across commits.
+extern const char* const kHabCommit;
 
 inline constexpr int kExitSuccess = 0;
 inline constexpr int kExitFailure = 1;

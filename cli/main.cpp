@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
     try {
         CLI::App app{"hab: hierarchical Monte Carlo image synthesis on a 2D pyramid (Keller) and its baselines"};
         app.require_subcommand(1);
-        app.set_version_flag("--version", kHabVersion);
+        app.set_version_flag("--version", fmt::format("hab {} (commit {})", kHabVersion, kHabCommit));
         // Subcommands copy these when added: a repeated option takes its last value, as scripts
         // that append overrides expect.
         app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <cstdlib>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -305,6 +306,21 @@ TEST_CASE("help of every command, `hab scenes` and the version exit 0") {
     CHECK(version.exit_code == 0);
     CHECK(contains(version.out, hab::cli::kHabVersion));
     CHECK(box.entries().empty());
+}
+
+TEST_CASE("hab --version names the version and the commit it was built from") {
+    Sandbox box;
+    const Run version = box.hab({"--version"});
+    REQUIRE(version.exit_code == 0);
+    std::smatch match;
+    const std::string out = version.out;
+    REQUIRE(std::regex_search(out, match, std::regex(R"(^hab ([0-9.]+) \(commit ([0-9a-f]{12})(-dirty)?\)\n$)")));
+    CHECK(match[1].str() == hab::cli::kHabVersion);
+    // The hash is a commit of this checkout (a stale build or a wrong hash fails here; a
+    // checkout without git would print "unknown", which the regex above refuses: tests run
+    // from the checkout).
+    const std::string command = "git -C '" + std::string(HAB_SOURCE_DIR) + "' cat-file -e " + match[2].str() + "^{commit}";
+    CHECK(std::system(command.c_str()) == 0);
 }
 
 TEST_CASE("hab's version is the project's version in CMakeLists.txt") {
