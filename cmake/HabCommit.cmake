@@ -2,12 +2,13 @@
 # "-dirty" when tracked files differ from it), or "unknown" outside a git checkout. Run at every
 # build (the hab_commit target) and rewritten only when the text changes, so `hab --version`
 # names the commit the binary was built from without relinking on every build.
-execute_process(COMMAND git -C "${SOURCE_DIR}" rev-parse --short=12 HEAD
+execute_process(COMMAND git -c safe.directory=* -C "${SOURCE_DIR}" rev-parse HEAD
                 OUTPUT_VARIABLE commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE failed)
 if(failed OR commit STREQUAL "")
   set(commit "unknown")
 else()
-  execute_process(COMMAND git -C "${SOURCE_DIR}" status --porcelain --untracked-files=no
+  string(SUBSTRING "${commit}" 0 12 commit)  # twelve hex digits, always (tests/test_cli.cpp)
+  execute_process(COMMAND git -c safe.directory=* -C "${SOURCE_DIR}" status --porcelain --untracked-files=no
                   OUTPUT_VARIABLE changes OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
   if(NOT changes STREQUAL "")
     string(APPEND commit "-dirty")

@@ -314,13 +314,16 @@ TEST_CASE("hab --version names the version and the commit it was built from") {
     REQUIRE(version.exit_code == 0);
     std::smatch match;
     const std::string out = version.out;
-    REQUIRE(std::regex_search(out, match, std::regex(R"(^hab ([0-9.]+) \(commit ([0-9a-f]{12})(-dirty)?\)\n$)")));
+    REQUIRE(std::regex_search(out, match, std::regex(R"(^hab ([0-9.]+) \(commit ([0-9a-f]{12}(-dirty)?|unknown)\)\n$)")));
     CHECK(match[1].str() == hab::cli::kHabVersion);
-    // The hash is a commit of this checkout (a stale build or a wrong hash fails here; a
-    // checkout without git would print "unknown", which the regex above refuses: tests run
-    // from the checkout).
-    const std::string command = "git -C '" + std::string(HAB_SOURCE_DIR) + "' cat-file -e " + match[2].str() + "^{commit}";
-    CHECK(std::system(command.c_str()) == 0);
+    const std::string git = "git -c safe.directory='*' -C '" + std::string(HAB_SOURCE_DIR) + "' ";
+    if (std::system((git + "rev-parse HEAD > /dev/null 2>&1").c_str()) == 0) {
+        // A checkout: the hash is one of its commits (a wrong hash fails here).
+        REQUIRE(match[2].str() != "unknown");
+        CHECK(std::system((git + "cat-file -e " + match[2].str().substr(0, 12) + "^{commit}").c_str()) == 0);
+    } else {
+        CHECK(match[2].str() == "unknown");  // built outside a git checkout
+    }
 }
 
 TEST_CASE("hab's version is the project's version in CMakeLists.txt") {
