@@ -2,10 +2,13 @@
 """The geometry study's tables (docs/results.md, "The geometry criterion and demodulated
 shading"): per series and requested spp, the light and primary spp shaded, every error measure
 (mean over seeds), the wall time, and the work saved against the accumulation buffer of the same
-results at equal display RMSE, FLIP and RMSE (its spp for that error over the series' own,
+results and splitting at equal display RMSE, FLIP and RMSE (its spp for that error over the series' own,
 interpolated log-log by tools/plot_sweep.py's cost_for_rmse; "-" outside accum's measured range).
 
-    .venv/bin/python studies/summarize_geometry.py RESULTS.json [MORE.json …] [--accum-demodulated]
+    .venv/bin/python studies/summarize_geometry.py RESULTS.json [MORE.json …] [--against SERIES]
+
+With controller runs (`"method": "controller"`, hab sim) it adds the simulated cycles and the
+cycles saved against `--against "controller m=0"` (the accumulation buffer on the same hardware).
 """
 import argparse
 import importlib.util
@@ -21,15 +24,23 @@ spec.loader.exec_module(plot_sweep)
 MEASURES = ("display_rmse", "flip", "rmse")
 
 
+def splitting(row):
+    return int(row.get("splitting", 1))
+
+
 def name(row):
     if row["method"] == "accum":
-        return "accum" + (" demodulated" if row.get("demodulate") is True else "")
+        return ("accum" + (" demodulated" if row.get("demodulate") is True else "")
+                + (f", splitting {splitting(row)}" if splitting(row) != 1 else ""))
+    if row["method"] == "controller" and int(row.get("levels", 4)) == 0:
+        return "controller m=0"  # the accumulation buffer on the simulated controller
     parts = []
     if row.get("geometry-criterion") is True:
         parts.append("geometry")
     if row.get("demodulate") is True:
         parts.append("demodulated")
-    label = "hierarchical " + (" + ".join(parts) if parts else "(the paper's)")
+    method = "controller m=" + str(row.get("levels", 4)) if row["method"] == "controller" else "hierarchical"
+    label = method + " " + (" + ".join(parts) if parts else "(the paper's)")
     extras = [f"{k} {row[k]}" for k in ("nfail", "alpha", "splitting", "primary-spp", "tn", "tz") if k in row]
     return label + (", " + ", ".join(extras) if extras else "")
 
@@ -37,7 +48,9 @@ def name(row):
 def main(argv):
     parser = argparse.ArgumentParser()
     parser.add_argument("results", nargs="+")
-    parser.add_argument("--against", default="accum", help="the series to save work against (a name as printed)")
+    parser.add_argument("--against", default="accum",
+                        help="the series to save work against (a name as printed, less its splitting: each series is "
+                        "compared with the one of its own splitting, since splitting lowers accum's error too)")
     args = parser.parse_args(argv)
     rows = []
     for path in args.results:
@@ -45,20 +58,36 @@ def main(argv):
     groups = defaultdict(lambda: defaultdict(list))
     for r in rows:
         groups[name(r)][r["spp"]].append(r)
-    reference = {m: plot_sweep.summarize([r for r in rows if name(r) == args.against], m) for m in MEASURES}
-    reference = {m: next(iter(s.values())) if s else [] for m, s in reference.items()}
+    def reference_of(k):
+        against = args.against + (f", splitting {k}" if k != 1 else "")
+        # One series of every row of that name, whichever file or options it came from (a row
+        # that says demodulate false and one that does not say it are the same accum).
+        keep = ("method", "spp", "seed", "spp_shaded", "primary_spp", "wall_time_s", "cycles") + MEASURES
+        same = [{k: r[k] for k in keep if k in r} for r in rows if name(r) == against]
+        summaries = {m: plot_sweep.summarize(same, m) for m in MEASURES}
+        return {m: next(iter(s.values())) if s else [] for m, s in summaries.items()}
+    references = {k: reference_of(k) for k in sorted({splitting(r) for r in rows})}
     mean = lambda runs, key: sum(r[key] for r in runs) / len(runs)  # noqa: E731
-    print(f"| series | spp asked | light spp | primary spp | display RMSE | FLIP | RMSE | wall s | saved vs {args.against}: display RMSE / FLIP / RMSE |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    cycles = all("cycles" in r for r in rows)  # controller runs: the cost in simulated cycles too
+    print(f"| series | spp asked | light spp | primary spp | display RMSE | FLIP | RMSE | wall s | saved vs {args.against}: display RMSE / FLIP / RMSE |"
+          + (" Mcycles | cycles saved: display RMSE / FLIP |" if cycles else ""))
+    print("|---|---|---|---|---|---|---|---|---|" + ("---|---|" if cycles else ""))
     for series in sorted(groups):
         for spp, runs in sorted(groups[series].items()):
             light = mean(runs, "spp_shaded")
+            reference = references[splitting(runs[0])]
             saved = []
             for m in MEASURES:
                 needed = plot_sweep.cost_for_rmse(reference[m], mean(runs, m), "spp") if reference[m] else None
                 saved.append(f"{needed / light:.2f}x" if needed else "-")
+            extra = ""
+            if cycles:
+                spent = mean(runs, "cycles")
+                by_cycles = [plot_sweep.cost_for_rmse(reference[m], mean(runs, m), "cycles") if reference[m] else None
+                             for m in ("display_rmse", "flip")]
+                extra = f" {spent / 1e6:.3g} | " + " / ".join(f"{c / spent:.2f}x" if c else "-" for c in by_cycles) + " |"
             print(f"| {series} | {spp} | {light:.3g} | {mean(runs, 'primary_spp'):.3g} | {mean(runs, 'display_rmse'):.4g} | "
-                  f"{mean(runs, 'flip'):.4g} | {mean(runs, 'rmse'):.4g} | {mean(runs, 'wall_time_s'):.3g} | {' / '.join(saved)} |")
+                  f"{mean(runs, 'flip'):.4g} | {mean(runs, 'rmse'):.4g} | {mean(runs, 'wall_time_s'):.3g} | {' / '.join(saved)} |{extra}")
     return 0
 
 
