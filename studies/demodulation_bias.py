@@ -48,9 +48,10 @@ def main(argv):
     base = ["render", "--scene", args.scene, "--width", str(args.size), "--height", str(args.size),
             "--spp", str(args.spp)]
     methods = {
-        "accum": ["--method", "accum"],
+        # Each switch named, since demodulation is the hierarchical method's default.
+        "accum": ["--method", "accum", "--no-demodulate"],
         "accum demodulated": ["--method", "accum", "--demodulate"],
-        "hierarchical": ["--method", "hierarchical", *args.extra.split()],
+        "hierarchical": ["--method", "hierarchical", *args.extra.split(), "--no-demodulate"],
         "hierarchical demodulated": ["--method", "hierarchical", *args.extra.split(), "--demodulate"],
     }
     results = {}
