@@ -22,15 +22,8 @@ import sys
 import tempfile
 
 import numpy as np
-import OpenEXR
 
-
-def read_rgb(path):
-    with OpenEXR.File(str(path)) as f:
-        c = f.channels()
-        if "RGB" in c:
-            return np.asarray(c["RGB"].pixels, dtype=np.float64)
-        return np.stack([np.asarray(c[k].pixels, dtype=np.float64) for k in "RGB"], axis=-1)
+from exr import read_rgb  # studies/exr.py
 
 
 def main(argv):

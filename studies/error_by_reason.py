@@ -21,15 +21,9 @@ import tempfile
 import numpy as np
 import OpenEXR
 
+from exr import read_rgb  # studies/exr.py
+
 REASONS = {"range": 1, "candidate": 2, "inherent": 4, "propagated": 8, "geometry": 16}
-
-
-def read_rgb(path):
-    with OpenEXR.File(str(path)) as f:
-        c = f.channels()
-        if "RGB" in c:
-            return np.asarray(c["RGB"].pixels, dtype=np.float64)
-        return np.stack([np.asarray(c[k].pixels, dtype=np.float64) for k in "RGB"], axis=-1)
 
 
 def srgb(v):
