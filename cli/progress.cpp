@@ -34,32 +34,42 @@ void ProgressRenderer::shade(const Lattice& lattice, const ShadeRequest& request
 }
 
 void ProgressRenderer::shade_in_chunks(const Lattice& lattice, const ShadeRequest& request, ShadeResult& out) {
+    // Split by samples, never by pixels: a sample stays one pass over the request's pixels
+    // (splitting the pixels would multiply the passes), and a pass is the smallest progress step.
     const std::vector<Pixel> pixels = resolve_pixels(lattice, request.pixels);
     const uint32_t sample_count = request.sample_count();
-    const size_t chunk_pixels = static_cast<size_t>(std::max<uint64_t>(1, kChunkSamples / sample_count));
-    if (pixels.size() <= chunk_pixels) {
+    const uint32_t chunk_samples =
+        static_cast<uint32_t>(std::max<uint64_t>(1, kChunkSamples / std::max<size_t>(1, pixels.size())));
+    if (sample_count <= chunk_samples) {
         inner_.shade(lattice, request, out);
         count_and_maybe_draw(static_cast<uint64_t>(out.pixels.size()) * out.sample_count);
         return;
     }
-    out.pixels = pixels;
-    out.first_sample = request.first_sample;
-    out.sample_count = sample_count;
-    out.radiance.clear();
-    out.depth.clear();
-    out.radiance.reserve(pixels.size() * sample_count);
-    out.depth.reserve(pixels.size() * sample_count);
     ShadeRequest part = request;
     ShadeResult part_out;
-    // Results are pixel-major, so consecutive pixels' results are consecutive entries.
-    for (size_t begin = 0; begin < pixels.size(); begin += chunk_pixels) {
-        const size_t end = std::min(pixels.size(), begin + chunk_pixels);
-        part.pixels = PixelSet::list(std::vector<Pixel>(pixels.begin() + static_cast<std::ptrdiff_t>(begin),
-                                                        pixels.begin() + static_cast<std::ptrdiff_t>(end)));
+    bool first_part = true;
+    for (uint32_t a = request.first_sample; a < request.end_sample; a += std::min(chunk_samples, request.end_sample - a)) {
+        part.first_sample = a;
+        part.end_sample = a + std::min(chunk_samples, request.end_sample - a);
         inner_.shade(lattice, part, part_out);
-        out.radiance.insert(out.radiance.end(), part_out.radiance.begin(), part_out.radiance.end());
-        out.depth.insert(out.depth.end(), part_out.depth.begin(), part_out.depth.end());
-        count_and_maybe_draw(static_cast<uint64_t>(end - begin) * sample_count);
+        if (first_part) {
+            // The layout of the whole request (pixel-major: entry k * sample_count + i - first).
+            out.pixels = part_out.pixels;
+            out.first_sample = request.first_sample;
+            out.sample_count = sample_count;
+            out.radiance.assign(out.pixels.size() * sample_count, Rgb{});
+            out.depth.assign(out.pixels.size() * sample_count, 0.0f);
+            out.reflected.assign(part_out.reflected.empty() ? 0 : out.pixels.size() * sample_count, Rgb{});
+            first_part = false;
+        }
+        for (size_t k = 0; k < out.pixels.size(); ++k) {
+            for (uint32_t i = part.first_sample; i < part.end_sample; ++i) {
+                out.radiance[out.index(k, i)] = part_out.radiance[part_out.index(k, i)];
+                out.depth[out.index(k, i)] = part_out.depth[part_out.index(k, i)];
+                if (!out.reflected.empty()) out.reflected[out.index(k, i)] = part_out.reflected[part_out.index(k, i)];
+            }
+        }
+        count_and_maybe_draw(static_cast<uint64_t>(out.pixels.size()) * part_out.sample_count);
     }
 }
 
@@ -78,8 +88,17 @@ std::string ProgressRenderer::line() const {
         expected_samples_ == 0
             ? 100.0
             : std::min(100.0, 100.0 * static_cast<double>(shaded_samples_) / static_cast<double>(expected_samples_));
-    return fmt::format("{}: {:5.1f}% ({} of ~{} samples, pass {})", label_, percent, shaded_samples_,
-                       expected_samples_, requests_);
+    std::string text = fmt::format("{}: {:5.1f}% ({} of ~{} samples, pass {})", label_, percent, shaded_samples_,
+                                   expected_samples_, requests_);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (seconds > 0.0 && shaded_samples_ > 0) {
+        const double rate = static_cast<double>(shaded_samples_) / seconds;
+        text += fmt::format(", {:.3g} M samples/s", rate / 1e6);
+        if (shaded_samples_ < expected_samples_) {
+            text += fmt::format(", ~{:.0f} s left", static_cast<double>(expected_samples_ - shaded_samples_) / rate);
+        }
+    }
+    return text;
 }
 
 void ProgressRenderer::draw() {

@@ -1,9 +1,10 @@
 #pragma once
 // A progress line for long renders: a Renderer decorator that forwards every request to the
 // real renderer and counts the samples shaded against the expected total, redrawing one line
-// in place on a terminal. While drawing, it forwards a large request as several requests over
-// consecutive pixels (the renderer contract makes a value independent of what else is in its
-// request), so that a single pass over a whole image still shows progress.
+// in place on a terminal. While drawing, it forwards a request of many samples as several
+// requests over consecutive samples of the same pixels (the renderer contract makes a value
+// independent of what else is in its request; a sample stays one pass), so that a long request
+// still shows progress.
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -31,7 +32,9 @@ public:
 
     uint64_t shaded_samples() const { return shaded_samples_; }
     uint64_t requests() const { return requests_; }  // the passes: requests made of this renderer
-    std::string line() const;  // the text of the progress line, without '\r'
+    // The text of the progress line, without '\r': the share done, samples, passes, the rate
+    // and the time left at that rate.
+    std::string line() const;
 
     // Draws the final count and ends the line (when drawing at all).
     void finish();
@@ -47,6 +50,7 @@ private:
     std::FILE* terminal_;
     uint64_t shaded_samples_ = 0;
     uint64_t requests_ = 0;
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();  // for the rate and time left
     std::chrono::steady_clock::time_point last_draw_{};
     bool drawn_ = false;
 };

@@ -32,7 +32,11 @@ void accumulate(Renderer& renderer, const Lattice& lattice, const std::vector<Pi
                 uint32_t end, SampleStream stream, std::vector<PixelAccumulator>& accumulators, bool reflected = false) {
     constexpr size_t kMaxEntries = size_t{1} << 22;
     if (pixels.empty() || first >= end) return;
-    const size_t pixels_per_batch = std::max<size_t>(1, kMaxEntries / (end - first));
+    // Sample-major: each request holds every pixel (up to kMaxEntries of them) and as many
+    // samples as fit, so that a sample is one pass over the image, not one pass per slice of
+    // pixels (at 2500 spp and 256x256, 2500 passes instead of 100 000). Each accumulator still
+    // takes its samples in order, so the sums are the same bits either way.
+    const size_t pixels_per_batch = std::min(pixels.size(), kMaxEntries);
     ShadeResult result;
     for (size_t begin = 0; begin < pixels.size(); begin += pixels_per_batch) {
         const size_t stop = std::min(pixels.size(), begin + pixels_per_batch);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "hw_model/golden_model.hpp"
+#include "raster/bvh.hpp"
 #include "raster/vulkan_shaders.hpp"
 #include "shaders/shared_layout.h"
 
@@ -217,6 +219,13 @@ struct VulkanRenderer::Impl {
     VulkanBuffer uniforms;
     VulkanBuffer mask;
     VulkanBuffer texels;  // rgb floats of every texture, one after the other (a dummy when none)
+    // The ray-cast pass's BVH over the static triangles (raster/bvh.hpp; dummies when empty).
+    VulkanBuffer bvh_nodes;      // two vec4s per node
+    VulkanBuffer bvh_triangles;  // three vec4s per entry: the BVH's triangles, then the animated ones
+    gpu::ivec4 bvh_counts{};     // SceneUniforms::bvh
+    VkBufferView bvh_node_view = VK_NULL_HANDLE;
+    VkBufferView bvh_triangle_view = VK_NULL_HANDLE;
+    VkBufferView vertex_view = VK_NULL_HANDLE;  // the vertex buffer as texels (raycast.frag)
     VulkanImage color, depth, shadow_depth;  // shadow_depth: the cube faces, sampled by scene.frag
     std::array<VulkanImage, 2> extra_color;  // attachments 1 and 2 (D; a primary pass's albedo and emission)
     VkSampler shadow_sampler = VK_NULL_HANDLE;
@@ -235,6 +244,7 @@ struct VulkanRenderer::Impl {
         VkDescriptorSet set = VK_NULL_HANDLE;
         VulkanBuffer readback;   // RGBA32F per target pixel and sample of the batch
         VulkanBuffer pixel_t;    // vec4 t per target pixel and sample (ray-cast passes)
+        VkBufferView pixel_t_view = VK_NULL_HANDLE;  // it as texels
         bool in_flight = false;
         uint32_t first = 0, count = 0;
     };
@@ -252,6 +262,7 @@ struct VulkanRenderer::Impl {
             if (slot.fence != VK_NULL_HANDLE) vkDestroyFence(d, slot.fence, nullptr);
             if (slot.cmd != VK_NULL_HANDLE) vkFreeCommandBuffers(d, ctx->command_pool(), 1, &slot.cmd);
             slot.readback.reset();
+            if (slot.pixel_t_view != VK_NULL_HANDLE) vkDestroyBufferView(d, slot.pixel_t_view, nullptr);
             slot.pixel_t.reset();
         }
         for (VkPipeline p : {raycast_pipeline, shadow_pipeline, raster_pipeline, raster_reflected_pipeline, primary_pipeline}) {
@@ -267,6 +278,11 @@ struct VulkanRenderer::Impl {
         for (VulkanImage& image : extra_color) image.reset();
         mask.reset();
         texels.reset();
+        for (VkBufferView v : {bvh_node_view, bvh_triangle_view, vertex_view}) {
+            if (v != VK_NULL_HANDLE) vkDestroyBufferView(d, v, nullptr);
+        }
+        bvh_nodes.reset();
+        bvh_triangles.reset();
         uniforms.reset();
         vertices.reset();
     }
@@ -284,6 +300,16 @@ struct VulkanRenderer::Impl {
     void transition_shadow_initially();
     void ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments);
     void update_slot_descriptors(Slot& slot);
+    void upload_bvh(const std::vector<gpu::Vertex>& data);
+    // A texel buffer (R32G32B32A32_SFLOAT) holding `texels_of`, and its view; refused beyond the device's limit.
+    void upload_texel_buffer(const char* what, const std::vector<gpu::vec4>& texels_of, VulkanBuffer& buffer,
+                             VkBufferView& view);
+    void check_texel_buffer(const char* what, uint64_t texels_needed) const;
+    // A view of the whole buffer as R32G32B32A32_UINT texels (the shaders bit-cast them).
+    VkBufferView texel_view(const VulkanBuffer& buffer) const;
+    // std::invalid_argument naming the scene, `what` and the device's limit when `amount` exceeds it.
+    void check_device_limit(const char* what, uint64_t amount, uint64_t limit, const char* units) const;
+    void check_storage_buffer(const char* what, uint64_t bytes) const;
     void set_camera(const Lattice& lattice, int light);
     gpu::mat4 jittered_projection(const Lattice& lattice, const Target& target, double t0, double t1, double lens_x,
                                   double lens_y) const;
@@ -466,10 +492,96 @@ void VulkanRenderer::Impl::init() {
         fence_info.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
         vk_check(vkCreateFence(d, &fence_info, nullptr, &slot.fence), "vkCreateFence");
         slot.readback = VulkanBuffer(*ctx, 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
-        slot.pixel_t = VulkanBuffer(*ctx, 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+        slot.pixel_t = VulkanBuffer(*ctx, 16, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+        slot.pixel_t_view = texel_view(slot.pixel_t);
         update_slot_descriptors(slot);
     }
     transition_shadow_initially();
+}
+
+void VulkanRenderer::Impl::check_device_limit(const char* what, uint64_t amount, uint64_t limit,
+                                              const char* units) const {
+    if (amount > limit) {
+        throw std::invalid_argument("scene '" + scene.info.name + "' is too large for Vulkan device '" +
+                                    ctx->device_info().name + "': " + what + " take " + std::to_string(amount) + " " +
+                                    units + ", beyond its limit of " + std::to_string(limit) + " (" +
+                                    std::to_string(scene.triangles.size()) + " triangles)");
+    }
+}
+
+void VulkanRenderer::Impl::check_storage_buffer(const char* what, uint64_t bytes) const {
+    check_device_limit(what, bytes, ctx->limits().maxStorageBufferRange, "bytes of storage buffer range");
+}
+
+void VulkanRenderer::Impl::check_texel_buffer(const char* what, uint64_t texels_needed) const {
+    check_device_limit(what, texels_needed, ctx->limits().maxTexelBufferElements, "texel buffer elements");
+}
+
+void VulkanRenderer::Impl::upload_bvh(const std::vector<gpu::Vertex>& data) {
+    // The corners exactly as the shader reads them from the vertex buffer (float), so that the
+    // BVH path computes the brute-force path's edges p1 - p0, p2 - p0 bit for bit.
+    const size_t count = data.size() / 3;
+    std::vector<BvhTriangle> corners(count);
+    std::vector<uint32_t> static_triangles, animated_triangles;
+    for (size_t k = 0; k < count; ++k) {
+        for (size_t c = 0; c < 3; ++c) {
+            const gpu::vec4& p = data[3 * k + c].position;
+            corners[k].p[c] = {p.x, p.y, p.z};
+        }
+        (data[3 * k].info.y >= 0 ? animated_triangles : static_triangles).push_back(static_cast<uint32_t>(k));
+    }
+    const Bvh bvh = build_bvh(corners, static_triangles);
+    std::vector<gpu::vec4> nodes;
+    for (const BvhNode& n : bvh.nodes) {
+        nodes.push_back({n.lo[0], n.lo[1], n.lo[2], std::bit_cast<float>(n.a)});
+        nodes.push_back({n.hi[0], n.hi[1], n.hi[2], std::bit_cast<float>(n.count)});
+    }
+    std::vector<gpu::vec4> entries;
+    for (const uint32_t k : bvh.order) {
+        const BvhTriangle& t = corners[k];
+        entries.push_back({t.p[0][0], t.p[0][1], t.p[0][2], std::bit_cast<float>(static_cast<int32_t>(k))});
+        entries.push_back({t.p[1][0] - t.p[0][0], t.p[1][1] - t.p[0][1], t.p[1][2] - t.p[0][2], 0.0f});
+        entries.push_back({t.p[2][0] - t.p[0][0], t.p[2][1] - t.p[0][1], t.p[2][2] - t.p[0][2], 0.0f});
+    }
+    for (const uint32_t k : animated_triangles) {  // posed per pixel: only their index is read
+        entries.push_back({0.0f, 0.0f, 0.0f, std::bit_cast<float>(static_cast<int32_t>(k))});
+        entries.push_back({});
+        entries.push_back({});
+    }
+    bvh_counts = {static_cast<int32_t>(bvh.nodes.size()), static_cast<int32_t>(bvh.order.size()),
+                  static_cast<int32_t>(animated_triangles.size()), 0};
+    if (nodes.empty()) nodes.push_back({});
+    if (entries.empty()) entries.push_back({});
+    upload_texel_buffer("its BVH's nodes", nodes, bvh_nodes, bvh_node_view);
+    upload_texel_buffer("its BVH's triangles", entries, bvh_triangles, bvh_triangle_view);
+}
+
+void VulkanRenderer::Impl::upload_texel_buffer(const char* what, const std::vector<gpu::vec4>& texels_of,
+                                               VulkanBuffer& buffer, VkBufferView& view) {
+    check_texel_buffer(what, texels_of.size());
+    const VkDeviceSize bytes = texels_of.size() * sizeof(gpu::vec4);
+    buffer = VulkanBuffer(*ctx, bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+    std::memcpy(buffer.mapped(), texels_of.data(), bytes);
+    buffer.flush();
+    view = texel_view(buffer);
+}
+
+VkBufferView VulkanRenderer::Impl::texel_view(const VulkanBuffer& buffer) const {
+    VkFormatProperties features{};
+    vkGetPhysicalDeviceFormatProperties(ctx->physical_device(), VK_FORMAT_R32G32B32A32_UINT, &features);
+    if ((features.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT) == 0) {
+        throw std::runtime_error("Vulkan device '" + ctx->device_info().name +
+                                 "' cannot read R32G32B32A32_UINT texel buffers, which the ray-cast pass does");
+    }
+    VkBufferView view = VK_NULL_HANDLE;
+    VkBufferViewCreateInfo info{};
+    info.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;
+    info.buffer = buffer.buffer();
+    info.format = VK_FORMAT_R32G32B32A32_UINT;
+    info.offset = 0;
+    info.range = VK_WHOLE_SIZE;
+    vk_check(vkCreateBufferView(ctx->device(), &info, nullptr, &view), "vkCreateBufferView");
+    return view;
 }
 
 void VulkanRenderer::Impl::upload_scene() {
@@ -511,12 +623,18 @@ void VulkanRenderer::Impl::upload_scene() {
     std::vector<float> texel_data;
     for (const Texture& t : scene.textures) texel_data.insert(texel_data.end(), t.rgb.begin(), t.rgb.end());
     if (texel_data.empty()) texel_data.assign(4, 0.0f);
+    check_storage_buffer("its textures", texel_data.size() * sizeof(float));
     texels = VulkanBuffer(*ctx, texel_data.size() * sizeof(float), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     std::memcpy(texels.mapped(), texel_data.data(), texel_data.size() * sizeof(float));
     texels.flush();
-    vertices = VulkanBuffer(*ctx, data.size() * sizeof(gpu::Vertex), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    check_storage_buffer("its triangles' vertices", data.size() * sizeof(gpu::Vertex));
+    check_texel_buffer("its triangles' vertices", data.size() * sizeof(gpu::Vertex) / 16);
+    upload_bvh(data);
+    vertices = VulkanBuffer(*ctx, data.size() * sizeof(gpu::Vertex),
+                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
     std::memcpy(vertices.mapped(), data.data(), data.size() * sizeof(gpu::Vertex));
     vertices.flush();
+    vertex_view = texel_view(vertices);
     uniforms = VulkanBuffer(*ctx, sizeof(gpu::SceneUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
     shadow_depth = VulkanImage(*ctx, HAB_SHADOW_TILES_X * options.shadow_resolution,
                                HAB_SHADOW_TILES_Y * options.shadow_resolution, shadow_layers(), kDepthFormat,
@@ -640,13 +758,16 @@ void VulkanRenderer::Impl::create_pipelines() {
         {0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, both, nullptr},
         {1, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, both, nullptr},
         {2, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
-        {3, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+        {3, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
         {4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
         {5, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+        {6, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+        {7, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+        {8, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
     };
     VkDescriptorSetLayoutCreateInfo set_info{};
     set_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
-    set_info.bindingCount = 6;
+    set_info.bindingCount = static_cast<uint32_t>(std::size(bindings));
     set_info.pBindings = bindings;
     vk_check(vkCreateDescriptorSetLayout(d, &set_info, nullptr, &set_layout), "vkCreateDescriptorSetLayout");
     VkPushConstantRange range{both, 0, sizeof(gpu::PassConstants)};
@@ -659,14 +780,15 @@ void VulkanRenderer::Impl::create_pipelines() {
     vk_check(vkCreatePipelineLayout(d, &layout_info, nullptr, &pipeline_layout), "vkCreatePipelineLayout");
     const uint32_t n = options.ring_size;
     const VkDescriptorPoolSize sizes[] = {
-        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 4 * n},
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3 * n},
         {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, n},
+        {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 4 * n},
         {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, n},
     };
     VkDescriptorPoolCreateInfo pool_info{};
     pool_info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     pool_info.maxSets = n;
-    pool_info.poolSizeCount = 3;
+    pool_info.poolSizeCount = static_cast<uint32_t>(std::size(sizes));
     pool_info.pPoolSizes = sizes;
     vk_check(vkCreateDescriptorPool(d, &pool_info, nullptr, &descriptor_pool), "vkCreateDescriptorPool");
 
@@ -682,11 +804,10 @@ void VulkanRenderer::Impl::update_slot_descriptors(Slot& slot) {
     const VkDescriptorBufferInfo vertex_info{vertices.buffer(), 0, VK_WHOLE_SIZE};
     const VkDescriptorBufferInfo uniform_info{uniforms.buffer(), 0, VK_WHOLE_SIZE};
     const VkDescriptorImageInfo shadow_info{shadow_sampler, shadow_depth.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    const VkDescriptorBufferInfo t_info{slot.pixel_t.buffer(), 0, VK_WHOLE_SIZE};
     const VkDescriptorBufferInfo mask_info{mask.buffer(), 0, VK_WHOLE_SIZE};
     const VkDescriptorBufferInfo texel_info{texels.buffer(), 0, VK_WHOLE_SIZE};
-    VkWriteDescriptorSet writes[6]{};
-    for (uint32_t k = 0; k < 6; ++k) {
+    VkWriteDescriptorSet writes[9]{};
+    for (uint32_t k = 0; k < 9; ++k) {
         writes[k].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         writes[k].dstSet = slot.set;
         writes[k].dstBinding = k;
@@ -698,13 +819,19 @@ void VulkanRenderer::Impl::update_slot_descriptors(Slot& slot) {
     writes[1].pBufferInfo = &uniform_info;
     writes[2].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     writes[2].pImageInfo = &shadow_info;
-    writes[3].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    writes[3].pBufferInfo = &t_info;
+    writes[3].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    writes[3].pTexelBufferView = &slot.pixel_t_view;
     writes[4].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[4].pBufferInfo = &mask_info;
     writes[5].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[5].pBufferInfo = &texel_info;
-    vkUpdateDescriptorSets(ctx->device(), 6, writes, 0, nullptr);
+    writes[6].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    writes[6].pTexelBufferView = &bvh_node_view;
+    writes[7].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    writes[7].pTexelBufferView = &bvh_triangle_view;
+    writes[8].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    writes[8].pTexelBufferView = &vertex_view;
+    vkUpdateDescriptorSets(ctx->device(), 9, writes, 0, nullptr);
 }
 
 void VulkanRenderer::Impl::transition_shadow_initially() {
@@ -770,7 +897,11 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
             slot.readback = VulkanBuffer(*ctx, entries * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
         }
         if (slot.pixel_t.size() < entries * 16 * t_stride) {
-            slot.pixel_t = VulkanBuffer(*ctx, entries * 16 * t_stride, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+            check_texel_buffer("the pixels' samples of one submission", entries * t_stride);
+            vkDestroyBufferView(ctx->device(), slot.pixel_t_view, nullptr);
+            slot.pixel_t_view = VK_NULL_HANDLE;
+            slot.pixel_t = VulkanBuffer(*ctx, entries * 16 * t_stride, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+            slot.pixel_t_view = texel_view(slot.pixel_t);
             changed = true;
         }
         if (changed) update_slot_descriptors(slot);
@@ -832,6 +963,7 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
                 static_cast<int32_t>(t_stride)};
     u.dims = {layout.light, layout.lens, layout.time, layout.dimensions};
     u.shadow = {kShadowNear, 0.0f, 1.5f, static_cast<float>(options.shadow_resolution)};
+    u.bvh = bvh_counts;
     std::memcpy(uniforms.mapped(), &u, sizeof(u));
     uniforms.flush();
 }
@@ -930,7 +1062,9 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
     const bool shadow = has_light() && !raycast && !primary;  // a primary pass has no light
     const int32_t flags = (target.masked ? HAB_FLAG_MASK : 0) | (has_light() ? HAB_FLAG_LIGHT : 0) |
                           (scene.textures.empty() ? 0 : HAB_FLAG_TEXTURES) |
-                          (scene.animated.empty() ? 0 : HAB_FLAG_MOTION) | static_cast<int32_t>(options.debug_flags);
+                          (scene.animated.empty() ? 0 : HAB_FLAG_MOTION) |
+                          (options.raycast_brute_force ? HAB_FLAG_BRUTE_FORCE : 0) |
+                          static_cast<int32_t>(options.debug_flags);
     const size_t target_pixels = target.pixels();
     const uint32_t attachments = attachments_of(kind);
     const VkPipeline pipeline = raycast                            ? raycast_pipeline

@@ -49,6 +49,7 @@ struct VulkanRendererOptions {
     uint32_t ring_size = 3;                   // submissions in flight
     uint32_t max_samples_per_submission = 16;
     bool raycast_shared_stream = false;  // shared stream through the ray-cast pass too (tests)
+    bool raycast_brute_force = false;    // ray-cast pass: every triangle per ray instead of the BVH (tests)
     uint32_t debug_flags = 0;            // HAB_FLAG_DEBUG_T / HAB_FLAG_DEBUG_NAN (tests)
     int light = -1;  // shade(): -1 all lights; j: only light j's integral (its emitters seen directly too)
 };

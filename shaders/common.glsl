@@ -7,7 +7,9 @@
 layout(std430, set = 0, binding = 0) readonly buffer Vertices { Vertex vertices[]; };
 layout(std140, set = 0, binding = 1) uniform Scene { SceneUniforms scene; };
 layout(push_constant) uniform Push { PassConstants pc; };
-layout(std430, set = 0, binding = 3) readonly buffer PixelSamples { vec4 pixel_t[]; };
+// The ray-cast pass's per-pixel samples t_i (vec4s; a texel buffer, see raycast.frag).
+layout(set = 0, binding = 3) uniform usamplerBuffer pixel_t;
+vec4 pixel_samples(int k) { return uintBitsToFloat(texelFetch(pixel_t, k)); }
 layout(std430, set = 0, binding = 4) readonly buffer PixelMask { uint pixel_mask[]; };
 layout(std430, set = 0, binding = 5) readonly buffer Texels { float texels[]; };  // rgb per texel, row-major
 

@@ -13,6 +13,7 @@
 #define HAB_MAX_LIGHT_SAMPLES 32  // light samples of all lights together per primary sample (shadow cubes)
 #define HAB_MAX_OBJECTS 16     // animated rigid objects of a scene
 #define HAB_MAX_TEXTURES 16    // textures of a scene
+#define HAB_BVH_MAX_DEPTH 48   // levels below the BVH's root (raster/bvh.hpp); the ray-cast pass's stack holds 50
 
 #ifdef __cplusplus
 #include <cstdint>
@@ -67,6 +68,7 @@ struct SceneUniforms {
     ivec4 counts;   // lights, animated objects, selected light (-1: all), per-pixel t entry stride in vec4s
     ivec4 dims;     // sample dimension of the light (first of 2), lens (first of 2), time; -1 when absent; d
     vec4 shadow;    // near (depth is near / w, no far plane), 0, bias in texels, shadow map resolution
+    ivec4 bvh;      // ray-cast pass: BVH nodes (0: test every triangle), its static triangles, animated triangles after them, 0
     Light lights[HAB_MAX_LIGHTS];
     Object objects[HAB_MAX_OBJECTS];
     ivec4 textures[HAB_MAX_TEXTURES];  // first float in the texel buffer, width, height, 0
@@ -91,12 +93,13 @@ struct PassConstants {
 #define HAB_FLAG_DEBUG_NAN 8  // NaN radiance at surfaces seen by target pixels with odd a + b (tests)
 #define HAB_FLAG_TEXTURES 16  // the scene has textures
 #define HAB_FLAG_MOTION 32    // the scene has animated objects
+#define HAB_FLAG_BRUTE_FORCE 64  // ray-cast pass: test every triangle instead of traversing the BVH (tests)
 
 #ifdef __cplusplus
 static_assert(sizeof(Vertex) == 80);
 static_assert(sizeof(Light) == 96);
 static_assert(sizeof(Object) == 80);
-static_assert(sizeof(SceneUniforms) == 9 * 16 + HAB_MAX_LIGHTS * 96 + HAB_MAX_OBJECTS * 80 + HAB_MAX_TEXTURES * 16);
+static_assert(sizeof(SceneUniforms) == 10 * 16 + HAB_MAX_LIGHTS * 96 + HAB_MAX_OBJECTS * 80 + HAB_MAX_TEXTURES * 16);
 static_assert(sizeof(SceneUniforms) <= 16384);  // maxUniformBufferRange is at least 16 KiB
 static_assert(sizeof(PassConstants) == 128);     // maxPushConstantsSize is at least 128 bytes
 static_assert(HAB_MAX_LIGHT_SAMPLES <= 256);  // shadow layers: maxImageArrayLayers is at least 256

@@ -12,10 +12,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <cstdlib>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -521,6 +521,25 @@ TEST_CASE("a progress line is drawn on stderr only when it is a terminal") {
     CHECK(read_text(box.path("m.exr")) == read_text(box.path("quiet.exr")));
 }
 
+namespace {
+
+// Records the pixel count of every request it forwards.
+class PixelCountingRenderer : public hab::Renderer {
+public:
+    explicit PixelCountingRenderer(hab::Renderer& inner) : inner_(inner) {}
+    const hab::SceneInfo& scene() const override { return inner_.scene(); }
+    void shade(const hab::Lattice& lattice, const hab::ShadeRequest& request, hab::ShadeResult& out) override {
+        inner_.shade(lattice, request, out);
+        forwarded.push_back(out.pixels.size());
+    }
+    std::vector<size_t> forwarded;
+
+private:
+    hab::Renderer& inner_;
+};
+
+}  // namespace
+
 TEST_CASE("ProgressRenderer forwards requests unchanged, in chunks while drawing, and counts samples") {
     hab::SceneInfo info;
     info.name = "test";
@@ -536,11 +555,13 @@ TEST_CASE("ProgressRenderer forwards requests unchanged, in chunks while drawing
         {0, 3, hab::PixelSet::lattice_level(2), hab::SampleStream::shared},
         {2, 3, hab::PixelSet::lattice_level(1), hab::SampleStream::per_pixel},
         {1, 4, hab::PixelSet::list({{0, 0}, {5, 7}, {299, 259}}), hab::SampleStream::shared},
+        {0, 300, hab::PixelSet::lattice_level(0), hab::SampleStream::per_pixel},  // 76x66 points, many samples
     };
     std::FILE* terminal = std::tmpfile();
     REQUIRE(terminal != nullptr);
     for (std::FILE* where : {static_cast<std::FILE*>(nullptr), terminal}) {
-        hab::ProgressRenderer progress(direct, 1000, "test", where);
+        PixelCountingRenderer counting(direct);
+        hab::ProgressRenderer progress(counting, 1000, "test", where);
         CHECK(&progress.scene() == &direct.scene());
         uint64_t expected_samples = 0;
         for (const hab::ShadeRequest& request : requests) {
@@ -553,6 +574,14 @@ TEST_CASE("ProgressRenderer forwards requests unchanged, in chunks while drawing
             CHECK(got.radiance == want.radiance);
             CHECK(got.depth == want.depth);
             expected_samples += static_cast<uint64_t>(want.pixels.size()) * want.sample_count;
+            // Chunks split the samples, never the pixels: a sample stays one pass over them all.
+            REQUIRE_FALSE(counting.forwarded.empty());
+            for (const size_t pixels : counting.forwarded) CHECK(pixels == want.pixels.size());
+            // Drawing: chunks of about 65536 samples (cli/progress.cpp), at least one sample each.
+            const size_t per_chunk = std::max<size_t>(1, 65536 / want.pixels.size());
+            const size_t chunks = where == nullptr ? 1 : (request.sample_count() + per_chunk - 1) / per_chunk;
+            CHECK(counting.forwarded.size() == chunks);
+            counting.forwarded.clear();
         }
         CHECK(progress.shaded_samples() == expected_samples);
         CHECK(progress.requests() == requests.size());

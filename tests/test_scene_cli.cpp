@@ -3,6 +3,7 @@
 // with a message naming the file, the place and the problem, and no output file.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -129,4 +130,34 @@ TEST_CASE("a bad scene file: exit 2, file, place and problem on stderr, no outpu
     CHECK(missing.exit_code == 2);
     CHECK(contains(missing.err, "missing.json: top level: cannot read"));
     CHECK_FALSE(fs::exists(box.path("out.exr")));
+}
+
+TEST_CASE("a scene of 81 920 triangles (scenes/dense-mesh.json) runs through render, master and sim") {
+    const Sandbox box;
+    const std::string scene = std::string(HAB_SOURCE_DIR) + "/scenes/dense-mesh.json";
+    const std::vector<std::string> size = {"--scene", scene, "--width", "16", "--height", "16"};
+    const auto with = [&](std::vector<std::string> args) {
+        args.insert(args.begin() + 1, size.begin(), size.end());
+        return args;
+    };
+    const Run render = box.hab(with({"render", "--spp", "4", "--levels", "1", "--shadow-resolution", "32", "--out",
+                                     "render.exr"}));
+    const Run master = box.hab(with({"master", "--spp", "16", "--out", "master.exr"}));
+    const Run sim = box.hab(with({"sim", "--spp", "2", "--levels", "1", "--shadow-resolution", "32", "--out",
+                                  "sim.exr"}));
+    INFO(render.out << render.err << master.out << master.err << sim.out << sim.err);
+    REQUIRE(render.exit_code == 0);
+    REQUIRE(master.exit_code == 0);
+    REQUIRE(sim.exit_code == 0);
+    CHECK(contains(master.out, "vulkan validation messages: 0"));
+    // Both estimate the same image: their means agree (4 and 16 spp over 256 pixels).
+    const auto mean = [](const hab::Image& image) {
+        double sum = 0.0;
+        for (const hab::Rgb& p : image.pixels) sum += p[0] + p[1] + p[2];
+        return sum / static_cast<double>(image.pixels.size());
+    };
+    const double m = mean(hab::read_exr(box.path("master.exr")));
+    CHECK(m > 0.05);
+    CHECK(std::abs(mean(hab::read_exr(box.path("render.exr"))) - m) < 0.15 * m);
+    CHECK(std::abs(mean(hab::read_exr(box.path("sim.exr"))) - m) < 0.25 * m);
 }

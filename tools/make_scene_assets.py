@@ -4,6 +4,8 @@
   scenes/checker.png        128x128 sRGB checkerboard, 2x2-texel cells (texture-checker.json)
   scenes/bars.obj           thin vertical bars and horizontal wires (thin-geometry.json)
   scenes/stairs.gltf/.bin   a small stepped block as glTF 2.0, baseColorFactor only (gltf-stairs.json)
+  scenes/bumpy.gltf/.bin    a bumpy sphere of 81 920 triangles (an icosphere subdivided 6 times, its
+                            radius modulated), glTF 2.0 with 32-bit indices (dense-mesh.json)
 
 Run from anywhere: python3 tools/make_scene_assets.py. The outputs are committed; the script
 documents how they were made and remakes them byte for byte.
@@ -109,7 +111,65 @@ def stairs():
     (SCENES / "stairs.gltf").write_text(json.dumps(gltf, indent=1) + "\n")
 
 
+def bumpy(subdivisions=6):
+    # An icosahedron, each triangle split into 4 `subdivisions` times (20 * 4^6 = 81 920
+    # triangles), its vertices pushed out to a radius that varies over the sphere, so that
+    # normals change everywhere and no two neighbouring triangles are coplanar.
+    t = (1.0 + math.sqrt(5.0)) / 2.0
+    points = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t),
+              (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+    points = [tuple(c / math.sqrt(sum(x * x for x in p)) for c in p) for p in points]
+    faces = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2),
+             (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11),
+             (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+    for _ in range(subdivisions):
+        middle = {}
+
+        def midpoint(a, b):
+            key = (min(a, b), max(a, b))
+            if key not in middle:
+                m = tuple((points[a][k] + points[b][k]) / 2.0 for k in range(3))
+                n = math.sqrt(sum(x * x for x in m))
+                points.append(tuple(x / n for x in m))
+                middle[key] = len(points) - 1
+            return middle[key]
+
+        split = []
+        for a, b, c in faces:
+            ab, bc, ca = midpoint(a, b), midpoint(b, c), midpoint(c, a)
+            split += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        faces = split
+    positions = []
+    for x, y, z in points:
+        r = 1.0 + 0.12 * math.sin(5.0 * x + 1.0) * math.sin(6.0 * y) * math.sin(7.0 * z + 0.5)
+        positions.append((r * x, r * y, r * z))
+    pos_bytes = b"".join(struct.pack("<3f", *p) for p in positions)
+    idx_bytes = b"".join(struct.pack("<3I", *f) for f in faces)
+    (SCENES / "bumpy.bin").write_bytes(pos_bytes + idx_bytes)
+    lo = [min(struct.unpack("<f", struct.pack("<f", p[a]))[0] for p in positions) for a in range(3)]
+    hi = [max(struct.unpack("<f", struct.pack("<f", p[a]))[0] for p in positions) for a in range(3)]
+    gltf = {
+        "asset": {"version": "2.0", "generator": "hab tools/make_scene_assets.py"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "bumpy", "mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0, "mode": 4}]}],
+        "materials": [{"name": "clay", "pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.55, 0.4, 1.0]}}],
+        "buffers": [{"uri": "bumpy.bin", "byteLength": len(pos_bytes) + len(idx_bytes)}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": len(pos_bytes), "target": 34962},
+            {"buffer": 0, "byteOffset": len(pos_bytes), "byteLength": len(idx_bytes), "target": 34963},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": len(positions), "type": "VEC3", "min": lo, "max": hi},
+            {"bufferView": 1, "componentType": 5125, "count": 3 * len(faces), "type": "SCALAR"},
+        ],
+    }
+    (SCENES / "bumpy.gltf").write_text(json.dumps(gltf, indent=1) + "\n")
+
+
 if __name__ == "__main__":
     checker()
     bars()
     stairs()
+    bumpy()
