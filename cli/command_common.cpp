@@ -12,6 +12,7 @@
 #include "cli/exr_io.hpp"
 #include "raster/cornell_box.hpp"
 #include "raster/scene_file.hpp"
+#include "raster/scene_hash.hpp"
 #include "raster/vulkan_renderer.hpp"
 #include "shaders/shared_layout.h"
 
@@ -178,14 +179,12 @@ void add_shadow_resolution_option(CLI::App* command, int& value) {
         ->check(in_range);
 }
 
-std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
-                                              const SceneRendererOptions& given) {
-    VulkanRendererOptions options;
-    const TriangleScene* source = checked_vulkan_scene(scene, given, options);
-    const int splitting = given.splitting;
-    if (source == nullptr) return make_analytic_scene(scene.name, std::move(sampler));
-    TriangleScene triangles = *source;
-    if (splitting > 0) {  // given (0: the scene's own; the built-in Cornell box's is 1)
+namespace {
+
+// The scene with --splitting applied: a x b = splitting strata per light, a the largest divisor
+// <= sqrt(splitting); 0 keeps the scene's own (the built-in Cornell box's is 1).
+TriangleScene with_splitting(TriangleScene triangles, int splitting) {
+    if (splitting > 0) {
         int rows = 1;
         for (int a = 1; a * a <= splitting; ++a) {
             if (splitting % a == 0) rows = a;
@@ -195,7 +194,24 @@ std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::share
             light.splitting_v = rows;
         }
     }
-    return std::make_unique<VulkanRenderer>(std::move(triangles), std::move(sampler), options);
+    return triangles;
+}
+
+}  // namespace
+
+std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
+                                              const SceneRendererOptions& given) {
+    VulkanRendererOptions options;
+    const TriangleScene* source = checked_vulkan_scene(scene, given, options);
+    if (source == nullptr) return make_analytic_scene(scene.name, std::move(sampler));
+    return std::make_unique<VulkanRenderer>(with_splitting(*source, given.splitting), std::move(sampler), options);
+}
+
+std::string scene_content_key(const SceneInfo& scene, int splitting) {
+    VulkanRendererOptions unused;
+    const TriangleScene* source = checked_vulkan_scene(scene, {"", splitting, 0}, unused);
+    if (source == nullptr) return "analytic-" + scene.name;
+    return hab::scene_content_key(with_splitting(*source, splitting));
 }
 
 int check_scene_renderer_options(const SceneInfo& scene, const SceneRendererOptions& given,

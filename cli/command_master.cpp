@@ -1,6 +1,11 @@
 // `hab master`: the reference image, pixel by pixel (independent per-pixel sequences) with
 // many samples (the paper used 2500).
+#include <cctype>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -8,9 +13,12 @@
 #include "cli/exr_io.hpp"
 #include "cli/png_io.hpp"
 #include "cli/progress.hpp"
+#include "cli/report.hpp"
 #include "hw_model/baselines.hpp"
 
 namespace hab::cli {
+
+namespace fs = std::filesystem;
 
 CLI::App* add_master_command(CLI::App& app, MasterOptions& o) {
     CLI::App* command =
@@ -32,6 +40,9 @@ CLI::App* add_master_command(CLI::App& app, MasterOptions& o) {
     o.splitting_option =
         command->add_option("--splitting", o.splitting,
                             "Vulkan scenes: stratified light samples per sample (splitting) [default: 1, or the scene file's]");
+    command->add_option("--cache", o.cache,
+                        "Directory of masters keyed by the scene's content, size, sampler, seed, spp, splitting and "
+                        "hierarchy: reuse the one made before, else render and keep it there");
     return command;
 }
 
@@ -55,7 +66,46 @@ MasterPlan plan_master(const MasterOptions& options) {
     plan.height = extent_option("--height", options.height_option, options.height, plan.info->default_height);
     check_out_option(options.out);
     if (!options.png.empty()) check_out_option(options.png, "--png");
+    if (!options.cache.empty()) {
+        std::error_code error;
+        fs::create_directories(options.cache, error);
+        if (error || !fs::is_directory(options.cache)) {
+            throw UsageError("--cache: '" + options.cache + "' is not a directory that can be made (" +
+                             (error ? error.message() : std::string("a file of that name exists")) + ")");
+        }
+        check_out_option((fs::path(options.cache) / "master.exr").string(), "--cache");
+    }
     return plan;
+}
+
+// Where --cache keeps this master: a file named by the hash of everything its pixels depend on
+// (the scene's content, not its file's name: an edited scene, mesh or texture is a new key).
+fs::path master_cache_path(const MasterOptions& options, const MasterPlan& plan) {
+    const int splitting = splitting_option_value(options.splitting_option, options.splitting);
+    const ordered_json key = {{"hab", kHabVersion},
+                              {"scene", plan.info->name},
+                              {"content", scene_content_key(*plan.info, splitting)},
+                              {"width", plan.width},
+                              {"height", plan.height},
+                              {"sampler", to_string(plan.sampler)},
+                              {"seed", options.seed},
+                              {"spp", plan.spp},
+                              {"splitting", splitting},
+                              {"hierarchy", options.hierarchy}};
+    std::string name = plan.info->name;
+    for (char& c : name) {
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
+    }
+    return fs::path(options.cache) /
+           fmt::format("master-{}-{}x{}-{}spp-{}.exr", name, plan.width, plan.height, plan.spp, fnv1a_hex(key.dump()));
+}
+
+// Copies `from` to `to` through a temporary file renamed over it (nothing half-written).
+void copy_whole_file(const fs::path& from, const fs::path& to) {
+    std::ifstream in(from, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw std::runtime_error("cannot read '" + from.string() + "'");
+    write_text_file(to.string(), bytes);
 }
 
 }  // namespace
@@ -71,6 +121,28 @@ void check_master_options(const MasterOptions& options) {
 int run_master(const MasterOptions& options) {
     if (list_devices_if_asked(options.device)) return kExitSuccess;
     const MasterPlan plan = plan_master(options);
+    std::optional<fs::path> cached;
+    if (!options.cache.empty()) {
+        cached = master_cache_path(options, plan);
+        if (fs::exists(*cached)) {
+            const Image image = read_exr(cached->string());  // a damaged file is an error naming it
+            if (image.width != plan.width || image.height != plan.height) {
+                throw std::runtime_error(fmt::format("cached master '{}' is {}x{}, not {}x{}: remove it",
+                                                     cached->string(), image.width, image.height, plan.width,
+                                                     plan.height));
+            }
+            copy_whole_file(*cached, options.out);
+            fmt::print("scene: {}\n", plan.info->name);
+            fmt::print("size: {}x{}\n", plan.width, plan.height);
+            fmt::print("master: reused from the cache: {}\n", cached->string());
+            if (!options.png.empty()) {
+                write_png_tonemapped(options.png, image);
+                fmt::print("wrote: {}\n", options.png);
+            }
+            fmt::print("wrote: {}\n", options.out);
+            return kExitSuccess;
+        }
+    }
     const uint32_t spp = plan.spp;
     const SamplerKind sampler_kind = plan.sampler;
     const SceneInfo& info = *plan.info;
@@ -137,6 +209,11 @@ int run_master(const MasterOptions& options) {
         fmt::print("wrote: {}\n", options.png);
     }
     fmt::print("wrote: {}\n", options.out);
+    if (cached) {
+        fs::create_directories(cached->parent_path());
+        copy_whole_file(options.out, *cached);
+        fmt::print("cached: {}\n", cached->string());
+    }
     return kExitSuccess;
 }
 

@@ -83,6 +83,8 @@ struct Master {
     double error_estimate = 0;
 };
 
+// hab's masters are named by the scene's content too (scene_content_key): a scene file, mesh or
+// texture edited in place gets a new master. Mitsuba's render Mitsuba's own Cornell box.
 Master ensure_master(const fs::path& cache, const std::string& scene, int width, int height, const MasterSpec& spec,
                      const fs::path& scratch) {
     std::string scene_file_name = scene;  // a scene file's path names one file of the cache
@@ -93,8 +95,9 @@ Master ensure_master(const fs::path& cache, const std::string& scene, int width,
     const fs::path path =
         fs::absolute(cache) / (mitsuba ? fmt::format("master-mitsuba-{}-{}x{}-seed{}-{}spp.exr", scene_file_name, width,
                                                      height, spec.seed, spec.spp)
-                                       : fmt::format("master-{}-{}x{}-{}-seed{}-{}spp.exr", scene_file_name, width,
-                                                     height, spec.sampler, spec.seed, spec.spp));
+                                       : fmt::format("master-{}-{}x{}-{}-seed{}-{}spp-{}.exr", scene_file_name, width,
+                                                     height, spec.sampler, spec.seed, spec.spp,
+                                                     scene_content_key(scene_option(scene).info, 0)));
     if (fs::exists(path)) {
         for (const auto& [key, value] : read_exr_attributes(path.string())) {
             if (key == "error_estimate") return Master{path.string(), std::stod(value)};

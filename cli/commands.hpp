@@ -110,6 +110,7 @@ struct MasterOptions {
     int splitting = 1;   // as RenderOptions::splitting
     CLI::Option* splitting_option = nullptr;
     std::string hierarchy;  // as RenderOptions::hierarchy: one master per light, summed
+    std::string cache;      // a directory of masters keyed by content (master_cache_path); empty: none
 
     CLI::Option* width_option = nullptr;
     CLI::Option* height_option = nullptr;
@@ -238,6 +239,10 @@ int resolved_shadow_resolution(const SceneInfo& scene, int given, int width, int
 // The scene's renderer: the CPU integrand of an analytic scene, or the Vulkan renderer.
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
                                               const SceneRendererOptions& options = {});
+// What a scene's image depends on besides the command's options, as a cache key: the content
+// key of a Vulkan scene as drawn (raster/scene_hash.hpp: every triangle, light, texture and
+// pose, with --splitting applied; 0 keeps the scene's own), or "analytic-<name>" for a CPU scene.
+std::string scene_content_key(const SceneInfo& scene, int splitting);
 // Every check make_scene_renderer and hierarchies_option make, for the scene, without making
 // the renderer; returns what hierarchies_option would.
 int check_scene_renderer_options(const SceneInfo& scene, const SceneRendererOptions& options,

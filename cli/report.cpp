@@ -32,6 +32,15 @@ void write_text_file(const std::string& path, const std::string& text) {
     }
 }
 
+std::string fnv1a_hex(const std::string& text) {
+    uint64_t h = 0xcbf29ce484222325ULL;
+    for (unsigned char c : text) {
+        h ^= c;
+        h *= 0x100000001b3ULL;
+    }
+    return fmt::format("{:016x}", h);
+}
+
 void add_hierarchical_attributes(ExrAttributes& a, const HierarchicalParams& p) {
     a.emplace_back("alpha", format_number(p.alpha));
     a.emplace_back("levels", std::to_string(p.levels));

@@ -20,6 +20,8 @@ using ordered_json = nlohmann::ordered_json;
 // Writes `text` to "<path>.tmp-<pid>" and renames it over `path` once complete (std::runtime_error
 // naming the path when it cannot).
 void write_text_file(const std::string& path, const std::string& text);
+// FNV-1a (64 bits) of `text` as 16 hex digits: the sweep file's hash, a master's cache key.
+std::string fnv1a_hex(const std::string& text);
 
 // The image attributes of the hierarchical parameters: only those the method used (criterion
 // 4's thresholds only when it is on, N_g only with primary passes).

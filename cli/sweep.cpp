@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "cli/report.hpp"
 
 namespace hab::cli {
 namespace {
@@ -91,15 +92,6 @@ std::vector<std::string> values_of(const json& doc, const KeySpec& spec, const s
         }
     }
     return out;
-}
-
-std::string fnv1a_hex(const std::string& text) {
-    uint64_t h = 0xcbf29ce484222325ULL;
-    for (unsigned char c : text) {
-        h ^= c;
-        h *= 0x100000001b3ULL;
-    }
-    return fmt::format("{:016x}", h);
 }
 
 void expand(const json& doc, const std::string& file, size_t key_index, std::vector<std::pair<std::string, std::string>>& current,

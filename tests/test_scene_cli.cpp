@@ -161,3 +161,65 @@ TEST_CASE("a scene of 81 920 triangles (scenes/dense-mesh.json) runs through ren
     CHECK(std::abs(mean(hab::read_exr(box.path("render.exr"))) - m) < 0.15 * m);
     CHECK(std::abs(mean(hab::read_exr(box.path("sim.exr"))) - m) < 0.25 * m);
 }
+
+TEST_CASE("hab master --cache reuses a master only for the same scene content, size, sampler, seed, spp and splitting") {
+    const Sandbox box;
+    {
+        std::ofstream out(box.path("box.json"));
+        out << read_text(kCornellFile);  // names no mesh or texture: a copy works here
+    }
+    const std::vector<std::string> base = {"master", "--scene", "box.json", "--width", "10", "--height", "8",
+                                           "--spp", "4", "--cache", "cache"};
+    const auto run = [&](const std::vector<std::string>& extra, const std::string& out) {
+        std::vector<std::string> args = base;
+        args.insert(args.end(), extra.begin(), extra.end());
+        args.insert(args.end(), {"--out", out});
+        const Run r = box.hab(args);
+        INFO(r.out << r.err);
+        REQUIRE(r.exit_code == 0);
+        return r;
+    };
+    const auto cached_files = [&] {
+        size_t n = 0;
+        for (const auto& entry : fs::directory_iterator(box.path("cache"))) n += entry.path().extension() == ".exr";
+        return n;
+    };
+    const Run first = run({}, "a.exr");
+    CHECK(contains(first.out, "cached: "));
+    const Run again = run({}, "b.exr");
+    CHECK(contains(again.out, "master: reused from the cache: "));
+    CHECK_FALSE(contains(again.out, "vulkan passes"));  // nothing rendered
+    CHECK(read_text(box.path("a.exr")) == read_text(box.path("b.exr")));
+    CHECK(cached_files() == 1);
+
+    // Every input that changes the image is a new key: nothing reused.
+    const std::vector<std::vector<std::string>> changes = {
+        {"--seed", "7"}, {"--sampler", "halton"}, {"--spp", "6"}, {"--width", "12"}, {"--splitting", "4"}};
+    size_t expected = 1;
+    for (const std::vector<std::string>& change : changes) {
+        const Run r = run(change, "c.exr");
+        CHECK_FALSE(contains(r.out, "reused"));
+        CHECK(cached_files() == ++expected);
+    }
+    // The scene file edited in place (the light's radiance): the same path, a new key.
+    std::string text = read_text(box.path("box.json"));
+    const std::string radiance = "\"radiance\": [18.387, 13.9873, 6.75357]";
+    REQUIRE(text.find(radiance) != std::string::npos);
+    text.replace(text.find(radiance), radiance.size(), "\"radiance\": [18.387, 13.9873, 6.8]");
+    {
+        std::ofstream out(box.path("box.json"));
+        out << text;
+    }
+    const Run edited = run({}, "d.exr");
+    CHECK_FALSE(contains(edited.out, "reused"));
+    CHECK(cached_files() == ++expected);
+    CHECK(read_text(box.path("d.exr")) != read_text(box.path("a.exr")));
+
+    // A file where the directory should be: a usage error, no output.
+    { std::ofstream(box.path("not-a-dir")) << "x"; }
+    const Run bad = box.hab({"master", "--width", "4", "--height", "4", "--spp", "1", "--cache", "not-a-dir", "--out",
+                             "e.exr"});
+    CHECK(bad.exit_code == 2);
+    CHECK(contains(bad.err, "--cache"));
+    CHECK_FALSE(fs::exists(box.path("e.exr")));
+}

@@ -20,6 +20,7 @@
 #include "hw_model/sampler.hpp"
 #include "raster/cornell_box.hpp"
 #include "raster/scene_file.hpp"
+#include "raster/scene_hash.hpp"
 #include "raster/vulkan_renderer.hpp"
 
 namespace fs = std::filesystem;
@@ -676,4 +677,29 @@ TEST_CASE("parse_scene_file throws SceneFileError and nothing else on mutated sc
     }
     CHECK(refused > 1000);
     CHECK(accepted > 0);  // some mutations stay valid (inside a comment or a number)
+}
+
+TEST_CASE("scene content keys: the same scene the same key; any texel, pose, vertex or light a new one") {
+    const TriangleScene texture = load_scene_file(kScenes / "texture-checker.json");
+    const TriangleScene motion = load_scene_file(kScenes / "cornell-motion.json");
+    CHECK(scene_content_key(texture) == scene_content_key(load_scene_file(kScenes / "texture-checker.json")));
+    CHECK(scene_content_key(texture) != scene_content_key(motion));
+
+    REQUIRE_FALSE(texture.textures.empty());
+    TriangleScene texel = texture;
+    texel.textures[0].rgb[7] += 1e-6f;
+    CHECK(scene_content_key(texel) != scene_content_key(texture));
+    REQUIRE_FALSE(motion.animated.empty());
+    TriangleScene pose = motion;
+    pose.animated[0].close.degrees += 0.5;
+    CHECK(scene_content_key(pose) != scene_content_key(motion));
+    TriangleScene vertex = motion;
+    vertex.triangles[3].p[1][2] += 1e-9;
+    CHECK(scene_content_key(vertex) != scene_content_key(motion));
+    TriangleScene light = motion;
+    light.lights[0].splitting_u = 2;
+    CHECK(scene_content_key(light) != scene_content_key(motion));
+    TriangleScene camera = motion;
+    camera.camera.fov_degrees += 1e-3;
+    CHECK(scene_content_key(camera) != scene_content_key(motion));
 }
