@@ -207,6 +207,12 @@ std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::share
     return std::make_unique<VulkanRenderer>(with_splitting(*source, given.splitting), std::move(sampler), options);
 }
 
+int scene_lights(const SceneInfo& scene) {
+    VulkanRendererOptions unused;
+    const TriangleScene* source = checked_vulkan_scene(scene, {}, unused);
+    return source == nullptr ? 0 : static_cast<int>(source->lights.size());
+}
+
 std::string scene_content_key(const SceneInfo& scene, int splitting) {
     VulkanRendererOptions unused;
     const TriangleScene* source = checked_vulkan_scene(scene, {"", splitting, 0}, unused);

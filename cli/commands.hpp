@@ -116,6 +116,24 @@ struct MasterOptions {
     CLI::Option* height_option = nullptr;
 };
 
+// `hab compare` (cli/command_compare.cpp): the hierarchy against the other methods.
+struct CompareOptions {
+    std::string scene = "cornell";
+    double spp = 4.0;
+    std::string methods = "hierarchical,accum";
+    std::string master;
+    std::string sampler = "sobol";
+    uint64_t seed = 1;
+    int width = 0;  // 0: the scene's
+    int height = 0;
+    std::string device;
+    std::string sheet;   // PNG; empty: none
+    std::string report;  // JSON; empty: none
+    std::string keep;    // directory for each run's image and report; empty: a scratch directory
+};
+CLI::App* add_compare_command(CLI::App& app, CompareOptions& options);
+int run_compare(const CompareOptions& options);
+
 struct SweepOptions {
     std::string file;
     std::string out = "sweep-results.json";
@@ -243,6 +261,8 @@ std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::share
 // key of a Vulkan scene as drawn (raster/scene_hash.hpp: every triangle, light, texture and
 // pose, with --splitting applied; 0 keeps the scene's own), or "analytic-<name>" for a CPU scene.
 std::string scene_content_key(const SceneInfo& scene, int splitting);
+// The area lights of a Vulkan scene (0 for an analytic scene).
+int scene_lights(const SceneInfo& scene);
 // Every check make_scene_renderer and hierarchies_option make, for the scene, without making
 // the renderer; returns what hierarchies_option would.
 int check_scene_renderer_options(const SceneInfo& scene, const SceneRendererOptions& options,

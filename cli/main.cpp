@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
         CLI::App* view = add_view_command(app, view_options);
         SimOptions sim_options;
         CLI::App* sim = add_sim_command(app, sim_options);
+        CompareOptions compare_options;
+        CLI::App* compare = add_compare_command(app, compare_options);
 
         try {
             app.parse(argc, argv);
@@ -89,6 +91,10 @@ int main(int argc, char** argv) {
             if (sim->parsed()) {
                 command = "hab sim";
                 return run_sim(sim_options);
+            }
+            if (compare->parsed()) {
+                command = "hab compare";
+                return run_compare(compare_options);
             }
             if (scenes->parsed()) {
                 command = "hab scenes";

@@ -83,6 +83,18 @@ def test_shards_merge_into_the_unsharded_results(tmp_path):
     assert twice.returncode == 1 and "twice" in twice.stderr
 
 
+def test_gnu_parallel_shards_merge_into_the_unsharded_results(tmp_path):
+    # The GNU parallel line of docs/formats.md ("Sharding a sweep"), run here.
+    write_sweep(tmp_path)
+    assert hab("sweep", "sweep.json", "--out", "all.json", cwd=tmp_path).returncode == 0  # also makes the master
+    line = (f"parallel -j 2 {HAB} sweep sweep.json --shard {{}}/3 --out shard-{{}}.json ::: 0 1 2 && "
+            f"{HAB} sweep --merge shard-0.json shard-1.json shard-2.json --out results.json")
+    run = subprocess.run(line, shell=True, cwd=tmp_path, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert without_time(rows_of(tmp_path / "results.json")) == without_time(rows_of(tmp_path / "all.json"))
+    assert len(rows_of(tmp_path / "results.json")) == RUNS
+
+
 def test_an_interrupted_sweep_resumes_from_the_runs_it_finished(tmp_path):
     doc = dict(SWEEP, spp=[2, 4, 8, 16, 32], seed=list(range(1, 9)))  # 160 runs
     write_sweep(tmp_path, doc)
