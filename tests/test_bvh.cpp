@@ -170,7 +170,7 @@ TEST_CASE("BVH of 10^6 triangles: bounded depth and leaves, every triangle once,
     for (const hab::BvhNode& n : bvh.nodes) {
         if (n.count > 0) REQUIRE(n.count <= 4);
     }
-    for (int k = 0; k < 50; ++k) {
+    for (int k = 0; k < 10; ++k) {  // (each brute-force ray tests all 10^6: seconds under the sanitizers)
         const BvhRay ray = random_ray(rng);
         const BvhHit a = hab::nearest_hit_brute_force(soup, which, ray, 0.0f, 1e30f);
         const BvhHit b = hab::nearest_hit_bvh(bvh, soup, ray, 0.0f, 1e30f);
