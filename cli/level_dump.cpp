@@ -13,6 +13,7 @@
 #include <OpenEXR/ImfTestFile.h>
 
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <stdexcept>
 
@@ -53,6 +54,22 @@ std::string attribute(const Imf::Header& header, const std::string& name, const 
     if (a == nullptr) throw std::runtime_error("'" + path + "' is not a hab level dump: a part lacks " + name);
     return a->value();
 }
+
+// A dump's numbers are decimal text attributes: digits only (a leading '-' where allowed), in
+// [low, high]. std::stoi would take "3abc" as 3 and throw std::invalid_argument on "abc".
+long long whole_number(const std::string& text, const std::string& name, long long low, long long high) {
+    const size_t digits = !text.empty() && text[0] == '-' && low < 0 ? 1 : 0;
+    const bool well_formed = text.size() > digits && text.size() - digits <= 18 &&
+                             text.find_first_not_of("0123456789", digits) == std::string::npos;
+    const long long value = well_formed ? std::stoll(text) : 0;
+    if (!well_formed || value < low || value > high) {
+        throw std::runtime_error(name + " is '" + text + "', not a whole number in [" + std::to_string(low) + ", " +
+                                 std::to_string(high) + "]");
+    }
+    return value;
+}
+
+constexpr long long kIntMax = std::numeric_limits<int>::max();
 
 }  // namespace
 
@@ -145,8 +162,8 @@ void write_level_dump(const std::string& path, const PyramidSnapshot& snapshot) 
 std::pair<int, int> dump_image_size(const PyramidSnapshot& snapshot) {
     int width = snapshot.padded_width, height = snapshot.padded_height;
     for (const auto& [key, value] : snapshot.attributes) {
-        if (key == "width") width = std::stoi(value);
-        if (key == "height") height = std::stoi(value);
+        if (key == "width") width = static_cast<int>(whole_number(value, "hab.width", 1, kIntMax));
+        if (key == "height") height = static_cast<int>(whole_number(value, "hab.height", 1, kIntMax));
     }
     return {width, height};
 }
@@ -160,10 +177,11 @@ PyramidSnapshot read_level_dump(const std::string& path) {
         for (int part = 0; part < file.parts(); ++part) {
             const Imf::Header& h = file.header(part);
             LevelSnapshot level;
-            level.level = std::stoi(attribute(h, "hab.level", path));
+            level.level = static_cast<int>(whole_number(attribute(h, "hab.level", path), "hab.level", 0, kIntMax));
             if (level.level != part) throw std::runtime_error("part " + std::to_string(part) + " holds level " + std::to_string(level.level));
-            level.stride = std::stoi(attribute(h, "hab.stride", path));
-            level.n = static_cast<uint32_t>(std::stoul(attribute(h, "hab.N_l", path)));
+            level.stride = static_cast<int>(whole_number(attribute(h, "hab.stride", path), "hab.stride", 1, kIntMax));
+            level.n = static_cast<uint32_t>(
+                whole_number(attribute(h, "hab.N_l", path), "hab.N_l", 0, std::numeric_limits<uint32_t>::max()));
             const Imath::Box2i data = h.dataWindow(), display = h.displayWindow();
             if (data.min.x != 0 || data.min.y != 0) throw std::runtime_error("a data window does not start at (0, 0)");
             level.width = data.max.x + 1;
@@ -172,7 +190,7 @@ PyramidSnapshot read_level_dump(const std::string& path) {
                 snapshot.padded_width = display.max.x + 1;
                 snapshot.padded_height = display.max.y + 1;
                 const std::string pass = attribute(h, "hab.pass", path);
-                snapshot.pass = pass == "end" ? -1 : std::stoll(pass);
+                snapshot.pass = pass == "end" ? -1 : whole_number(pass, "hab.pass", 0, std::numeric_limits<long long>::max());
                 for (auto it = h.begin(); it != h.end(); ++it) {
                     const std::string name = it.name();
                     if (name.rfind("hab.", 0) != 0 || name == "hab.level" || name == "hab.stride" || name == "hab.N_l" ||
@@ -235,6 +253,7 @@ PyramidSnapshot read_level_dump(const std::string& path) {
             }
             snapshot.levels.push_back(std::move(level));
         }
+        (void)dump_image_size(snapshot);  // hab.width and hab.height are numbers
         return snapshot;
     } catch (const std::exception& error) {
         throw std::runtime_error("cannot read level dump '" + path + "': " + error.what());

@@ -223,6 +223,8 @@ CASES = [
     case("sim-dump-after-beyond", f"sim {TINY} --dump d.exr --dump-after level:7", USAGE, "--dump-after", "level 7"),
     case("sim-dump-after-without-dump", f"sim {TINY} --dump-after level:1", USAGE, "--dump-after", "--dump"),
     case("sim-trace-window-reversed", f"sim {TINY} --trace t.vcd --trace-window 5:1", USAGE, "--trace-window", "5:1"),
+    case("sim-trace-window-too-long", f"sim {TINY} --trace t.vcd --trace-window 0:99999999999999999999", USAGE,
+         "--trace-window", "99999999999999999999"),
     case("sim-view-scale-negative", f"sim {TINY} --view-scale -1", USAGE, "--view-scale", "-1"),
     case("sim-shadow-resolution-negative", "sim --width 8 --height 8 --shadow-resolution -4", USAGE,
          "--shadow-resolution", "-4"),

@@ -172,3 +172,26 @@ TEST_CASE("reading something that is not a level dump names the file", "[dump]")
     CHECK_THROWS_WITH(read_level_dump(text.string()), Catch::Contains("not an OpenEXR file"));
     fs::remove_all(dir);
 }
+
+TEST_CASE("a dump whose numbers are not numbers is refused with the file and the attribute named", "[dump]") {
+    const fs::path dir = scratch_dir("numbers");
+    const PyramidSnapshot good = snapshot_of(softshadow(9, 9, 1));
+    // hab.width and hab.height are free attributes of the snapshot; the rest are the writer's
+    // own, so each bad value goes in through the attributes that shadow nothing.
+    for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{
+             {"width", "abc"}, {"width", "3abc"}, {"height", ""}, {"height", "-2"}, {"width", "0"},
+             {"height", "99999999999999999999999"}}) {
+        PyramidSnapshot s = good;
+        s.attributes = {{key, value}};
+        const std::string path = (dir / ("bad-" + key + ".exr")).string();
+        write_level_dump(path, s);
+        CHECK_THROWS_WITH(read_level_dump(path), Catch::Contains(path) && Catch::Contains("hab." + key) &&
+                                                     Catch::Contains("not a whole number"));
+    }
+    PyramidSnapshot s = good;
+    s.attributes = {{"width", "9"}, {"height", "9"}};
+    const std::string path = (dir / "fine.exr").string();
+    write_level_dump(path, s);
+    CHECK(dump_image_size(read_level_dump(path)) == std::pair<int, int>{9, 9});
+    fs::remove_all(dir);
+}

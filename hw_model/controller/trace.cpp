@@ -11,7 +11,8 @@ namespace hab::ctl {
 TraceWindow parse_trace_window(const std::string& text) {
     const size_t colon = text.find(':');
     auto number = [&](const std::string& part) {
-        if (part.empty() || part.find_first_not_of("0123456789") != std::string::npos) {
+        // At most 19 digits: every such number fits in 64 bits (std::stoull would throw out_of_range).
+        if (part.empty() || part.size() > 19 || part.find_first_not_of("0123456789") != std::string::npos) {
             throw std::invalid_argument("trace window '" + text + "': expected A:B, two cycle numbers with A <= B");
         }
         return std::stoull(part);
