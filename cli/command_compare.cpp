@@ -74,7 +74,8 @@ struct Row {
     double spp_requested = 0.0;
     nlohmann::json report;
     fs::path image;
-    fs::path flags;  // hierarchical: the localization map
+    fs::path flags;          // hierarchical: the localization map
+    nlohmann::json sim;      // --sim: the `hab sim` report of the same run (null: none)
 };
 
 double number(const nlohmann::json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
@@ -85,7 +86,7 @@ public:
 
     Row run(const std::string& label, const std::string& method, double spp) {
         const std::string stem = fmt::format("{}-{}", runs_++, method);
-        Row row{label, method, spp, {}, scratch_ / (stem + ".exr"), {}};
+        Row row{label, method, spp, {}, scratch_ / (stem + ".exr"), {}, {}};
         const fs::path report_path = scratch_ / (stem + ".report.json");
         std::vector<std::string> args = {"render", "--scene", options_.scene, "--method", method, "--spp",
                                          format_number(spp), "--master", fs::absolute(options_.master).string(),
@@ -106,6 +107,29 @@ public:
         }
         row.report = nlohmann::json::parse(read_file(report_path));
         return row;
+    }
+
+    // The controller's cycles for a row: `hab sim` with the row's parameters (the accumulation
+    // buffer is the same controller with m = 0, criterion 4 and demodulation off, as accum
+    // runs); independent and adaptive have no controller model.
+    void simulate(Row& row) {
+        if (row.method != "hierarchical" && row.method != "accum") return;
+        const std::string stem = fmt::format("{}-sim-{}", runs_++, row.method);
+        const fs::path report_path = scratch_ / (stem + ".report.json");
+        std::vector<std::string> args = {"sim", "--scene", options_.scene, "--spp", format_number(row.spp_requested),
+                                         "--master", fs::absolute(options_.master).string(), "--sampler",
+                                         options_.sampler, "--seed", std::to_string(options_.seed), "--out",
+                                         (scratch_ / (stem + ".exr")).string(), "--report", report_path.string()};
+        if (row.method == "accum") args.insert(args.end(), {"--levels", "0", "--no-geometry-criterion", "--no-demodulate"});
+        if (options_.width > 0) args.insert(args.end(), {"--width", std::to_string(options_.width)});
+        if (options_.height > 0) args.insert(args.end(), {"--height", std::to_string(options_.height)});
+        if (!options_.device.empty()) args.insert(args.end(), {"--device", options_.device});
+        const Subprocess result = run_program(self_executable(), args, scratch_);
+        if (result.exit_code != 0) {
+            throw std::runtime_error(fmt::format("hab sim ({} at {} spp) failed: {}", row.method,
+                                                 format_number(row.spp_requested), result.err));
+        }
+        row.sim = nlohmann::json::parse(read_file(report_path));
     }
 
 private:
@@ -148,6 +172,13 @@ ordered_json row_json(const Row& row) {
                       {"primary_spp", r.at("primary_spp")},
                       {"wall_seconds", r.at("wall_seconds")},
                       {"errors", r.at("errors")}};
+    if (!row.sim.is_null()) {
+        j["controller"] = {{"cycles", row.sim.at("cycles")},
+                           {"cycles_reconstruction", row.sim.at("cycles_reconstruction")},
+                           {"spp_shaded", row.sim.at("spp_shaded")},
+                           {"configuration_hash", row.sim.at("configuration_hash")},
+                           {"errors", row.sim.at("errors")}};
+    }
     return j;
 }
 
@@ -174,6 +205,9 @@ CLI::App* add_compare_command(CLI::App& app, CompareOptions& o) {
                         "colour scale (tools/compare_sheet.py)");
     command->add_option("--report", o.report, "Write every figure, typed, as JSON (docs/formats.md)");
     command->add_option("--keep", o.keep, "Keep each run's image, report and localization map in this directory");
+    command->add_flag("--sim", o.sim,
+                      "Also run the controller's cycle-level model (hab sim) on the hierarchical and accum rows and "
+                      "show its cycles");
     return command;
 }
 
@@ -242,16 +276,27 @@ int run_compare(const CompareOptions& options) {
         }
     }
 
+    if (options.sim) {
+        for (Row& row : rows) comparison.simulate(row);
+    }
+
     fmt::print("scene: {}, {}x{}, master {}\n", info.name, width, height, options.master);
-    fmt::print("{:<28} {:>9} {:>9} {:>8} {:>9} {:>9} {:>9} {:>9}\n", "method", "light spp", "prim spp", "wall s",
-               "RMSE", "disp RMSE", "relMSE", "FLIP");
+    const std::string cycles_heading = options.sim ? fmt::format(" {:>11}", "cycles") : "";
+    fmt::print("{:<28} {:>9} {:>9} {:>8}{} {:>9} {:>9} {:>9} {:>9}\n", "method", "light spp", "prim spp", "wall s",
+               cycles_heading, "RMSE", "disp RMSE", "relMSE", "FLIP");
     for (const Row& row : rows) {
         const nlohmann::json& r = row.report;
         const nlohmann::json& e = r.at("errors");
-        fmt::print("{:<28} {:>9} {:>9} {:>8} {:>9} {:>9} {:>9} {:>9}\n", row.label, cell(number(r.at("spp_shaded"))),
-                   cell(number(r.at("primary_spp"))), cell(number(r.at("wall_seconds")), "{:.3g}"),
+        const std::string cycles =
+            !options.sim ? "" : fmt::format(" {:>11}", row.sim.is_null() ? std::string("-") : cell(number(row.sim.at("cycles")), "{:.0f}"));
+        fmt::print("{:<28} {:>9} {:>9} {:>8}{} {:>9} {:>9} {:>9} {:>9}\n", row.label, cell(number(r.at("spp_shaded"))),
+                   cell(number(r.at("primary_spp"))), cell(number(r.at("wall_seconds")), "{:.3g}"), cycles,
                    cell(number(e.at("rmse"))), cell(number(e.at("display_rmse"))), cell(number(e.at("relmse"))),
                    cell(number(e.at("flip"))));
+    }
+    if (options.sim) {
+        fmt::print("cycles: hab sim of the same run, frame with its final scan-out (accum: the same controller with "
+                   "m = 0); its images are the golden model's in fp32\n");
     }
     if (hierarchical) {
         std::string line = "work saved at equal error (accum's spp there / the hierarchy's light spp):";

@@ -7,6 +7,8 @@
 #include <optional>
 #include <unistd.h>
 
+#include <GLFW/glfw3.h>
+
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
@@ -170,6 +172,7 @@ CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
     command->add_flag("--view", o.view, "Show the progressive scan-out in a window while the model runs (needs a display)");
     command->add_flag("--view-close", o.view_close, "With --view: close the window when the frame is done");
     command->add_option("--view-scale", o.view_scale, "With --view: screen pixels per image pixel [default: the largest that fits]");
+    command->add_flag("--hide-overlay", o.view_hide_overlay, "With --view: start with the overlay hidden; H shows it");
     command->add_option("--master", o.master, "Master EXR of the same size: print every error measure against it");
     command->add_option("--report", o.report,
                         "Write every figure printed, typed, with the resolved parameters and statistics, as JSON");
@@ -184,6 +187,7 @@ int run_sim(const SimOptions& options) {
     if (options.view_scale < 0) throw UsageError(fmt::format("--view-scale: must be at least 1, got {}", options.view_scale));
     // The window opens first: without a display the run stops here, before any work.
     std::unique_ptr<DisplayWindow> window;
+    bool overlay = !options.view_hide_overlay;
     if (options.view) {
         VulkanContextOptions window_options;
         if (!options.device.empty()) window_options.device = std::stoi(options.device);
@@ -227,10 +231,22 @@ int run_sim(const SimOptions& options) {
         const double pixels = static_cast<double>(plan.width) * plan.height;
         controller.on_frame = [&, pixels](const Image& frame, int level, uint64_t cycle) {
             if (window->should_close()) return;  // closed mid-run: the run goes on without it
-            window->poll_keys();
+            for (int key : window->poll_keys()) {
+                if (key == GLFW_KEY_H) overlay = !overlay;
+            }
+            const double spp = static_cast<double>(counted.shaded_samples()) / pixels;
             window->set_title(fmt::format("hab sim: {} | level {} | pass {} | spp {:.3f} | cycle {}", info.name, level,
-                                          passes_done, static_cast<double>(counted.shaded_samples()) / pixels, cycle));
-            window->present(tonemapped(frame));
+                                          passes_done, spp, cycle));
+            const std::vector<OverlayLine> lines{
+                {{fmt::format("hab sim: {} {}x{}, running", info.name, plan.width, plan.height)}},
+                {{fmt::format("scan-out of level {} of 0-{} | pass {} | {:.3f} spp shaded", level, plan.lattice->levels(),
+                              passes_done, spp)}},
+                {{fmt::format("cycle {} ({:.3f} ms at {} MHz)", cycle, static_cast<double>(cycle) / (plan.hardware.clock_mhz * 1e3),
+                              plan.hardware.clock_mhz)}},
+                {{"keys: H this help (the views come when the frame is done)"}},
+            };
+            const auto [columns, rows] = window->overlay_capacity();
+            window->present(tonemapped(frame), overlay ? layout_overlay(lines, columns, rows) : OverlayGrid{});
             fmt::print("frame {}: scanout of level {} at cycle {}\n", window->frames_presented(), level, cycle);
             std::fflush(stdout);
         };
@@ -372,11 +388,13 @@ int run_sim(const SimOptions& options) {
     if (!options.chrome_trace.empty()) fmt::print("wrote: {}\n", options.chrome_trace);
     if (window) {
         if (options.view_close || window->should_close()) return validation_outcome(*window);
-        fmt::print("the frame is done: the window stays open (keys: 1-5 switch views, Q closes)\n");
+        fmt::print("the frame is done: the window stays open (keys: 1-6 switch views, H the overlay, Q closes)\n");
         std::fflush(stdout);
-        return show_views(*window, controller.store().snapshot(-1), plan.width, plan.height, std::nullopt,
-                          ViewMode::scanout, plan.lattice->levels(), 1.0, 0,
-                          fmt::format("hab sim: {} | done at cycle {}", info.name, result.reconstruction_cycles));
+        ViewLoopOptions loop;
+        loop.level = plan.lattice->levels();
+        loop.title = fmt::format("hab sim: {} | done at cycle {}", info.name, result.reconstruction_cycles);
+        loop.overlay = overlay;
+        return show_views(*window, controller.store().snapshot(-1), plan.width, plan.height, std::nullopt, loop);
     }
     return kExitSuccess;
 }

@@ -130,6 +130,7 @@ struct CompareOptions {
     std::string sheet;   // PNG; empty: none
     std::string report;  // JSON; empty: none
     std::string keep;    // directory for each run's image and report; empty: a scratch directory
+    bool sim = false;    // also `hab sim` the hierarchical and accum rows: controller cycles
 };
 CLI::App* add_compare_command(CLI::App& app, CompareOptions& options);
 int run_compare(const CompareOptions& options);
@@ -168,6 +169,7 @@ struct SimOptions {
     bool view = false;        // show the progressive scan-out in a window while it runs
     bool view_close = false;  // close the window when the frame is done (else it stays)
     int view_scale = 0;       // screen pixels per image pixel; 0: the largest that fits
+    bool view_hide_overlay = false;  // start with the window's overlay hidden
     std::string master;       // empty: no error measures
     std::string report;       // empty: no JSON report
 
@@ -187,6 +189,7 @@ struct ViewOptions {
     double exposure = 1.0;
     uint64_t frames = 0;
     std::string device;
+    bool hide_overlay = false;
 };
 
 struct InspectOptions {

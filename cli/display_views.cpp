@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "cli/png_io.hpp"
@@ -17,9 +18,25 @@ Rgb heat(double t) {
     return Rgb{{f(0.0), f(1.0 / 3.0), f(2.0 / 3.0)}};
 }
 
+// The error view's full scale: mean absolute error over the channels, in radiance.
+constexpr double kErrorFullScale = 0.1;
+
+// The samples view: log(1 + samples) against the most any pixel took.
+uint32_t most_samples(const LevelSnapshot& fine) {
+    uint32_t most = 1;
+    for (uint32_t n : fine.samples) most = std::max(most, n);
+    return most;
+}
+
 const LevelSnapshot& finest(const PyramidSnapshot& snapshot) {
     if (snapshot.levels.empty()) throw std::invalid_argument("the pyramid has no levels");
     return snapshot.levels.back();
+}
+
+std::string fmt_percent(double percent) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.1f%%", percent);
+    return text;
 }
 
 }  // namespace
@@ -105,8 +122,7 @@ Image view_image(const PyramidSnapshot& snapshot, int width, int height, ViewMod
         case ViewMode::samples: {
             // log(1 + samples) against the most any pixel took, so that one failsafe point does
             // not wash out the rest.
-            uint32_t most = 1;
-            for (uint32_t n : fine.samples) most = std::max(most, n);
+            const uint32_t most = most_samples(fine);
             Image out(width, height);
             for (int y = 0; y < height; ++y) {
                 for (int x = 0; x < width; ++x) {
@@ -123,14 +139,14 @@ Image view_image(const PyramidSnapshot& snapshot, int width, int height, ViewMod
                                             std::to_string(master->height) + " but the image is " + std::to_string(width) +
                                             "x" + std::to_string(height));
             }
-            // Mean absolute error over the channels; full scale is 0.1 of radiance.
+            // Mean absolute error over the channels against kErrorFullScale.
             Image out(width, height);
             for (int y = 0; y < height; ++y) {
                 for (int x = 0; x < width; ++x) {
                     const Rgb& v = fine.reconstructed[static_cast<size_t>(y) * static_cast<size_t>(fine.width) + static_cast<size_t>(x)];
                     double e = 0;
                     for (int c = 0; c < kChannels; ++c) e += std::abs(v[c] - master->at(x, y)[c]) / kChannels;
-                    out.at(x, y) = heat(e / 0.1);
+                    out.at(x, y) = heat(e / kErrorFullScale);
                 }
             }
             return out;
@@ -169,6 +185,69 @@ Image view_image(const PyramidSnapshot& snapshot, int width, int height, ViewMod
         }
     }
     throw std::invalid_argument("unknown view mode");
+}
+
+ViewLegend view_legend(const PyramidSnapshot& snapshot, int width, int height, ViewMode mode) {
+    const LevelSnapshot& fine = finest(snapshot);
+    ViewLegend legend;
+    const auto heat_scale = [&](const std::vector<double>& at, auto label_of) {
+        for (double t : at) legend.entries.push_back({heat(t), label_of(t)});
+    };
+    switch (mode) {
+        case ViewMode::scanout:
+        case ViewMode::level: break;
+        case ViewMode::flags: {
+            legend.heading = "each pixel's flag (finest level), share of the image:";
+            std::vector<size_t> count(kPointFlagCount, 0);
+            size_t geometry = 0;
+            for (int y = 0; y < height; ++y) {
+                for (int x = 0; x < width; ++x) {
+                    const size_t i = static_cast<size_t>(y) * static_cast<size_t>(fine.width) + static_cast<size_t>(x);
+                    const PointFlag f = fine.flags[i];
+                    const bool localized = f == PointFlag::local || f == PointFlag::failsafe;
+                    if (localized && !fine.reasons.empty() && (fine.reasons[i] & reason_geometry) != 0) {
+                        ++geometry;
+                    } else {
+                        ++count[static_cast<size_t>(f)];
+                    }
+                }
+            }
+            const double pixels = std::max(1.0, static_cast<double>(width) * height);
+            const auto share = [&](size_t n) { return fmt_percent(100.0 * static_cast<double>(n) / pixels); };
+            for (PointFlag f : {PointFlag::hierarchical, PointFlag::local, PointFlag::failsafe, PointFlag::interpolated,
+                                PointFlag::base}) {
+                legend.entries.push_back({localization_colour(f), std::string(to_string(f)) + " " +
+                                                                      share(count[static_cast<size_t>(f)])});
+            }
+            if (fine.has_z()) {
+                legend.entries.push_back({localization_colour(PointFlag::local, reason_geometry),
+                                          "localized by geometry " + share(geometry)});
+            }
+            break;
+        }
+        case ViewMode::samples: {
+            const uint32_t most = most_samples(fine);
+            legend.heading = "shaded samples per pixel (log scale):";
+            heat_scale({0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0}, [&](double t) {
+                return std::to_string(static_cast<long long>(std::llround(std::expm1(t * std::log1p(most)))));
+            });
+            break;
+        }
+        case ViewMode::error: {
+            legend.heading = "mean absolute error against the master:";
+            heat_scale({0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0}, [](double t) {
+                char text[32];
+                std::snprintf(text, sizeof text, t < 1.0 ? "%.3g" : ">= %.3g", t * kErrorFullScale);
+                return std::string(text);
+            });
+            break;
+        }
+        case ViewMode::geometry:
+            legend.heading = "Z pyramid at each pixel's level: a colour per object, darker the wider its normal cone";
+            legend.entries = {{Rgb{{1.0f, 1.0f, 1.0f}}, "several objects"}, {Rgb{{0.0f, 0.0f, 0.0f}}, "none, or level 0"}};
+            break;
+    }
+    return legend;
 }
 
 }  // namespace hab

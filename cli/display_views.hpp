@@ -4,6 +4,7 @@
 // the error against a master. The window (and `hab inspect --view`) shows these.
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hw_model/image.hpp"
 #include "hw_model/pyramid_snapshot.hpp"
@@ -26,5 +27,18 @@ int finest_complete_level(const PyramidSnapshot& snapshot);
 // ViewMode::error (std::invalid_argument otherwise, or when its size differs).
 Image view_image(const PyramidSnapshot& snapshot, int width, int height, ViewMode mode, int level,
                  const std::optional<Image>& master);
+
+// What a view's colours mean, for the window's overlay: a heading and one entry per colour
+// (none for the radiance views, scanout and level). The flags view's entries carry each
+// flag's share of the W x H pixels.
+struct LegendEntry {
+    Rgb colour;
+    std::string label;
+};
+struct ViewLegend {
+    std::string heading;
+    std::vector<LegendEntry> entries;
+};
+ViewLegend view_legend(const PyramidSnapshot& snapshot, int width, int height, ViewMode mode);
 
 }  // namespace hab

@@ -72,6 +72,31 @@ def test_keep_holds_each_runs_image_and_report(tmp_path, master):
     assert any(p.suffix == ".json" for p in (tmp_path / "runs").iterdir())
 
 
+def test_sim_adds_the_controllers_cycles_of_each_run(tmp_path, master):
+    run = hab("compare", *SIZE, "--spp", "4", "--master", str(master), "--methods", "hierarchical,accum,independent",
+              "--sim", "--report", "r.json", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    rows = {row["label"]: row for row in report["rows"]}
+    assert "controller" not in rows["independent (same light spp)"]  # no controller model of it
+    header = next(line for line in run.stdout.splitlines() if line.startswith("method"))
+    assert "cycles" in header
+    for label, sim_args in (("hierarchical", []),
+                            ("accum (same light spp)", ["--levels", "0", "--no-geometry-criterion", "--no-demodulate"])):
+        row = rows[label]
+        single = hab("sim", *SIZE, "--spp", repr(row["spp_requested"]), *sim_args, "--master", str(master),
+                     "--out", "s.exr", "--report", "s.json", cwd=tmp_path)
+        assert single.returncode == 0, single.stderr
+        one = json.loads((tmp_path / "s.json").read_text())
+        assert row["controller"]["cycles"] == one["cycles"] > 0
+        assert row["controller"]["errors"] == one["errors"]
+        # The controller shades what the golden model does (the render row, fp64, differs by rounding only).
+        assert row["controller"]["spp_shaded"] == row["spp_shaded"]
+        assert row["controller"]["errors"]["rmse"] == pytest.approx(row["errors"]["rmse"], rel=1e-5)
+        line = next(line for line in run.stdout.splitlines() if line.startswith(label))
+        assert str(one["cycles"]) in line.split()
+
+
 @pytest.mark.parametrize("args, message", [
     (["--methods", "hierarchical,nope"], "--methods: unknown method 'nope'"),
     (["--methods", "accum,accum"], "--methods: 'accum' named twice"),

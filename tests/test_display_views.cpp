@@ -34,6 +34,19 @@ Reconstruction bilinear_everywhere(const Lattice& lat, std::vector<double>& corn
     return reconstruct_hierarchical<double>(*renderer, lat, p);
 }
 
+// A 21x9 image whose left part flickers between two values from sample to sample: failsafe
+// points there, hierarchical ones elsewhere.
+Reconstruction noisy_left_part() {
+    auto renderer = test::integrand_renderer([](const SampleContext& s) {
+        return test::grey(s.film_x < 10 ? (s.sample_index % 2 ? 0.9 : 0.05) : 0.5);
+    });
+    HierarchicalParams p;
+    p.levels = 2;
+    p.spp = 4;
+    p.n_fail = 12;
+    return reconstruct_hierarchical<double>(*renderer, Lattice(21, 9, 2), p);
+}
+
 }  // namespace
 
 TEST_CASE("interpolating level 0 to full resolution equals the golden model's level-by-level interpolation",
@@ -73,14 +86,7 @@ TEST_CASE("the scan-out shows the finest complete level", "[display]") {
 }
 
 TEST_CASE("flag, sample and error views", "[display]") {
-    auto renderer = test::integrand_renderer([](const SampleContext& s) {
-        return test::grey(s.film_x < 10 ? (s.sample_index % 2 ? 0.9 : 0.05) : 0.5);
-    });
-    HierarchicalParams p;
-    p.levels = 2;
-    p.spp = 4;
-    p.n_fail = 12;
-    const Reconstruction r = reconstruct_hierarchical<double>(*renderer, Lattice(21, 9, 2), p);
+    const Reconstruction r = noisy_left_part();
     const PyramidSnapshot s = snapshot_of(r);
     const Image flags = view_image(s, 21, 9, ViewMode::flags, 0, std::nullopt);
     for (int y = 0; y < 9; ++y) {
@@ -158,4 +164,36 @@ TEST_CASE("the geometry view shows each pixel's own Z aggregate; geometry-locali
     p.geometry_criterion = false;
     const PyramidSnapshot plain = snapshot_of(reconstruct_hierarchical<double>(*renderer, lattice, p));
     CHECK_THROWS_WITH(view_image(plain, 48, 40, ViewMode::geometry, 0, std::nullopt), Catch::Contains("no Z pyramid"));
+}
+
+TEST_CASE("each view's legend names the colours its image uses", "[display][overlay]") {
+    const Reconstruction r = noisy_left_part();
+    const PyramidSnapshot s = snapshot_of(r);
+    // Flags: every colour in the map has an entry, and the shares count every pixel once.
+    const ViewLegend flags = view_legend(s, 21, 9, ViewMode::flags);
+    const Image map = view_image(s, 21, 9, ViewMode::flags, 0, std::nullopt);
+    for (const Rgb& v : map.pixels) {
+        CHECK(std::any_of(flags.entries.begin(), flags.entries.end(), [&](const LegendEntry& e) { return e.colour == v; }));
+    }
+    double shares = 0;
+    for (const LegendEntry& e : flags.entries) shares += std::stod(e.label.substr(e.label.rfind(' ') + 1));
+    CHECK(shares == Approx(100.0).margin(0.3));
+    const size_t failsafe = static_cast<size_t>(std::count_if(map.pixels.begin(), map.pixels.end(), [](const Rgb& v) {
+        return v == localization_colour(PointFlag::failsafe);
+    }));
+    REQUIRE(failsafe > 0);
+    char expected_share[32];
+    std::snprintf(expected_share, sizeof expected_share, "FAILSAFE %.1f%%", 100.0 * static_cast<double>(failsafe) / (21 * 9));
+    CHECK(std::any_of(flags.entries.begin(), flags.entries.end(), [&](const LegendEntry& e) { return e.label == expected_share; }));
+    // Samples: the scale runs from black at 0 to white at the most any pixel took.
+    const ViewLegend samples = view_legend(s, 21, 9, ViewMode::samples);
+    REQUIRE(samples.entries.size() == 4);
+    CHECK(samples.entries.front().colour == Rgb{{0, 0, 0}});
+    CHECK(samples.entries.front().label == "0");
+    CHECK(samples.entries.back().colour == Rgb{{1, 1, 1}});
+    CHECK(samples.entries.back().label == std::to_string(*std::max_element(s.levels.back().samples.begin(), s.levels.back().samples.end())));
+    // Error: white is the full scale, 0.1 of radiance (the view's own test above).
+    const ViewLegend error = view_legend(s, 21, 9, ViewMode::error);
+    CHECK(error.entries.back().label == ">= 0.1");
+    CHECK(view_legend(s, 21, 9, ViewMode::scanout).entries.empty());
 }

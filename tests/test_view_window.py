@@ -97,8 +97,18 @@ def xdotool(display, *args):
     subprocess.run(["xdotool", *args], env=env_with(display), check=True, capture_output=True)
 
 
+def quit_cleanly(display, proc):
+    """Q closes the window: exit 0 and no validation message."""
+    xdotool(display, "key", "q")
+    code = proc.wait(timeout=20)
+    errors = proc.stderr.read()
+    assert code == 0, errors
+    assert "validation" not in errors.lower(), errors
+
+
 def test_the_window_shows_each_view_and_keys_switch_them(display, dump):
-    proc = subprocess.Popen([HAB, "view", "d.exr", "--master", "m.exr", "--view", "flags", "--scale", str(SCALE)],
+    proc = subprocess.Popen([HAB, "view", "d.exr", "--master", "m.exr", "--view", "flags", "--scale", str(SCALE),
+                             "--hide-overlay"],
                             cwd=dump, env=env_with(display), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_for_line(proc, "flags view")
@@ -129,11 +139,7 @@ def test_the_window_shows_each_view_and_keys_switch_them(display, dump):
         inside = screen[y0 + 16:y0 + 16 + 168, x0 + 10:x0 + 10 + 280]
         assert np.array_equal(inside, np.kron(expected(dump, "scanout")[::SCALE, ::SCALE], np.ones((7, 7, 1), dtype=np.uint8)))
         assert tuple(screen[y0 + 2, x0 + 2]) == (31, 31, 31)
-        xdotool(display, "key", "q")
-        code = proc.wait(timeout=20)
-        errors = proc.stderr.read()
-        assert code == 0, errors
-        assert "validation" not in errors.lower(), errors
+        quit_cleanly(display, proc)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -145,7 +151,7 @@ def test_key_6_shows_the_z_pyramid_of_a_geometry_run(display, tmp_path):
                  ["inspect", "dg.exr", "--view", "geometry", "--png", "geometry.png"]):
         run = subprocess.run([HAB, *args], cwd=tmp_path, capture_output=True, text=True)
         assert run.returncode == 0, run.stderr
-    proc = subprocess.Popen([HAB, "view", "dg.exr", "--view", "scanout", "--scale", str(SCALE)], cwd=tmp_path,
+    proc = subprocess.Popen([HAB, "view", "dg.exr", "--view", "scanout", "--scale", str(SCALE), "--hide-overlay"], cwd=tmp_path,
                             env=env_with(display), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_for_line(proc, "scanout view")
@@ -162,6 +168,69 @@ def test_key_6_shows_the_z_pyramid_of_a_geometry_run(display, tmp_path):
             proc.kill()
 
 
+# The overlay's geometry (cli/display_window.cpp): panel margin, padding, 8x16 cells.
+MARGIN, PADDING, CELL_W, CELL_H = 8, 6, 8, 16
+OVERLAY_SCALE = 12  # 480x288: room for the overlay's lines
+
+
+def overlay_lines(proc, first):
+    """The overlay's lines hab view printed after the line containing `first` (the keys come last)."""
+    wait_for_line(proc, first)
+    lines = []
+    while not lines or "Q quit" not in lines[-1]:
+        line = proc.stdout.readline()
+        assert line.startswith("  overlay: "), f"not an overlay line: {line!r} ({proc.poll()})"
+        lines.append(line[len("  overlay: "):].rstrip("\n"))
+    return lines
+
+
+def test_the_overlay_says_what_is_shown_and_h_toggles_it(display, dump):
+    want = np.kron(expected(dump, "flags")[::SCALE, ::SCALE], np.ones((OVERLAY_SCALE, OVERLAY_SCALE, 1), dtype=np.uint8))
+    proc = subprocess.Popen([HAB, "view", "d.exr", "--master", "m.exr", "--view", "flags", "--scale", str(OVERLAY_SCALE)],
+                            cwd=dump, env=env_with(display), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lines = overlay_lines(proc, "flags view")
+        text = "\n".join(lines)
+        # What a user needs to read the picture: the run, the view and level, the colours, the keys.
+        assert "d.exr" in lines[0] and "pass end" in lines[0]
+        assert "view flags" in text and "level 3 of 0-3" in text
+        for label in ("HIERARCHICAL", "LOCAL", "FAILSAFE", "INTERPOLATED", "BASE"):
+            assert f"## {label} " in text, text
+        shares = [float(part.split("%")[0].split()[-1]) for part in text.split("## ")[1:]]
+        assert abs(sum(shares) - 100.0) < 0.5, shares  # every pixel has one flag
+        assert "5 error" in text and "H this help" in text and "Q quit" in text
+        shown = window_pixels(display, want.shape)
+        # Outside the panel the window is the view itself; the panel is where the lines say.
+        columns = min(max(len(line) for line in lines), (want.shape[1] - 2 * (MARGIN + PADDING)) // CELL_W)
+        panel_w, panel_h = 2 * PADDING + CELL_W * columns, 2 * PADDING + CELL_H * len(lines)
+        outside = np.ones(want.shape[:2], dtype=bool)
+        outside[MARGIN:MARGIN + panel_h, MARGIN:MARGIN + panel_w] = False
+        assert np.array_equal(shown[outside], want[outside])
+        panel = shown[MARGIN:MARGIN + panel_h, MARGIN:MARGIN + panel_w].astype(int)
+        assert not np.array_equal(panel, want[MARGIN:MARGIN + panel_h, MARGIN:MARGIN + panel_w])
+        # Each flag's swatch is a 16x16 block in exactly the map's colour (the translucent
+        # background cannot make them), and there is text in the text colour.
+        for colour in np.unique(want.reshape(-1, 3), axis=0):
+            match = np.all(np.abs(panel - colour.astype(int)) <= 1, axis=-1)
+            assert match.sum() >= CELL_H * 2 * CELL_W, f"no swatch of {colour} in the overlay"
+        assert np.all(np.abs(panel - 230) <= 1, axis=-1).sum() > 500  # the text, (0.9, 0.9, 0.9)
+        xdotool(display, "mousemove", "20", "20")
+        xdotool(display, "key", "h")
+        wait_for_line(proc, "overlay hidden")
+        assert np.array_equal(window_pixels(display, want.shape), want)
+        xdotool(display, "key", "h")
+        lines_again = overlay_lines(proc, "overlay shown")
+        assert lines_again == lines
+        assert np.array_equal(window_pixels(display, want.shape), shown)
+        xdotool(display, "key", "4")  # another view: its own legend
+        lines = overlay_lines(proc, "samples view")
+        assert any("shaded samples per pixel" in line for line in lines), lines
+        quit_cleanly(display, proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
 def test_without_a_display_view_says_so_and_fails(dump):
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     run = subprocess.run([HAB, "view", "d.exr"], cwd=dump, env=env, capture_output=True, text=True)
@@ -171,7 +240,7 @@ def test_without_a_display_view_says_so_and_fails(dump):
 
 def test_sim_view_shows_the_progressive_scan_out_and_then_the_image_it_wrote(display, tmp_path):
     proc = subprocess.Popen([HAB, "sim", "--width", str(W), "--height", str(H), "--levels", "3", "--view",
-                             "--view-scale", str(SCALE), "--dump", "d.exr", "--out", "s.exr"],
+                             "--view-scale", str(SCALE), "--hide-overlay", "--dump", "d.exr", "--out", "s.exr"],
                             cwd=tmp_path, env=env_with(display), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         frames = []
