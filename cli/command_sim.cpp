@@ -296,6 +296,18 @@ int run_sim(const SimOptions& options) {
     fmt::print("memory: {} reads, {} writes, {} bytes\n", result.stats.at("memory.reads").get<uint64_t>(),
                result.stats.at("memory.writes").get<uint64_t>(),
                result.stats.at("memory.read_bytes").get<uint64_t>() + result.stats.at("memory.write_bytes").get<uint64_t>());
+    if (plan.hardware.memory.kind == "dram") {
+        const auto stat = [&](const char* key) { return static_cast<double>(result.stats.at(key).get<uint64_t>()); };
+        const double accesses = std::max(1.0, stat("memory.dram.row_hits") + stat("memory.dram.row_misses") +
+                                                  stat("memory.dram.row_conflicts"));
+        const ctl::DramConfig& dram = plan.hardware.memory.dram;
+        fmt::print("DRAM {} ({} channels x {} B bursts): row hits {:.1f}%, misses {:.1f}%, conflicts {:.1f}%; data buses "
+                   "{:.1f}% busy; {} requests waited for a refresh\n",
+                   dram.preset, dram.channels, dram.burst_bytes, 100.0 * stat("memory.dram.row_hits") / accesses,
+                   100.0 * stat("memory.dram.row_misses") / accesses, 100.0 * stat("memory.dram.row_conflicts") / accesses,
+                   100.0 * stat("memory.bus_busy_cycles") / (static_cast<double>(dram.channels) * static_cast<double>(std::max<uint64_t>(result.cycles, 1))),
+                   result.stats.at("memory.dram.refresh_waits").get<uint64_t>());
+    }
     fmt::print("passes: {} ({} geometry submissions)\n", result.stats.at("renderer.passes").get<uint64_t>(),
                result.stats.at("renderer.geometry_submissions").get<uint64_t>());
     for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);

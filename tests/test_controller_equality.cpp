@@ -161,6 +161,7 @@ struct Case {
     bool propagate = false;
     bool geometry = false;     // criterion 4 (ALGORITHM.md §9)
     bool demodulate = false;   // §10
+    const char* dram = nullptr;  // a DRAM preset for the memory (refreshing often), else the flat memory
 };
 
 std::unique_ptr<Renderer> make_renderer(const std::string& scene) {
@@ -173,7 +174,7 @@ std::unique_ptr<Renderer> make_renderer(const std::string& scene) {
 const std::vector<Case>& cases();
 
 std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy policy) {
-    INFO(c.scene << " " << c.width << "x" << c.height << " m=" << c.levels << " spp=" << c.spp << " alpha=" << c.alpha
+    INFO((c.dram != nullptr ? c.dram : "flat") << " memory, " << c.scene << " " << c.width << "x" << c.height << " m=" << c.levels << " spp=" << c.spp << " alpha=" << c.alpha
                  << " nfail=" << c.n_fail << " propagate=" << c.propagate << " geometry=" << c.geometry
                  << " demodulate=" << c.demodulate << " schedule=" << to_string(policy));
     auto renderer = make_renderer(c.scene);
@@ -194,6 +195,11 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     ControllerConfig config;
     config.memory.latency_cycles = 7;
     config.renderer_port.submission_setup_cycles = 3;
+    if (c.dram != nullptr) {  // the timing changes, the values must not
+        config.memory.kind = "dram";
+        config.memory.dram = dram_preset(c.dram);
+        config.memory.dram.t_refi = 3 * config.memory.dram.t_rfc;
+    }
     Controller controller(*renderer, lattice, params, config, policy);
     Differences lockstep;
     uint64_t boundaries = 0;
@@ -329,6 +335,8 @@ const std::vector<Case>& cases() {
         {"noisy-geometry", 40, 1, 4, 3.0, 0.5, 6, false, true, true},
         {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true},
         {"softshadow", 33, 33, 4, 2.5, 1.0, 4, false, true, false},
+        {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true, "hbm2"},
+        {"noisy", 29, 17, 3, 6.0, 0.3, 6, true, false, false, "lpddr4-3200"},
     };
     return all;
 }

@@ -167,7 +167,8 @@ struct MemoryBench {
         auto& req = sim.add_link<MemRequest>("requests", request_link);
         auto& resp = sim.add_link<MemResponse>("responses", response_link);
         client = &sim.add_unit<MemoryClient>("client", req, resp, std::move(requests));
-        sim.add_unit<PyramidMemory>("memory", config, std::vector<PyramidMemory::Client>{{"client", &req, &resp}}, sim.stats());
+        sim.add_unit<PyramidMemory>("memory", config, std::vector<PyramidMemory::Client>{{"client", &req, &resp}}, sim.stats(),
+                                    1000.0 / config.dram.tck_ns);  // a DRAM's timing counts one cycle per DRAM clock
     }
     void run() {
         sim.run([&] { return all_done(sim); }, 100000);
@@ -318,6 +319,42 @@ TEST_CASE("an isolated memory access takes exactly the configured latency", "[co
     MemoryBench bench(config, {MemRequest{MemOp::write, 0, 48, 0}}, LinkParams{1, 1, 4}, LinkParams{1, 1, 4});
     bench.run();
     CHECK(bench.client->response_cycles == std::vector<uint64_t>{1 + 10 + 2 + 1});
+}
+
+TEST_CASE("a DRAM memory answers after its row's commands, overtaking across banks, within its queue depth",
+          "[controller][memory][dram][timing]") {
+    MemoryConfig config;
+    config.kind = "dram";
+    config.dram = dram_preset("hbm2");
+    const DramTiming timing(config.dram, 1000.0 / config.dram.tck_ns);
+    const auto& t = timing.cycles();
+    const uint64_t burst = config.dram.burst_bytes, channels = config.dram.channels;
+    const uint64_t bank_stride = burst * channels * (config.dram.row_bytes / burst);  // ro-ra-ba-co-ch: the next bank
+    const uint64_t row_stride = bank_stride * config.dram.banks;
+    // Two misses in one bank and channel (a conflict for the second), then a miss in another
+    // bank: the third is answered before the second.
+    MemoryBench bench(config,
+                      {MemRequest{MemOp::read, 0, 16, 0}, MemRequest{MemOp::read, row_stride, 16, 1},
+                       MemRequest{MemOp::read, bank_stride, 16, 2}},
+                      LinkParams{1, 1, 4}, LinkParams{1, 1, 4});
+    bench.run();
+    REQUIRE(bench.client->issue_cycles == std::vector<uint64_t>{0, 1, 2});
+    const uint64_t first = 1 + t.rcd + t.cl + t.burst;                               // taken at 1
+    const uint64_t second = std::max<uint64_t>(2, 1 + t.ras) + t.rp + t.rcd + t.cl + t.burst;  // PRE after tRAS
+    const uint64_t third = std::max(3 + t.rcd + t.cl, first) + t.burst;              // the channel's bus after the first
+    CHECK(bench.client->response_cycles == std::vector<uint64_t>{first + 1, third + 1, second + 1});
+    CHECK(bench.sim.stats().get("memory.dram.row_misses") == 2);
+    CHECK(bench.sim.stats().get("memory.dram.row_conflicts") == 1);
+    CHECK(bench.sim.stats().get("memory.reads") == 3);
+    // A queue of one: each request waits for the one before it.
+    config.dram.queue_depth = 1;
+    MemoryBench one(config, {MemRequest{MemOp::read, 0, 16, 0}, MemRequest{MemOp::read, 16, 16, 1}}, LinkParams{1, 1, 4},
+                    LinkParams{1, 1, 4});
+    one.run();
+    const uint64_t hit_taken = first;  // the response is pushed at `first`, the slot free from then
+    CHECK(one.client->response_cycles == std::vector<uint64_t>{first + 1, hit_taken + t.cl + t.burst + 1});
+    CHECK(one.sim.stats().get("memory.dram.row_hits") == 1);
+    CHECK(one.sim.stats().get("memory.dram.queue_full_cycles") == first - 2);
 }
 
 TEST_CASE("peak memory throughput equals the configured bandwidth", "[controller][memory][timing]") {

@@ -137,6 +137,27 @@ TEST_CASE("configuration keys: defaults, unknown keys and ranges are errors nami
     CHECK(fixed.word_format == WordFormat::fixed(6, 10));
 }
 
+TEST_CASE("a DRAM memory is configured from a preset and its overrides, and bad keys are named", "[controller][config][dram]") {
+    const ControllerConfig hbm = config_from_json(
+        nlohmann::json::parse(R"({"memory": {"kind": "dram", "dram": {"preset": "hbm2", "queue_depth": 9, "t_cl": 15}}})"), "d.json");
+    CHECK(hbm.memory.kind == "dram");
+    CHECK(hbm.memory.dram.channels == dram_preset("hbm2").channels);
+    CHECK(hbm.memory.dram.queue_depth == 9);
+    CHECK(hbm.memory.dram.t_cl == 15);
+    const nlohmann::json resolved = to_json(hbm);
+    CHECK(resolved["memory"]["kind"] == "dram");
+    CHECK(resolved["memory"]["dram"]["t_cl"] == 15);
+    CHECK(config_from_json(resolved, "again.json").memory.dram.t_cl == 15);  // the resolved configuration reads back
+    CHECK(config_hash(resolved) != config_hash(to_json(ControllerConfig{})));
+    CHECK(!to_json(ControllerConfig{})["memory"].contains("kind"));  // the flat memory's configuration is as it was
+    const auto refused = [](const char* text) { return config_from_json(nlohmann::json::parse(text), "bad.json"); };
+    CHECK_THROWS_WITH(refused(R"({"memory": {"kind": "sram"}})"), Catch::Contains("bad.json: memory.kind") && Catch::Contains("flat, dram"));
+    CHECK_THROWS_WITH(refused(R"({"memory": {"dram": {}}})"), Catch::Contains("memory.dram") && Catch::Contains("kind"));
+    CHECK_THROWS_WITH(refused(R"({"memory": {"kind": "dram", "dram": {"preset": "ddr9"}}})"), Catch::Contains("memory.dram.preset"));
+    CHECK_THROWS_WITH(refused(R"({"memory": {"kind": "dram", "dram": {"tRCD": 3}}})"), Catch::Contains("memory.dram.tRCD: unknown key"));
+    CHECK_THROWS_WITH(refused(R"({"memory": {"kind": "dram", "dram": {"banks": 6}}})"), Catch::Contains("memory.dram.banks"));
+}
+
 TEST_CASE("the sample configuration file lists every key with its default", "[controller][config]") {
     const std::string path = std::string(HAB_SOURCE_DIR) + "/hw_model/controller/default_config.json";
     const ControllerConfig config = load_config(path);
@@ -404,6 +425,14 @@ TEST_CASE("fast-forward skips quiet cycles exactly as ticking them would", "[con
         c.scan_out.enabled = false;
         c.word_format = WordFormat::fp16();
         cases.push_back({"no scan-out, fp16", 33, 17, 2, 3.0, 0.3, SchedulePolicy::sample_major, c});
+    }
+    for (const char* preset : {"lpddr4-3200", "hbm2"}) {
+        ControllerConfig c;  // the DRAM model, with a short refresh interval so that refreshes fall in the run
+        c.memory.kind = "dram";
+        c.memory.dram = dram_preset(preset);
+        c.memory.dram.t_refi = 2 * c.memory.dram.t_rfc;
+        c.memory.dram.queue_depth = 6;
+        cases.push_back({preset, 45, 31, 3, 5.0, 0.3, SchedulePolicy::sample_major, c});
     }
     for (const Case& k : cases) {
         INFO(k.name);

@@ -146,6 +146,44 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
         r.read("bytes_per_cycle", c.memory.bytes_per_cycle, 1, kMaxCount);
         r.read("bank_busy_cycles", c.memory.bank_busy_cycles, 1, kMaxCount);
         r.read("bank_interleave_bytes", c.memory.bank_interleave_bytes, 1, kMaxCount);
+        r.read("kind", c.memory.kind);
+        if (c.memory.kind != "flat" && c.memory.kind != "dram") {
+            r.fail("memory.kind", "unknown kind '" + c.memory.kind + "' (known: flat, dram)");
+        }
+        if (const nlohmann::json* d = r.object("dram")) {
+            if (c.memory.kind != "dram") r.fail("memory.dram", "only applies to \"kind\": \"dram\"");
+            Reader dr(*d, source, "memory.dram");
+            std::string preset = c.memory.dram.preset;
+            dr.read("preset", preset);
+            try {
+                c.memory.dram = dram_preset(preset);  // then the keys given override it
+            } catch (const std::invalid_argument& error) {
+                dr.fail("memory.dram.preset", error.what());
+            }
+            DramConfig& m = c.memory.dram;
+            dr.read("tck_ns", m.tck_ns, 1e-3, 1e3);
+            dr.read("channels", m.channels, 1, 1024);
+            dr.read("ranks", m.ranks, 1, 64);
+            dr.read("banks", m.banks, 1, 1024);
+            dr.read("rows", m.rows, 1, uint64_t{1} << 24);
+            dr.read("row_bytes", m.row_bytes, 1, kMaxCount);
+            dr.read("burst_bytes", m.burst_bytes, 1, kMaxCount);
+            dr.read("queue_depth", m.queue_depth, 1, 65536);
+            dr.read("address_mapping", m.address_mapping);
+            for (auto [key, field] : {std::pair{"t_burst", &m.t_burst}, {"t_cl", &m.t_cl}, {"t_cwl", &m.t_cwl},
+                                      {"t_rcd", &m.t_rcd}, {"t_rp", &m.t_rp}, {"t_ras", &m.t_ras}, {"t_wr", &m.t_wr},
+                                      {"t_refi", &m.t_refi}, {"t_rfc", &m.t_rfc}}) {
+                dr.read(key, *field, 0, kMaxCount);
+            }
+            dr.finish();
+        }
+        if (c.memory.kind == "dram") {
+            try {
+                check_dram_config(c.memory.dram);
+            } catch (const std::invalid_argument& error) {
+                r.fail("memory", error.what());
+            }
+        }
         r.finish();
     }
     if (const nlohmann::json* j = top.object("renderer_port")) {
@@ -214,7 +252,7 @@ nlohmann::json to_json(const ControllerConfig& c) {
     if (c.word_format.kind == WordKind::fixed) {
         word = {{"type", "fixed"}, {"integer_bits", c.word_format.integer_bits}, {"fraction_bits", c.word_format.fraction_bits}};
     }
-    return {
+    nlohmann::json resolved = {
         {"clock_mhz", c.clock_mhz},
         {"watchdog_cycles", c.watchdog_cycles},
         {"word_format", word},
@@ -247,6 +285,20 @@ nlohmann::json to_json(const ControllerConfig& c) {
           {"memory_responses", link_json(c.links.memory_responses)},
           {"control", link_json(c.links.control)}}},
     };
+    // The DRAM's keys when it is the memory (a flat memory's configuration, and so its hash,
+    // are what they were before the DRAM model existed).
+    if (c.memory.kind == "dram") {
+        const DramConfig& m = c.memory.dram;
+        resolved["memory"]["kind"] = "dram";
+        resolved["memory"]["dram"] = {
+            {"preset", m.preset},   {"tck_ns", m.tck_ns},       {"channels", m.channels},
+            {"ranks", m.ranks},     {"banks", m.banks},         {"rows", m.rows},
+            {"row_bytes", m.row_bytes}, {"burst_bytes", m.burst_bytes}, {"queue_depth", m.queue_depth},
+            {"address_mapping", m.address_mapping},
+            {"t_burst", m.t_burst}, {"t_cl", m.t_cl},   {"t_cwl", m.t_cwl}, {"t_rcd", m.t_rcd}, {"t_rp", m.t_rp},
+            {"t_ras", m.t_ras},     {"t_wr", m.t_wr},   {"t_refi", m.t_refi}, {"t_rfc", m.t_rfc}};
+    }
+    return resolved;
 }
 
 std::string config_hash(const nlohmann::json& json) {

@@ -8,12 +8,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hw_model/controller/dram_timing.hpp"
 #include "hw_model/controller/link.hpp"
 #include "hw_model/controller/word_format.hpp"
 
 namespace hab::ctl {
 
 struct MemoryConfig {
+    // "flat": the banked memory below (latency, bus, bank conflicts); "dram": DramTiming with
+    // `dram` (channels, ranks, banks, rows, open pages, refresh: docs/controller.md#dram).
+    std::string kind = "flat";
+    DramConfig dram;
     uint32_t banks = 8;
     uint32_t latency_cycles = 20;         // accept -> response pushed, for one beat
     uint32_t bytes_per_cycle = 64;        // data bus width: one beat

@@ -96,7 +96,7 @@ struct Controller::Impl {
                                                    {"refiner", &ref_req, &ref_resp},
                                                    {"scan_out", &scan_req, &scan_resp}};
         if (primary) clients.push_back({"geometry", geo_req, geo_resp});
-        sim.add_unit<PyramidMemory>("pyramid_memory", config.memory, clients, stats);
+        sim.add_unit<PyramidMemory>("pyramid_memory", config.memory, clients, stats, config.clock_mhz);
         stats.add_counter("memory.footprint_bytes") = store.footprint_bytes();
         sim.start();
     }

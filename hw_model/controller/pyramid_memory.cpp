@@ -5,7 +5,8 @@
 
 namespace hab::ctl {
 
-PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsRegistry& stats)
+PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsRegistry& stats,
+                             double clock_mhz)
     : Unit(std::move(name)),
       config_(config),
       clients_(std::move(clients)),
@@ -33,6 +34,101 @@ PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::
                                                   &stats.add_counter("memory." + c.name + ".writes"),
                                                   &stats.add_counter("memory." + c.name + ".bank_conflict_cycles")});
     }
+    if (config_.kind == "dram") {
+        dram_ = std::unique_ptr<Dram>(new Dram{DramTiming(config_.dram, clock_mhz), {}, 0,
+                                               stats.add_counter("memory.dram.row_hits"),
+                                               stats.add_counter("memory.dram.row_misses"),
+                                               stats.add_counter("memory.dram.row_conflicts"),
+                                               stats.add_counter("memory.dram.refresh_waits"),
+                                               stats.add_counter("memory.dram.queue_full_cycles")});
+    }
+}
+
+void PyramidMemory::count_request(size_t client, const MemRequest& request) {
+    const ClientCounters& counters = client_counters_[client];
+    if (request.op == MemOp::read) {
+        ++reads_;
+        read_bytes_ += request.bytes;
+        ++*counters.reads;
+    } else {
+        ++writes_;
+        write_bytes_ += request.bytes;
+        ++*counters.writes;
+    }
+}
+
+void PyramidMemory::tick_dram(uint64_t cycle) {
+    Dram& d = *dram_;
+    bool worked = false, stalled = false;
+    while (!d.in_flight.empty() && d.in_flight.top().first.complete_cycle <= cycle) {
+        const InFlight& f = d.in_flight.top().first;
+        Link<MemResponse>& out = *responses_[f.client];
+        if (!out.can_push()) {
+            ++response_stall_cycles_;
+            stalled = true;
+            break;
+        }
+        out.push(f.response);
+        watched_in_flight_ -= client_free_running_[f.client] ^ 1;
+        d.in_flight.pop();
+        worked = true;
+    }
+    const size_t n = requests_.size();
+    bool visible = false;
+    for (size_t k = 0, c = next_client_; k < n; ++k, c = c + 1 == n ? 0 : c + 1) {
+        Link<MemRequest>& in = *requests_[c];
+        if (in.head_ready_cycle() > cycle) continue;
+        visible = true;
+        if (d.in_flight.size() >= config_.dram.queue_depth) break;
+        const MemRequest request = in.pop();
+        const DramTiming::Access a = d.timing.access(cycle, request.address, request.bytes, request.op == MemOp::write);
+        (a.row == DramTiming::Row::hit ? d.row_hits : a.row == DramTiming::Row::miss ? d.row_misses : d.row_conflicts) += 1;
+        d.refresh_waits += a.refresh_wait ? 1 : 0;
+        d.in_flight.push({InFlight{std::max(a.done, cycle + 1), static_cast<uint32_t>(c), MemResponse{request.op, request.tag}},
+                          d.taken++});
+        watched_in_flight_ += client_free_running_[c] ^ 1;
+        count_request(c, request);
+        next_client_ = c + 1 == n ? 0 : c + 1;
+        worked = true;
+        visible = false;
+        break;
+    }
+    if (visible) {  // a request waits for room in the queue
+        ++d.queue_full_cycles;
+        stalled = true;
+    }
+    bus_busy_cycles_ = d.timing.data_bus_cycles();  // summed over the channels
+    set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : d.in_flight.empty() ? UnitState::idle : UnitState::busy);
+}
+
+PyramidMemory::Examined PyramidMemory::examine_dram(uint64_t cycle) const {
+    const Dram& d = *dram_;
+    Examined q;
+    q.until = UINT64_MAX;
+    if (!d.in_flight.empty()) {
+        const InFlight& f = d.in_flight.top().first;
+        if (f.complete_cycle > cycle) {
+            q.until = f.complete_cycle;
+        } else if (!responses_[f.client]->full()) {
+            q.until = cycle;
+            return q;
+        } else {
+            q.response_stall = true;
+        }
+    }
+    bool waiting = false;
+    for (const Link<MemRequest>* in : requests_) {
+        if (!in->can_pop()) continue;
+        if (d.in_flight.size() < config_.dram.queue_depth) {
+            q.until = cycle;  // a request to take
+            return q;
+        }
+        waiting = true;
+    }
+    q.bus_busy = false;
+    q.blocked = waiting ? 1 : 0;  // skip(): queue-full cycles, not bank conflicts
+    q.state = q.response_stall || waiting ? UnitState::stalled : d.in_flight.empty() ? UnitState::idle : UnitState::busy;
+    return q;
 }
 
 void PyramidMemory::grow_in_flight() {
@@ -49,6 +145,10 @@ void PyramidMemory::tick(uint64_t cycle) {
             const Unit* producer = c.requests->producer();
             client_free_running_.push_back(producer != nullptr && producer->free_running() ? 1 : 0);
         }
+    }
+    if (dram_) {
+        tick_dram(cycle);
+        return;
     }
     bool worked = false;
     bool stalled = false;
@@ -100,16 +200,7 @@ void PyramidMemory::tick(uint64_t cycle) {
                     push_in_flight(InFlight{cycle + config_.latency_cycles + beats - 1, static_cast<uint32_t>(c),
                                             MemResponse{request.op, request.tag}});
                     watched_in_flight_ += client_free_running_[c] ^ 1;
-                    const ClientCounters& counters = client_counters_[c];
-                    if (request.op == MemOp::read) {
-                        ++reads_;
-                        read_bytes_ += request.bytes;
-                        ++*counters.reads;
-                    } else {
-                        ++writes_;
-                        write_bytes_ += request.bytes;
-                        ++*counters.writes;
-                    }
+                    count_request(c, request);
                     next_client_ = c + 1 == n ? 0 : c + 1;
                     worked = true;
                     stalled = false;
@@ -128,6 +219,7 @@ void PyramidMemory::tick(uint64_t cycle) {
 }
 
 PyramidMemory::Examined PyramidMemory::examine(uint64_t cycle) const {
+    if (dram_) return examine_dram(cycle);
     Examined q;
     q.until = UINT64_MAX;
     const auto bound = [&](uint64_t c) { q.until = std::min(q.until, c); };
@@ -170,6 +262,11 @@ Unit::Quiet PyramidMemory::quiet(uint64_t from) {
 
 void PyramidMemory::skip(uint64_t n) {
     const Examined& q = quiet_;
+    if (dram_) {
+        if (q.response_stall) response_stall_cycles_ += n;
+        if (q.blocked != 0) dram_->queue_full_cycles += n;
+        return;
+    }
     if (q.response_stall) response_stall_cycles_ += n;
     if (q.bus_busy) bus_busy_cycles_ += n;
     for (size_t c = 0; c < client_counters_.size(); ++c) {
@@ -182,6 +279,11 @@ void PyramidMemory::skip(uint64_t n) {
 bool PyramidMemory::done() const { return watched_in_flight_ == 0; }
 
 std::string PyramidMemory::waiting_on() const {
+    if (dram_) {
+        if (dram_->in_flight.empty()) return "requests from its clients";
+        return std::to_string(dram_->in_flight.size()) + " DRAM access(es) in flight, next completes at cycle " +
+               std::to_string(dram_->in_flight.top().first.complete_cycle);
+    }
     if (size_ == 0) return "requests from its clients";
     return std::to_string(size_) + " access(es) in flight, next completes at cycle " + std::to_string(front().complete_cycle);
 }

@@ -12,12 +12,20 @@
 //   response link's latency). An isolated one-beat access is therefore latency_cycles from
 //   the cycle the memory sees it to the cycle it pushes the response, and the peak rate is
 //   one beat, bytes_per_cycle bytes, per cycle.
+//
+// With memory.kind "dram" the timing is DramTiming's instead (dram_timing.hpp): one request
+// taken per cycle (clients round-robin) while fewer than queue_depth are in flight, its
+// response pushed when its last burst is done; responses of different banks and channels may
+// overtake each other.
 #include <cstdint>
+#include <memory>
+#include <queue>
 #include <algorithm>
 #include <string>
 #include <vector>
 
 #include "hw_model/controller/config.hpp"
+#include "hw_model/controller/dram_timing.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/stats.hpp"
 #include "hw_model/controller/unit.hpp"
@@ -32,7 +40,9 @@ public:
         Link<MemResponse>* responses;
     };
 
-    PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsRegistry& stats);
+    // clock_mhz: the controller's clock, in which a DRAM's timing is counted.
+    PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsRegistry& stats,
+                  double clock_mhz);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
@@ -86,6 +96,28 @@ private:
         ++size_;
     }
     void grow_in_flight();
+
+    // memory.kind "dram".
+    void tick_dram(uint64_t cycle);
+    Examined examine_dram(uint64_t cycle) const;
+    struct DueLater {  // a min-heap on (complete_cycle, order taken)
+        bool operator()(const std::pair<InFlight, uint64_t>& a, const std::pair<InFlight, uint64_t>& b) const {
+            return a.first.complete_cycle != b.first.complete_cycle ? a.first.complete_cycle > b.first.complete_cycle
+                                                                    : a.second > b.second;
+        }
+    };
+    struct Dram {
+        DramTiming timing;
+        std::priority_queue<std::pair<InFlight, uint64_t>, std::vector<std::pair<InFlight, uint64_t>>, DueLater> in_flight;
+        uint64_t taken = 0;
+        uint64_t& row_hits;
+        uint64_t& row_misses;
+        uint64_t& row_conflicts;
+        uint64_t& refresh_waits;
+        uint64_t& queue_full_cycles;
+    };
+    std::unique_ptr<Dram> dram_;
+    void count_request(size_t client, const MemRequest& request);
 
     MemoryConfig config_;
     bool power_of_two_ = false;  // banks and interleave powers of two: shifts instead of divisions
