@@ -308,6 +308,16 @@ int run_sim(const SimOptions& options) {
                    100.0 * stat("memory.bus_busy_cycles") / (static_cast<double>(dram.channels) * static_cast<double>(std::max<uint64_t>(result.cycles, 1))),
                    result.stats.at("memory.dram.refresh_waits").get<uint64_t>());
     }
+    if (plan.hardware.memory.sram.bytes > 0) {
+        const auto stat = [&](const char* key) { return result.stats.at(key).get<uint64_t>(); };
+        const uint64_t on_chip = stat("sram.reads") + stat("sram.writes");
+        fmt::print("level store: {} of {} bytes hold levels 0-{}; {} of {} accesses ({:.1f}%) on chip\n",
+                   stat("sram.footprint_bytes"), plan.hardware.memory.sram.bytes,
+                   static_cast<int64_t>(stat("sram.levels_on_chip")) - 1, on_chip,
+                   on_chip + stat("memory.reads") + stat("memory.writes"),
+                   100.0 * static_cast<double>(on_chip) /
+                       static_cast<double>(std::max<uint64_t>(1, on_chip + stat("memory.reads") + stat("memory.writes"))));
+    }
     fmt::print("passes: {} ({} geometry submissions)\n", result.stats.at("renderer.passes").get<uint64_t>(),
                result.stats.at("renderer.geometry_submissions").get<uint64_t>());
     for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);

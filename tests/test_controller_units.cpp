@@ -156,6 +156,49 @@ TEST_CASE("a DRAM memory is configured from a preset and its overrides, and bad 
     CHECK_THROWS_WITH(refused(R"({"memory": {"kind": "dram", "dram": {"preset": "ddr9"}}})"), Catch::Contains("memory.dram.preset"));
     CHECK_THROWS_WITH(refused(R"({"memory": {"kind": "dram", "dram": {"tRCD": 3}}})"), Catch::Contains("memory.dram.tRCD: unknown key"));
     CHECK_THROWS_WITH(refused(R"({"memory": {"kind": "dram", "dram": {"banks": 6}}})"), Catch::Contains("memory.dram.banks"));
+    CHECK_THROWS_WITH(refused(R"({"memory": {"sram": {"bytes": 4096, "policy": "lru"}}})"),
+                      Catch::Contains("memory.sram.policy") && Catch::Contains("coarsest-first, fill"));
+    const ControllerConfig sram = config_from_json(nlohmann::json::parse(R"({"memory": {"sram": {"bytes": 4096, "ports": 4}}})"), "s.json");
+    CHECK(to_json(sram)["memory"]["sram"]["ports"] == 4);
+    CHECK(config_from_json(to_json(sram), "again.json").memory.sram.bytes == 4096);
+    CHECK(!to_json(ControllerConfig{})["memory"].contains("sram"));
+}
+
+TEST_CASE("the level store takes exactly the coarse levels' traffic off the pyramid memory", "[controller][sram]") {
+    auto renderer = softshadow();
+    const Lattice lattice(45, 31, 3);
+    const HierarchicalParams p = params(3, 5.0, 5);
+    ControllerConfig flat;
+    flat.scan_out.enabled = false;  // no free-running reads: the traffic is the same in every configuration
+    ControllerConfig with_sram = flat;
+    with_sram.memory.sram.bytes = 1 << 20;  // every level
+    Controller plain(*renderer, lattice, p, flat);
+    const ControllerResult a = plain.run();
+    Controller stored(*renderer, lattice, p, with_sram);
+    const ControllerResult b = stored.run();
+    CHECK(b.reconstruction.padded == a.reconstruction.padded);  // timing only
+    const auto stat = [](const ControllerResult& r, const char* key) { return r.stats.at(key).get<uint64_t>(); };
+    CHECK(stat(b, "sram.reads") + stat(b, "memory.reads") == stat(a, "memory.reads"));
+    CHECK(stat(b, "sram.writes") + stat(b, "memory.writes") == stat(a, "memory.writes"));
+    CHECK(stat(b, "sram.reads") > 0);
+    CHECK(stat(b, "sram.levels_on_chip") == 4);
+    // Its footprint is the levels' records: every level store and Z record of the run.
+    uint64_t level_bytes = 0;
+    for (int l = 0; l <= 3; ++l) {
+        for (const auto& [begin, end] : stored.store().level_ranges(l)) level_bytes += end - begin;
+    }
+    CHECK(stat(b, "sram.footprint_bytes") == level_bytes);
+    // The accumulator's running records and the values stay in the pyramid memory.
+    CHECK(stat(b, "memory.accumulator.reads") > 0);
+    // Too small for level 0: refused, naming the key.
+    ControllerConfig tiny = flat;
+    tiny.memory.sram.bytes = 16;
+    CHECK_THROWS_WITH(Controller(*renderer, lattice, p, tiny), Catch::Contains("memory.sram.bytes") && Catch::Contains("level 0 needs"));
+    // A level store of level 0 only: "coarsest-first" holds one level.
+    ControllerConfig one = flat;
+    one.memory.sram.bytes = stored.store().level_ranges(0)[0].second - stored.store().level_ranges(0)[0].first;
+    Controller coarse(*renderer, lattice, p, one);
+    CHECK(coarse.run().stats.at("sram.levels_on_chip").get<uint64_t>() == 1);
 }
 
 TEST_CASE("the sample configuration file lists every key with its default", "[controller][config]") {
@@ -433,6 +476,15 @@ TEST_CASE("fast-forward skips quiet cycles exactly as ticking them would", "[con
         c.memory.dram.t_refi = 2 * c.memory.dram.t_rfc;
         c.memory.dram.queue_depth = 6;
         cases.push_back({preset, 45, 31, 3, 5.0, 0.3, SchedulePolicy::sample_major, c});
+    }
+    {
+        ControllerConfig c;  // an on-chip level store in front of a DRAM
+        c.memory.kind = "dram";
+        c.memory.dram = dram_preset("hbm2");
+        c.memory.sram.bytes = 40000;
+        c.memory.sram.ports = 1;
+        c.memory.sram.banks = 2;
+        cases.push_back({"level store", 45, 31, 3, 5.0, 0.3, SchedulePolicy::level_major, c});
     }
     for (const Case& k : cases) {
         INFO(k.name);

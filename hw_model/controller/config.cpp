@@ -177,6 +177,21 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
             }
             dr.finish();
         }
+        if (const nlohmann::json* sj = r.object("sram")) {
+            Reader sr(*sj, source, "memory.sram");
+            SramConfig& m = c.memory.sram;
+            sr.read_u64("bytes", m.bytes, 0, uint64_t{1} << 40);
+            sr.read("ports", m.ports, 1, 64);
+            sr.read("banks", m.banks, 1, 1024);
+            sr.read("latency_cycles", m.latency_cycles, 1, kMaxCount);
+            sr.read("bytes_per_cycle", m.bytes_per_cycle, 1, kMaxCount);
+            sr.read("bank_interleave_bytes", m.bank_interleave_bytes, 1, kMaxCount);
+            sr.read("policy", m.policy);
+            if (m.policy != "coarsest-first" && m.policy != "fill") {
+                sr.fail("memory.sram.policy", "unknown policy '" + m.policy + "' (known: coarsest-first, fill)");
+            }
+            sr.finish();
+        }
         if (c.memory.kind == "dram") {
             try {
                 check_dram_config(c.memory.dram);
@@ -297,6 +312,16 @@ nlohmann::json to_json(const ControllerConfig& c) {
             {"address_mapping", m.address_mapping},
             {"t_burst", m.t_burst}, {"t_cl", m.t_cl},   {"t_cwl", m.t_cwl}, {"t_rcd", m.t_rcd}, {"t_rp", m.t_rp},
             {"t_ras", m.t_ras},     {"t_wr", m.t_wr},   {"t_refi", m.t_refi}, {"t_rfc", m.t_rfc}};
+    }
+    if (c.memory.sram.bytes > 0) {
+        const SramConfig& m = c.memory.sram;
+        resolved["memory"]["sram"] = {{"bytes", m.bytes},
+                                      {"ports", m.ports},
+                                      {"banks", m.banks},
+                                      {"latency_cycles", m.latency_cycles},
+                                      {"bytes_per_cycle", m.bytes_per_cycle},
+                                      {"bank_interleave_bytes", m.bank_interleave_bytes},
+                                      {"policy", m.policy}};
     }
     return resolved;
 }

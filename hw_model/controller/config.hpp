@@ -14,11 +14,24 @@
 
 namespace hab::ctl {
 
+// The on-chip level store (docs/controller.md#on-chip-level-store): an SRAM holding the records
+// of whichever levels fit, by `policy`; 0 bytes: none (every record in the pyramid memory).
+struct SramConfig {
+    uint64_t bytes = 0;
+    uint32_t ports = 2;                   // requests started per cycle
+    uint32_t banks = 8;
+    uint32_t latency_cycles = 2;          // accept -> response pushed, one beat
+    uint32_t bytes_per_cycle = 32;        // a port's width: one beat
+    uint32_t bank_interleave_bytes = 32;
+    std::string policy = "coarsest-first";  // or "fill": every level that fits, coarse to fine
+};
+
 struct MemoryConfig {
     // "flat": the banked memory below (latency, bus, bank conflicts); "dram": DramTiming with
     // `dram` (channels, ranks, banks, rows, open pages, refresh: docs/controller.md#dram).
     std::string kind = "flat";
     DramConfig dram;
+    SramConfig sram;
     uint32_t banks = 8;
     uint32_t latency_cycles = 20;         // accept -> response pushed, for one beat
     uint32_t bytes_per_cycle = 64;        // data bus width: one beat

@@ -1,11 +1,14 @@
 #include "hw_model/controller/controller.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
 #include "hw_model/controller/failsafe_requester.hpp"
 #include "hw_model/controller/geometry_builder.hpp"
+#include "hw_model/controller/memory_router.hpp"
 #include "hw_model/controller/pyramid_memory.hpp"
+#include "hw_model/controller/sram_memory.hpp"
 #include "hw_model/controller/refiner.hpp"
 #include "hw_model/controller/renderer_port.hpp"
 #include "hw_model/controller/sample_accumulator.hpp"
@@ -28,6 +31,35 @@ HierarchicalParams checked(const HierarchicalParams& params, const Lattice& latt
 }
 
 }  // namespace
+
+// The records the level store holds (memory.sram.policy): levels coarse to fine, each whole
+// (its level store and Z records) or not at all; "coarsest-first" stops at the first that does
+// not fit, "fill" goes on with the finer ones. Refused when not even level 0 fits.
+std::vector<AddressRange> on_chip_ranges(const PyramidStore& store, int levels, const SramConfig& sram, StatsRegistry& stats) {
+    std::vector<AddressRange> ranges;
+    uint64_t left = sram.bytes, levels_on_chip = 0;
+    for (int l = 0; l <= levels; ++l) {
+        uint64_t bytes = 0;
+        const auto level = store.level_ranges(l);
+        for (const auto& [begin, end] : level) bytes += end - begin;
+        if (level.empty()) continue;
+        if (bytes > left) {
+            if (l == 0) {
+                throw std::invalid_argument("memory.sram.bytes: " + std::to_string(sram.bytes) +
+                                            " bytes hold no level's records (level 0 needs " + std::to_string(bytes) + ")");
+            }
+            if (sram.policy == "coarsest-first") break;
+            continue;
+        }
+        left -= bytes;
+        ++levels_on_chip;
+        for (const auto& [begin, end] : level) ranges.push_back({begin, end});
+    }
+    std::sort(ranges.begin(), ranges.end(), [](const AddressRange& a, const AddressRange& b) { return a.begin < b.begin; });
+    stats.add_counter("sram.levels_on_chip") = levels_on_chip;
+    stats.add_counter("sram.footprint_bytes") = sram.bytes - left;
+    return ranges;
+}
 
 struct Controller::Impl {
     Impl(Renderer& renderer, const Lattice& lattice_in, const HierarchicalParams& params_in, const ControllerConfig& config_in,
@@ -96,6 +128,29 @@ struct Controller::Impl {
                                                    {"refiner", &ref_req, &ref_resp},
                                                    {"scan_out", &scan_req, &scan_resp}};
         if (primary) clients.push_back({"geometry", geo_req, geo_resp});
+        if (config.memory.sram.bytes > 0) {
+            // The on-chip level store: the router sends each client's requests to the SRAM or
+            // to the pyramid memory by address.
+            const std::vector<AddressRange> on_chip = on_chip_ranges(store, lattice.levels(), config.memory.sram, stats);
+            std::vector<MemoryRouter::Port> ports;
+            std::vector<SramMemory::Client> sram_clients;
+            std::vector<PyramidMemory::Client> memory_clients;
+            for (const PyramidMemory::Client& c : clients) {
+                MemoryRouter::Port p{c.name,
+                                     c.requests,
+                                     c.responses,
+                                     &sim.add_link<MemRequest>(c.name + ".sram_requests", lc.memory_requests),
+                                     &sim.add_link<MemResponse>(c.name + ".sram_responses", lc.memory_responses),
+                                     &sim.add_link<MemRequest>(c.name + ".routed_requests", lc.memory_requests),
+                                     &sim.add_link<MemResponse>(c.name + ".routed_responses", lc.memory_responses)};
+                sram_clients.push_back({c.name, p.to_sram, p.from_sram});
+                memory_clients.push_back({c.name, p.to_memory, p.from_memory});
+                ports.push_back(p);
+            }
+            sim.add_unit<MemoryRouter>("memory_router", on_chip, ports, stats);
+            sim.add_unit<SramMemory>("level_store", config.memory.sram, sram_clients, stats);
+            clients = memory_clients;
+        }
         sim.add_unit<PyramidMemory>("pyramid_memory", config.memory, clients, stats, config.clock_mhz);
         stats.add_counter("memory.footprint_bytes") = store.footprint_bytes();
         sim.start();

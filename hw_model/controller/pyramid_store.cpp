@@ -61,6 +61,15 @@ PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, con
     end_ = address;
 }
 
+std::vector<std::pair<uint64_t, uint64_t>> PyramidStore::level_ranges(int level) const {
+    std::vector<std::pair<uint64_t, uint64_t>> ranges;
+    const auto l = static_cast<size_t>(level);
+    const auto points = static_cast<uint64_t>(lattice_.points(level));
+    if (has_level_store(level)) ranges.emplace_back(level_base_[l], level_base_[l] + points * record_bytes_);
+    if (z_pyramid_ && level >= 1) ranges.emplace_back(z_base_[l], z_base_[l] + points * kZRecordBytes);
+    return ranges;
+}
+
 uint32_t PyramidStore::accumulate(Pixel p, const Rgb& value, float depth, const Rgb& radiance) {
     PointRecord& r = running(p);
     const bool first = r.count == 0;

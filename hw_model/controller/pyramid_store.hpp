@@ -113,6 +113,9 @@ public:
     uint64_t localized_address(Pixel p) const { return localized_base_ + padded_index(p) * uint64_t{record_bytes_}; }
     uint64_t value_address(Pixel p) const { return value_base_ + padded_index(p) * uint64_t{value_bytes_}; }
     uint64_t footprint_bytes() const { return end_; }
+    // The address ranges of level l's own records: its level store (when N_l > 0) and its Z
+    // records (criterion 4, l >= 1). What an on-chip level store may hold.
+    std::vector<std::pair<uint64_t, uint64_t>> level_ranges(int level) const;
 
     const std::vector<Rgb>& values() const { return value_; }
     const std::vector<PointFlag>& flags() const { return flag_; }

@@ -1,0 +1,113 @@
+#include "hw_model/controller/sram_memory.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace hab::ctl {
+
+SramMemory::SramMemory(std::string name, const SramConfig& config, std::vector<Client> clients, StatsRegistry& stats)
+    : Unit(std::move(name)),
+      config_(config),
+      clients_(std::move(clients)),
+      bank_free_(config.banks, 0),
+      reads_(stats.add_counter("sram.reads")),
+      writes_(stats.add_counter("sram.writes")),
+      read_bytes_(stats.add_counter("sram.read_bytes")),
+      write_bytes_(stats.add_counter("sram.write_bytes")),
+      bank_conflict_cycles_(stats.add_counter("sram.bank_conflict_cycles")),
+      response_stall_cycles_(stats.add_counter("sram.response_stall_cycles")) {
+    if (config_.banks < 1 || config_.ports < 1 || config_.latency_cycles < 1 || config_.bytes_per_cycle < 1 ||
+        config_.bank_interleave_bytes < 1) {
+        throw std::invalid_argument("sram: banks, ports, latency_cycles, bytes_per_cycle and bank_interleave_bytes must be >= 1");
+    }
+    for (const Client& c : clients_) {
+        consumes(*c.requests);
+        produces(*c.responses);
+        client_reads_.push_back(&stats.add_counter("sram." + c.name + ".reads"));
+        client_writes_.push_back(&stats.add_counter("sram." + c.name + ".writes"));
+    }
+}
+
+void SramMemory::tick(uint64_t cycle) {
+    bool worked = false, stalled = false;
+    while (!in_flight_.empty() && in_flight_.top().complete_cycle <= cycle) {
+        const InFlight& f = in_flight_.top();
+        Link<MemResponse>& out = *clients_[f.client].responses;
+        if (!out.can_push()) {
+            ++response_stall_cycles_;
+            stalled = true;
+            break;
+        }
+        out.push(f.response);
+        in_flight_.pop();
+        worked = true;
+    }
+    uint32_t started = 0;
+    const size_t n = clients_.size();
+    size_t first_unserved = next_client_;
+    bool advanced = false;
+    for (size_t k = 0, c = next_client_; k < n && started < config_.ports; ++k, c = c + 1 == n ? 0 : c + 1) {
+        Link<MemRequest>& in = *clients_[c].requests;
+        if (!in.can_pop()) continue;
+        const uint32_t bank = bank_of(in.front().address);
+        if (bank_free_[bank] > cycle) {
+            ++bank_conflict_cycles_;
+            stalled = true;
+            continue;
+        }
+        const MemRequest r = in.pop();
+        const uint64_t beats = (uint64_t{std::max<uint32_t>(r.bytes, 1)} + config_.bytes_per_cycle - 1) / config_.bytes_per_cycle;
+        bank_free_[bank] = cycle + beats;
+        in_flight_.push(InFlight{cycle + config_.latency_cycles + beats - 1, order_++, static_cast<uint32_t>(c),
+                                 MemResponse{r.op, r.tag}});
+        (r.op == MemOp::read ? reads_ : writes_) += 1;
+        (r.op == MemOp::read ? read_bytes_ : write_bytes_) += r.bytes;
+        *(r.op == MemOp::read ? client_reads_ : client_writes_)[c] += 1;
+        ++started;
+        worked = true;
+        if (!advanced) {
+            first_unserved = c + 1 == n ? 0 : c + 1;
+            advanced = true;
+        }
+    }
+    next_client_ = first_unserved;
+    set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : in_flight_.empty() ? UnitState::idle : UnitState::busy);
+}
+
+Unit::Quiet SramMemory::quiet(uint64_t from) {
+    uint64_t until = UINT64_MAX;
+    response_stall_ = false;
+    blocked_heads_ = 0;
+    if (!in_flight_.empty()) {
+        const InFlight& f = in_flight_.top();
+        if (f.complete_cycle > from) {
+            until = f.complete_cycle;
+        } else if (!clients_[f.client].responses->full()) {
+            return Quiet{from, state(), false};
+        } else {
+            response_stall_ = true;  // until its client pops
+        }
+    }
+    for (const Client& c : clients_) {
+        if (!c.requests->can_pop()) continue;
+        const uint64_t free = bank_free_[bank_of(c.requests->front().address)];
+        if (free <= from) return Quiet{from, state(), false};
+        ++blocked_heads_;
+        until = std::min(until, free);
+    }
+    const UnitState s = response_stall_ || blocked_heads_ > 0 ? UnitState::stalled : in_flight_.empty() ? UnitState::idle : UnitState::busy;
+    return Quiet{until, s, false};
+}
+
+void SramMemory::skip(uint64_t cycles) {
+    if (response_stall_) response_stall_cycles_ += cycles;
+    bank_conflict_cycles_ += cycles * blocked_heads_;
+}
+
+std::string SramMemory::waiting_on() const {
+    if (in_flight_.empty()) return "requests from its clients";
+    return std::to_string(in_flight_.size()) + " SRAM access(es) in flight, next completes at cycle " +
+           std::to_string(in_flight_.top().complete_cycle);
+}
+
+}  // namespace hab::ctl
