@@ -44,19 +44,6 @@ PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::
     }
 }
 
-void PyramidMemory::count_request(size_t client, const MemRequest& request) {
-    const ClientCounters& counters = client_counters_[client];
-    if (request.op == MemOp::read) {
-        ++reads_;
-        read_bytes_ += request.bytes;
-        ++*counters.reads;
-    } else {
-        ++writes_;
-        write_bytes_ += request.bytes;
-        ++*counters.writes;
-    }
-}
-
 void PyramidMemory::tick_dram(uint64_t cycle) {
     Dram& d = *dram_;
     bool worked = false, stalled = false;

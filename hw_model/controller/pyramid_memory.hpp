@@ -117,7 +117,18 @@ private:
         uint64_t& queue_full_cycles;
     };
     std::unique_ptr<Dram> dram_;
-    void count_request(size_t client, const MemRequest& request);
+    void count_request(size_t client, const MemRequest& request) {  // inline: the flat memory's hot path
+        const ClientCounters& counters = client_counters_[client];
+        if (request.op == MemOp::read) {
+            ++reads_;
+            read_bytes_ += request.bytes;
+            ++*counters.reads;
+        } else {
+            ++writes_;
+            write_bytes_ += request.bytes;
+            ++*counters.writes;
+        }
+    }
 
     MemoryConfig config_;
     bool power_of_two_ = false;  // banks and interleave powers of two: shifts instead of divisions
