@@ -201,6 +201,27 @@ TEST_CASE("the level store takes exactly the coarse levels' traffic off the pyra
     CHECK(coarse.run().stats.at("sram.levels_on_chip").get<uint64_t>() == 1);
 }
 
+TEST_CASE("records without the depth words are 8 bytes smaller and change nothing but the traffic", "[controller][memory]") {
+    auto renderer = softshadow();
+    const Lattice lattice(45, 31, 3);
+    const HierarchicalParams p = params(3, 5.0, 5);
+    ControllerConfig full;
+    full.scan_out.enabled = false;
+    ControllerConfig packed = full;
+    packed.memory.record_depth_words = false;
+    Controller a(*renderer, lattice, p, full);
+    Controller b(*renderer, lattice, p, packed);
+    const ControllerResult ra = a.run(), rb = b.run();
+    CHECK(a.store().record_bytes() == 4 + 9 * 4 + 8);
+    CHECK(b.store().record_bytes() == 4 + 9 * 4);
+    CHECK(rb.reconstruction.padded == ra.reconstruction.padded);
+    const auto stat = [](const ControllerResult& r, const char* key) { return r.stats.at(key).get<uint64_t>(); };
+    CHECK(stat(rb, "memory.reads") == stat(ra, "memory.reads"));
+    CHECK(stat(rb, "memory.read_bytes") < stat(ra, "memory.read_bytes"));
+    CHECK(to_json(packed)["memory"]["record_depth_words"] == false);
+    CHECK(!to_json(full)["memory"].contains("record_depth_words"));
+}
+
 TEST_CASE("the sample configuration file lists every key with its default", "[controller][config]") {
     const std::string path = std::string(HAB_SOURCE_DIR) + "/hw_model/controller/default_config.json";
     const ControllerConfig config = load_config(path);

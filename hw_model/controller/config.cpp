@@ -147,6 +147,7 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
         r.read("bank_busy_cycles", c.memory.bank_busy_cycles, 1, kMaxCount);
         r.read("bank_interleave_bytes", c.memory.bank_interleave_bytes, 1, kMaxCount);
         r.read("kind", c.memory.kind);
+        r.read("record_depth_words", c.memory.record_depth_words);
         if (c.memory.kind != "flat" && c.memory.kind != "dram") {
             r.fail("memory.kind", "unknown kind '" + c.memory.kind + "' (known: flat, dram)");
         }
@@ -313,6 +314,7 @@ nlohmann::json to_json(const ControllerConfig& c) {
             {"t_burst", m.t_burst}, {"t_cl", m.t_cl},   {"t_cwl", m.t_cwl}, {"t_rcd", m.t_rcd}, {"t_rp", m.t_rp},
             {"t_ras", m.t_ras},     {"t_wr", m.t_wr},   {"t_refi", m.t_refi}, {"t_rfc", m.t_rfc}};
     }
+    if (!c.memory.record_depth_words) resolved["memory"]["record_depth_words"] = false;
     if (c.memory.sram.bytes > 0) {
         const SramConfig& m = c.memory.sram;
         resolved["memory"]["sram"] = {{"bytes", m.bytes},

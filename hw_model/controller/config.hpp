@@ -32,6 +32,9 @@ struct MemoryConfig {
     std::string kind = "flat";
     DramConfig dram;
     SramConfig sram;
+    // The record layout: false drops the 8 bytes of depth min/max each record carries from the
+    // model's first layout (nothing reads them; criterion 4 reads the Z pyramid).
+    bool record_depth_words = true;
     uint32_t banks = 8;
     uint32_t latency_cycles = 20;         // accept -> response pushed, for one beat
     uint32_t bytes_per_cycle = 64;        // data bus width: one beat

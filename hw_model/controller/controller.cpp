@@ -72,7 +72,7 @@ struct Controller::Impl {
           timed(renderer),
           sim(config.watchdog_cycles),
           store(lattice, config.word_format, n, static_cast<uint32_t>(params.n_fail), params.demodulate,
-                params.geometry_criterion) {
+                params.geometry_criterion, config.memory.record_depth_words) {
         require_renderer_supports(renderer, params);
         require_level_zero_samples(lattice, params, n);
         const LinksConfig& lc = config.links;

@@ -5,11 +5,11 @@
 namespace hab::ctl {
 
 PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, const std::vector<uint32_t>& n_per_level,
-                           uint32_t n_fail, bool demodulated, bool geometry)
+                           uint32_t n_fail, bool demodulated, bool geometry, bool depth_words)
     : lattice_(lattice),
       format_(format),
       padded_width_(static_cast<size_t>(lattice.padded_width())),
-      record_bytes_(4 + 9 * format.bytes() + 8 + (demodulated ? 3 * format.bytes() : 0)),
+      record_bytes_(4 + 9 * format.bytes() + (depth_words ? 8 : 0) + (demodulated ? 3 * format.bytes() : 0)),
       value_bytes_(3 * format.bytes() + 1),
       n_(n_per_level),
       running_(static_cast<size_t>(lattice.padded_pixels())),

@@ -35,9 +35,11 @@ struct PointRecord {
 class PyramidStore {
 public:
     // `demodulated`: records hold Ls beside D and the output L̂ is a region of its own;
-    // `geometry`: the G-buffer of the primary passes and the Z pyramid (ALGORITHM.md §9).
+    // `geometry`: the G-buffer of the primary passes and the Z pyramid (ALGORITHM.md §9);
+    // `depth_words`: each record carries the 8 bytes of depth min/max of the model's first
+    // layout (memory.record_depth_words; nothing reads them: criterion 4 reads the Z pyramid).
     PyramidStore(const Lattice& lattice, const WordFormat& format, const std::vector<uint32_t>& n_per_level,
-                 uint32_t n_fail, bool demodulated = false, bool geometry = false);
+                 uint32_t n_fail, bool demodulated = false, bool geometry = false, bool depth_words = true);
 
     const Lattice& lattice() const { return lattice_; }
     const WordFormat& format() const { return format_; }
@@ -104,7 +106,7 @@ public:
 
     // Address map (bytes): running records, then the level stores, the localized records, the
     // values L̂ (three words and a flag byte each).
-    uint32_t record_bytes() const { return record_bytes_; }  // 4 + 9 w + 8 (+ 3 w demodulated)
+    uint32_t record_bytes() const { return record_bytes_; }  // 4 + 9 w + 8 (+ 3 w demodulated; - 8 without depth words)
     uint32_t value_bytes() const { return value_bytes_; }    // 3 w + 1
     uint64_t running_address(Pixel p) const { return padded_index(p) * uint64_t{record_bytes_}; }
     uint64_t level_address(Pixel p, int level) const {
