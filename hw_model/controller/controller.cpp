@@ -147,7 +147,7 @@ struct Controller::Impl {
                 memory_clients.push_back({c.name, p.to_memory, p.from_memory});
                 ports.push_back(p);
             }
-            sim.add_unit<MemoryRouter>("memory_router", on_chip, ports, stats);
+            sim.add_unit<MemoryRouter>("memory_router", on_chip, ports);
             sim.add_unit<SramMemory>("level_store", config.memory.sram, sram_clients, stats);
             clients = memory_clients;
         }

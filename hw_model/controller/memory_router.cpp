@@ -5,9 +5,8 @@
 
 namespace hab::ctl {
 
-MemoryRouter::MemoryRouter(std::string name, std::vector<AddressRange> on_chip, std::vector<Port> ports, StatsRegistry& stats)
+MemoryRouter::MemoryRouter(std::string name, std::vector<AddressRange> on_chip, std::vector<Port> ports)
     : Unit(std::move(name)), on_chip_(std::move(on_chip)), ports_(std::move(ports)) {
-    (void)stats;
     for (size_t i = 1; i < on_chip_.size(); ++i) {
         if (on_chip_[i].begin < on_chip_[i - 1].end) throw std::invalid_argument("memory router: on-chip ranges overlap or are unsorted");
     }

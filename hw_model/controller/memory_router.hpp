@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "hw_model/controller/messages.hpp"
-#include "hw_model/controller/stats.hpp"
 #include "hw_model/controller/unit.hpp"
 
 namespace hab::ctl {
@@ -33,7 +32,7 @@ public:
         Link<MemResponse>* from_memory;
     };
     // `on_chip`: the address ranges the SRAM holds, sorted and disjoint.
-    MemoryRouter(std::string name, std::vector<AddressRange> on_chip, std::vector<Port> ports, StatsRegistry& stats);
+    MemoryRouter(std::string name, std::vector<AddressRange> on_chip, std::vector<Port> ports);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override { return "requests and responses"; }

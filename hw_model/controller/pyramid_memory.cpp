@@ -48,15 +48,10 @@ void PyramidMemory::tick_dram(uint64_t cycle) {
     Dram& d = *dram_;
     bool worked = false, stalled = false;
     while (!d.in_flight.empty() && d.in_flight.top().first.complete_cycle <= cycle) {
-        const InFlight& f = d.in_flight.top().first;
-        Link<MemResponse>& out = *responses_[f.client];
-        if (!out.can_push()) {
-            ++response_stall_cycles_;
+        if (!push_response(d.in_flight.top().first)) {
             stalled = true;
             break;
         }
-        out.push(f.response);
-        watched_in_flight_ -= client_free_running_[f.client] ^ 1;
         d.in_flight.pop();
         worked = true;
     }
@@ -149,14 +144,10 @@ void PyramidMemory::tick(uint64_t cycle) {
         while (size > 0) {
             const InFlight& f = ring[head];
             if (f.complete_cycle > cycle) break;
-            Link<MemResponse>& out = *responses_[f.client];
-            if (!out.can_push()) {
-                ++response_stall_cycles_;
+            if (!push_response(f)) {
                 stalled = true;
                 break;
             }
-            out.push(f.response);
-            watched_in_flight_ -= client_free_running_[f.client] ^ 1;
             head = (head + 1) & mask;
             --size;
             worked = true;

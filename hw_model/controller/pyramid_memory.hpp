@@ -117,6 +117,18 @@ private:
         uint64_t& queue_full_cycles;
     };
     std::unique_ptr<Dram> dram_;
+    // Pushes a due response to its client; false (a response-stall cycle counted) when the
+    // client's link has no room.
+    bool push_response(const InFlight& f) {
+        Link<MemResponse>& out = *responses_[f.client];
+        if (!out.can_push()) {
+            ++response_stall_cycles_;
+            return false;
+        }
+        out.push(f.response);
+        watched_in_flight_ -= client_free_running_[f.client] ^ 1;
+        return true;
+    }
     void count_request(size_t client, const MemRequest& request) {  // inline: the flat memory's hot path
         const ClientCounters& counters = client_counters_[client];
         if (request.op == MemOp::read) {
