@@ -42,6 +42,36 @@ struct SimPlan {
     int64_t dump_index = 0;
 };
 
+// The traffic and energy summary (hw_model/controller/memory_energy.hpp), from the stats.
+std::vector<std::string> memory_energy_lines(const nlohmann::json& stats, const ctl::MemoryConfig& memory) {
+    const auto number = [&](const std::string& key) { return stats.at(key).get<double>(); };
+    const auto micro = [&](const std::string& key) { return fmt::format("{:.1f}", number(key) * 1e-6); };
+    std::vector<std::string> lines;
+    if (memory.kind == "dram") {
+        lines.push_back(fmt::format("DRAM traffic: {:.3f} MB read, {:.3f} MB written ({:.0f} + {:.0f} bursts of {} B)",
+                                    number("dram.bytes_read") * 1e-6, number("dram.bytes_written") * 1e-6,
+                                    number("memory.dram.read_bursts"), number("memory.dram.write_bursts"),
+                                    memory.dram.burst_bytes));
+        std::string by_client;
+        for (const auto& [key, value] : stats.items()) {
+            static const std::string prefix = "energy_pj.by_client.";
+            if (key.rfind(prefix, 0) != 0) continue;
+            by_client += fmt::format("{}{} {:.1f}", by_client.empty() ? "" : ", ", key.substr(prefix.size()),
+                                     value.get<double>() * 1e-6);
+        }
+        lines.push_back(fmt::format("energy: {} uJ a frame: DRAM {} (activate {}, read {}, write {}, refresh {}, background {}){}; "
+                                    "by client: {}",
+                                    micro("energy_pj.total"), micro("energy_pj.dram.total"), micro("energy_pj.dram.activate"),
+                                    micro("energy_pj.dram.read"), micro("energy_pj.dram.write"),
+                                    micro("energy_pj.dram.refresh"), micro("energy_pj.dram.background"),
+                                    memory.sram.bytes > 0 ? ", level store " + micro("energy_pj.sram.total") : "", by_client));
+    } else if (memory.sram.bytes > 0) {
+        lines.push_back(fmt::format("energy: level store {} uJ (the flat memory has no energy model; memory.kind \"dram\" does)",
+                                    micro("energy_pj.sram.total")));
+    }
+    return lines;
+}
+
 // --dump-after: "pass:K" (after the K-th pass boundary, counting from 0, in completion order)
 // or "level:L" (once level L is complete).
 void parse_dump_after(const std::string& text, SimPlan& plan) {
@@ -318,6 +348,7 @@ int run_sim(const SimOptions& options) {
                    100.0 * static_cast<double>(on_chip) /
                        static_cast<double>(std::max<uint64_t>(1, on_chip + stat("memory.reads") + stat("memory.writes"))));
     }
+    for (const std::string& line : memory_energy_lines(result.stats, plan.hardware.memory)) fmt::print("{}\n", line);
     fmt::print("passes: {} ({} geometry submissions)\n", result.stats.at("renderer.passes").get<uint64_t>(),
                result.stats.at("renderer.geometry_submissions").get<uint64_t>());
     for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);

@@ -357,6 +357,59 @@ TEST_CASE("a DRAM memory answers after its row's commands, overtaking across ban
     CHECK(one.sim.stats().get("memory.dram.queue_full_cycles") == first - 2);
 }
 
+TEST_CASE("a DRAM's traffic counters equal a brute-force count of the requests it was sent", "[controller][memory][dram]") {
+    for (const char* preset : {"lpddr4-3200", "hbm2"}) {
+        MemoryConfig config;
+        config.kind = "dram";
+        config.dram = dram_preset(preset);
+        config.dram.t_refi = 1u << 30;  // no refresh: the rows stay as the requests leave them
+        const DramTiming timing(config.dram, 1000.0 / config.dram.tck_ns);
+        // Random reads and writes over a few rows of every bank, of 1..96 bytes at any offset.
+        std::vector<MemRequest> requests;
+        uint64_t state = 12345;
+        const auto next = [&] { return (state = state * 6364136223846793005ull + 1442695040888963407ull) >> 33; };
+        const uint64_t span = uint64_t{config.dram.row_bytes} * config.dram.channels * config.dram.banks * 3;
+        for (uint32_t i = 0; i < 400; ++i) {
+            requests.push_back(MemRequest{next() % 3 == 0 ? MemOp::write : MemOp::read, next() % span,
+                                          static_cast<uint32_t>(1 + next() % 96), i});
+        }
+        MemoryBench bench(config, requests, LinkParams{1, 1, 4}, LinkParams{1, 1, 4});
+        bench.run();
+        // The brute force: bytes as asked, bursts as the addresses span them, each bank's open
+        // row replayed in the order the requests were sent (one client, first come first served).
+        uint64_t bytes[2] = {0, 0}, bursts[2] = {0, 0}, count[2] = {0, 0}, hits = 0;
+        std::map<uint64_t, uint64_t> open_row;  // bank -> row
+        for (const MemRequest& r : requests) {
+            const int w = r.op == MemOp::write ? 1 : 0;
+            bytes[w] += r.bytes;
+            count[w] += 1;
+            bursts[w] += (r.address % config.dram.burst_bytes + r.bytes + config.dram.burst_bytes - 1) / config.dram.burst_bytes;
+            const DramTiming::Location l = timing.locate(r.address);
+            const uint64_t bank = (uint64_t{l.channel} * config.dram.ranks + l.rank) * config.dram.banks + l.bank;
+            const auto it = open_row.find(bank);
+            hits += it != open_row.end() && it->second == l.row ? 1 : 0;
+            open_row[bank] = l.row;
+        }
+        const StatsRegistry& s = bench.sim.stats();
+        INFO(preset);
+        CHECK(s.get("memory.reads") == count[0]);
+        CHECK(s.get("memory.writes") == count[1]);
+        CHECK(s.get("memory.read_bytes") == bytes[0]);
+        CHECK(s.get("memory.write_bytes") == bytes[1]);
+        CHECK(s.get("memory.client.read_bytes") == bytes[0]);
+        CHECK(s.get("memory.client.write_bytes") == bytes[1]);
+        CHECK(s.get("memory.dram.read_bursts") == bursts[0]);
+        CHECK(s.get("memory.dram.write_bursts") == bursts[1]);
+        CHECK(s.get("memory.dram.client.read_bursts") == bursts[0]);
+        CHECK(s.get("memory.dram.client.write_bursts") == bursts[1]);
+        CHECK(s.get("memory.dram.row_hits") == hits);
+        CHECK(s.get("memory.dram.client.activates") == requests.size() - hits);
+        CHECK(s.get("memory.dram.row_misses") + s.get("memory.dram.row_conflicts") == requests.size() - hits);
+        CHECK(s.get("memory.dram.row_misses") == open_row.size());  // a bank's first access finds no row open
+        CHECK(hits > 0);
+    }
+}
+
 TEST_CASE("peak memory throughput equals the configured bandwidth", "[controller][memory][timing]") {
     for (uint32_t bytes_per_cycle : {16u, 64u}) {
         for (uint32_t beats : {1u, 2u}) {

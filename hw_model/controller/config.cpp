@@ -8,6 +8,8 @@
 
 #include <fmt/format.h>
 
+#include "hw_model/controller/memory_energy.hpp"
+
 namespace hab::ctl {
 namespace {
 
@@ -65,6 +67,22 @@ public:
         if (!j->is_string()) fail(key_path(key), "must be a string");
         value = j->get<std::string>();
     }
+    // An array of numbers in [min, max]; false when absent.
+    bool read_numbers(const std::string& key, std::vector<double>& values, double min, double max) {
+        const nlohmann::json* j = find(key);
+        if (j == nullptr) return false;
+        if (!j->is_array() || j->empty()) fail(key_path(key), "must be a non-empty array of numbers");
+        values.clear();
+        for (const nlohmann::json& e : *j) {
+            if (!e.is_number()) fail(key_path(key), "must be a non-empty array of numbers");
+            const double v = e.get<double>();
+            if (!std::isfinite(v) || v < min || v > max) {
+                fail(key_path(key), fmt::format("every entry must be in [{}, {}], got {}", min, max, v));
+            }
+            values.push_back(v);
+        }
+        return true;
+    }
     // A nested object, or nullptr when absent.
     const nlohmann::json* object(const std::string& key) {
         const nlohmann::json* j = find(key);
@@ -99,6 +117,45 @@ void read_link(Reader& parent, const std::string& key, LinkParams& link) {
     r.read("items_per_cycle", link.items_per_cycle, 1, 1024);
     r.read("capacity", link.capacity, 1, kMaxCount);
     r.finish();
+}
+
+// memory.dram.power: per supply rail its volts ("vdd") and currents in mA, one array entry per
+// rail; each key given replaces that figure of every rail. A "vdd" of another length than the
+// preset's replaces the rails, and then every current must be given.
+const std::pair<const char*, double DramSupply::*> kDramCurrents[] = {
+    {"idd0", &DramSupply::idd0},   {"idd2n", &DramSupply::idd2n}, {"idd3n", &DramSupply::idd3n},
+    {"idd4r", &DramSupply::idd4r}, {"idd4w", &DramSupply::idd4w}, {"idd5", &DramSupply::idd5}};
+
+void read_dram_power(const nlohmann::json& json, const std::string& source, DramConfig& m) {
+    Reader r(json, source, "memory.dram.power");
+    std::vector<double> values;
+    bool new_rails = false;
+    if (r.read_numbers("vdd", values, 1e-3, 100)) {
+        new_rails = values.size() != m.supplies.size();
+        if (new_rails) m.supplies.assign(values.size(), DramSupply{});
+        for (size_t i = 0; i < values.size(); ++i) m.supplies[i].volts = values[i];
+    }
+    for (const auto& [key, field] : kDramCurrents) {
+        if (!r.read_numbers(key, values, 0, 1e6)) {
+            if (new_rails) r.fail(r.key_path(key), "must be given: \"vdd\" names another number of supplies than the preset");
+            continue;
+        }
+        if (values.size() != m.supplies.size()) {
+            r.fail(r.key_path(key), fmt::format("has {} entries for {} supplies (one per entry of \"vdd\")", values.size(),
+                                                m.supplies.size()));
+        }
+        for (size_t i = 0; i < values.size(); ++i) m.supplies[i].*field = values[i];
+    }
+    r.finish();
+}
+
+nlohmann::json dram_power_json(const DramConfig& m) {
+    nlohmann::json out = nlohmann::json::object();
+    for (const DramSupply& s : m.supplies) out["vdd"].push_back(s.volts);
+    for (const auto& [key, field] : kDramCurrents) {
+        for (const DramSupply& s : m.supplies) out[key].push_back(s.*field);
+    }
+    return out;
 }
 
 nlohmann::json link_json(const LinkParams& l) {
@@ -176,6 +233,7 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
                                       {"t_refi", &m.t_refi}, {"t_rfc", &m.t_rfc}}) {
                 dr.read(key, *field, 0, kMaxCount);
             }
+            if (const nlohmann::json* pj = dr.object("power")) read_dram_power(*pj, source, m);
             dr.finish();
         }
         if (const nlohmann::json* sj = r.object("sram")) {
@@ -188,6 +246,8 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
             sr.read("bytes_per_cycle", m.bytes_per_cycle, 1, kMaxCount);
             sr.read("bank_interleave_bytes", m.bank_interleave_bytes, 1, kMaxCount);
             sr.read("policy", m.policy);
+            sr.read("read_pj_per_bit", m.read_pj_per_bit, 0, 1e6);
+            sr.read("write_pj_per_bit", m.write_pj_per_bit, 0, 1e6);
             if (m.policy != "coarsest-first" && m.policy != "fill") {
                 sr.fail("memory.sram.policy", "unknown policy '" + m.policy + "' (known: coarsest-first, fill)");
             }
@@ -312,7 +372,8 @@ nlohmann::json to_json(const ControllerConfig& c) {
             {"row_bytes", m.row_bytes}, {"burst_bytes", m.burst_bytes}, {"queue_depth", m.queue_depth},
             {"address_mapping", m.address_mapping},
             {"t_burst", m.t_burst}, {"t_cl", m.t_cl},   {"t_cwl", m.t_cwl}, {"t_rcd", m.t_rcd}, {"t_rp", m.t_rp},
-            {"t_ras", m.t_ras},     {"t_wr", m.t_wr},   {"t_refi", m.t_refi}, {"t_rfc", m.t_rfc}};
+            {"t_ras", m.t_ras},     {"t_wr", m.t_wr},   {"t_refi", m.t_refi}, {"t_rfc", m.t_rfc},
+            {"power", dram_power_json(m)}};
     }
     if (!c.memory.record_depth_words) resolved["memory"]["record_depth_words"] = false;
     if (c.memory.sram.bytes > 0) {
@@ -323,7 +384,9 @@ nlohmann::json to_json(const ControllerConfig& c) {
                                       {"latency_cycles", m.latency_cycles},
                                       {"bytes_per_cycle", m.bytes_per_cycle},
                                       {"bank_interleave_bytes", m.bank_interleave_bytes},
-                                      {"policy", m.policy}};
+                                      {"policy", m.policy},
+                                      {"read_pj_per_bit", sram_energy_figures(m).read_pj_per_bit},
+                                      {"write_pj_per_bit", sram_energy_figures(m).write_pj_per_bit}};
     }
     return resolved;
 }

@@ -24,6 +24,9 @@ struct SramConfig {
     uint32_t bytes_per_cycle = 32;        // a port's width: one beat
     uint32_t bank_interleave_bytes = 32;
     std::string policy = "coarsest-first";  // or "fill": every level that fits, coarse to fine
+    // Energy per bit read and written (memory_energy.hpp); 0: Horowitz's figure for `bytes`.
+    double read_pj_per_bit = 0;
+    double write_pj_per_bit = 0;
 };
 
 struct MemoryConfig {

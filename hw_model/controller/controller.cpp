@@ -6,6 +6,7 @@
 
 #include "hw_model/controller/failsafe_requester.hpp"
 #include "hw_model/controller/geometry_builder.hpp"
+#include "hw_model/controller/memory_energy.hpp"
 #include "hw_model/controller/memory_router.hpp"
 #include "hw_model/controller/pyramid_memory.hpp"
 #include "hw_model/controller/sram_memory.hpp"
@@ -128,6 +129,7 @@ struct Controller::Impl {
                                                    {"refiner", &ref_req, &ref_resp},
                                                    {"scan_out", &scan_req, &scan_resp}};
         if (primary) clients.push_back({"geometry", geo_req, geo_resp});
+        for (const PyramidMemory::Client& c : clients) client_names.push_back(c.name);
         if (config.memory.sram.bytes > 0) {
             // The on-chip level store: the router sends each client's requests to the SRAM or
             // to the pyramid memory by address.
@@ -166,6 +168,7 @@ struct Controller::Impl {
     PyramidStore store;
     PassScheduler* scheduler = nullptr;
     ScanOut* scan_out = nullptr;
+    std::vector<std::string> client_names;  // the memories' clients
     bool ran = false;
 };
 
@@ -259,6 +262,7 @@ ControllerResult Controller::run() {
     r.failsafe_extra_samples = r.shaded_samples - estimation;
     s.sim.stats().add_counter("samples.shaded") = r.shaded_samples;
     s.sim.stats().add_counter("samples.failsafe_extra") = r.failsafe_extra_samples;
+    add_memory_figures(s.config.memory, s.config.clock_mhz, cycles, s.client_names, s.sim.stats());
     ControllerResult out{std::move(r), Image(), cycles, s.sim.stats().get("cycles.reconstruction"), wall_seconds,
                          s.timed.seconds, s.sim.stats().to_json()};
     if (s.config.scan_out.enabled) out.display = s.scan_out->last_frame();

@@ -33,6 +33,7 @@ DramConfig dram_preset(const std::string& name) {
         c.t_wr = 16;
         c.t_refi = 3900;
         c.t_rfc = 260;
+        c.supplies = {{1.2, 65.0, 40.0, 55.0, 390.0, 500.0, 250.0}};  // DRAMsim3's HBM2_8Gb_x128 [power]
         return c;
     }
     throw std::invalid_argument("unknown DRAM preset '" + name + "' (known: lpddr4-3200, hbm2)");
@@ -53,6 +54,12 @@ void check_dram_config(const DramConfig& c) {
     need(c.queue_depth >= 1, "queue_depth", "must be at least 1");
     need(c.t_burst >= 1 && c.t_cl >= 1 && c.t_rcd >= 1 && c.t_rp >= 1, "t_burst, t_cl, t_rcd, t_rp", "must be at least 1");
     need(c.t_refi > c.t_rfc, "t_refi", "must be longer than t_rfc");
+    need(!c.supplies.empty(), "power.vdd", "must name at least one supply");
+    for (const DramSupply& s : c.supplies) {
+        need(s.volts > 0, "power.vdd", "every supply must be above 0 volts");
+        need(s.idd0 >= s.idd3n && s.idd4r >= s.idd3n && s.idd4w >= s.idd3n && s.idd5 >= s.idd3n && s.idd3n >= s.idd2n, "power",
+             "the currents must satisfy idd0, idd4r, idd4w, idd5 >= idd3n >= idd2n on every supply");
+    }
     // The mapping: the five fields, each once.
     std::string fields[5];
     size_t n = 0, begin = 0;

@@ -22,6 +22,18 @@
 
 namespace hab::ctl {
 
+// The datasheet currents the energy model (memory_energy.hpp) reads, one entry per supply
+// rail (LPDDR4 has two core rails, VDD1 and VDD2; HBM2 one), in mA per channel and rank.
+struct DramSupply {
+    double volts = 0;
+    double idd0 = 0;   // one bank activating and precharging every tRC
+    double idd2n = 0;  // precharge standby
+    double idd3n = 0;  // active standby
+    double idd4r = 0;  // burst read
+    double idd4w = 0;  // burst write
+    double idd5 = 0;   // all-bank refresh burst (during tRFC)
+};
+
 struct DramConfig {
     std::string preset = "lpddr4-3200";  // where the defaults came from (docs/controller.md cites them)
     double tck_ns = 0.625;               // the DRAM clock period the t* below count
@@ -43,6 +55,9 @@ struct DramConfig {
     uint32_t t_wr = 28;
     uint32_t t_refi = 6247;
     uint32_t t_rfc = 288;
+    // Micron's 6 Gb LPDDR4-3200 x16 channel (DRAMPower's memspec MICRON_6Gb_LPDDR4-3200_32bit_A;
+    // docs/controller.md#energy cites it): VDD1 and VDD2.
+    std::vector<DramSupply> supplies = {{1.8, 3.5, 2.0, 2.25, 2.25, 2.25, 10.0}, {1.1, 45.0, 27.0, 30.0, 275.0, 210.0, 90.0}};
 };
 
 // The presets' figures (docs/controller.md#dram cites them): "lpddr4-3200", "hbm2".

@@ -59,6 +59,7 @@ void LinkBase::bind_consumer(const Unit& unit, bool* asleep, uint64_t* wake) {
 // --- StatsRegistry -------------------------------------------------------------------------
 
 uint64_t& StatsRegistry::add_counter(const std::string& name) {
+    if (figures_.count(name) != 0) throw std::logic_error("statistic '" + name + "' is registered twice");
     auto [it, inserted] = counters_.emplace(name, 0);
     if (!inserted) throw std::logic_error("statistic '" + name + "' is registered twice");
     return it->second;
@@ -70,9 +71,22 @@ uint64_t StatsRegistry::get(const std::string& name) const {
     return it->second;
 }
 
+void StatsRegistry::add_figure(const std::string& name, double value) {
+    if (counters_.count(name) != 0 || !figures_.emplace(name, value).second) {
+        throw std::logic_error("statistic '" + name + "' is registered twice");
+    }
+}
+
+double StatsRegistry::figure(const std::string& name) const {
+    const auto it = figures_.find(name);
+    if (it == figures_.end()) throw std::out_of_range("no figure named '" + name + "'");
+    return it->second;
+}
+
 nlohmann::json StatsRegistry::to_json() const {
     nlohmann::json out = nlohmann::json::object();
     for (const auto& [name, value] : counters_) out[name] = value;
+    for (const auto& [name, value] : figures_) out[name] = value;
     return out;
 }
 

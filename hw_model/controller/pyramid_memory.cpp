@@ -32,6 +32,8 @@ PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::
         responses_.push_back(c.responses);
         client_counters_.push_back(ClientCounters{&stats.add_counter("memory." + c.name + ".reads"),
                                                   &stats.add_counter("memory." + c.name + ".writes"),
+                                                  &stats.add_counter("memory." + c.name + ".read_bytes"),
+                                                  &stats.add_counter("memory." + c.name + ".write_bytes"),
                                                   &stats.add_counter("memory." + c.name + ".bank_conflict_cycles")});
     }
     if (config_.kind == "dram") {
@@ -40,7 +42,15 @@ PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::
                                                stats.add_counter("memory.dram.row_misses"),
                                                stats.add_counter("memory.dram.row_conflicts"),
                                                stats.add_counter("memory.dram.refresh_waits"),
-                                               stats.add_counter("memory.dram.queue_full_cycles")});
+                                               stats.add_counter("memory.dram.queue_full_cycles"),
+                                               stats.add_counter("memory.dram.read_bursts"),
+                                               stats.add_counter("memory.dram.write_bursts"),
+                                               {}});
+        for (const Client& c : clients_) {
+            const std::string prefix = "memory.dram." + c.name + ".";
+            dram_->clients.push_back({&stats.add_counter(prefix + "activates"), &stats.add_counter(prefix + "read_bursts"),
+                                      &stats.add_counter(prefix + "write_bursts")});
+        }
     }
 }
 
@@ -65,6 +75,10 @@ void PyramidMemory::tick_dram(uint64_t cycle) {
         const MemRequest request = in.pop();
         const DramTiming::Access a = d.timing.access(cycle, request.address, request.bytes, request.op == MemOp::write);
         (a.row == DramTiming::Row::hit ? d.row_hits : a.row == DramTiming::Row::miss ? d.row_misses : d.row_conflicts) += 1;
+        const Dram::ClientBursts& mine = d.clients[c];
+        *mine.activates += a.row == DramTiming::Row::hit ? 0 : 1;
+        (request.op == MemOp::write ? d.write_bursts : d.read_bursts) += a.bursts;
+        *(request.op == MemOp::write ? mine.write_bursts : mine.read_bursts) += a.bursts;
         d.refresh_waits += a.refresh_wait ? 1 : 0;
         d.in_flight.push({InFlight{std::max(a.done, cycle + 1), static_cast<uint32_t>(c), MemResponse{request.op, request.tag}},
                           d.taken++});

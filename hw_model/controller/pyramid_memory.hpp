@@ -66,6 +66,8 @@ private:
     struct ClientCounters {
         uint64_t* reads;
         uint64_t* writes;
+        uint64_t* read_bytes;
+        uint64_t* write_bytes;
         uint64_t* bank_conflict_cycles;
     };
 
@@ -115,6 +117,14 @@ private:
         uint64_t& row_conflicts;
         uint64_t& refresh_waits;
         uint64_t& queue_full_cycles;
+        uint64_t& read_bursts;
+        uint64_t& write_bursts;
+        struct ClientBursts {
+            uint64_t* activates;
+            uint64_t* read_bursts;
+            uint64_t* write_bursts;
+        };
+        std::vector<ClientBursts> clients;
     };
     std::unique_ptr<Dram> dram_;
     // Pushes a due response to its client; false (a response-stall cycle counted) when the
@@ -135,10 +145,12 @@ private:
             ++reads_;
             read_bytes_ += request.bytes;
             ++*counters.reads;
+            *counters.read_bytes += request.bytes;
         } else {
             ++writes_;
             write_bytes_ += request.bytes;
             ++*counters.writes;
+            *counters.write_bytes += request.bytes;
         }
     }
 

@@ -25,6 +25,8 @@ SramMemory::SramMemory(std::string name, const SramConfig& config, std::vector<C
         produces(*c.responses);
         client_reads_.push_back(&stats.add_counter("sram." + c.name + ".reads"));
         client_writes_.push_back(&stats.add_counter("sram." + c.name + ".writes"));
+        client_read_bytes_.push_back(&stats.add_counter("sram." + c.name + ".read_bytes"));
+        client_write_bytes_.push_back(&stats.add_counter("sram." + c.name + ".write_bytes"));
     }
 }
 
@@ -63,6 +65,7 @@ void SramMemory::tick(uint64_t cycle) {
         (r.op == MemOp::read ? reads_ : writes_) += 1;
         (r.op == MemOp::read ? read_bytes_ : write_bytes_) += r.bytes;
         *(r.op == MemOp::read ? client_reads_ : client_writes_)[c] += 1;
+        *(r.op == MemOp::read ? client_read_bytes_ : client_write_bytes_)[c] += r.bytes;
         ++started;
         worked = true;
         if (!advanced) {

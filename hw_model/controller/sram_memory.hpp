@@ -61,6 +61,8 @@ private:
     uint64_t& response_stall_cycles_;
     std::vector<uint64_t*> client_reads_;
     std::vector<uint64_t*> client_writes_;
+    std::vector<uint64_t*> client_read_bytes_;
+    std::vector<uint64_t*> client_write_bytes_;
 
     uint32_t bank_of(uint64_t address) const {
         return static_cast<uint32_t>((address / config_.bank_interleave_bytes) % config_.banks);
