@@ -341,12 +341,17 @@ int run_sim(const SimOptions& options) {
     if (plan.hardware.memory.sram.bytes > 0) {
         const auto stat = [&](const char* key) { return result.stats.at(key).get<uint64_t>(); };
         const uint64_t on_chip = stat("sram.reads") + stat("sram.writes");
-        fmt::print("level store: {} of {} bytes hold levels 0-{}; {} of {} accesses ({:.1f}%) on chip\n",
-                   stat("sram.footprint_bytes"), plan.hardware.memory.sram.bytes,
-                   static_cast<int64_t>(stat("sram.levels_on_chip")) - 1, on_chip,
-                   on_chip + stat("memory.reads") + stat("memory.writes"),
-                   100.0 * static_cast<double>(on_chip) /
-                       static_cast<double>(std::max<uint64_t>(1, on_chip + stat("memory.reads") + stat("memory.writes"))));
+        if (stat("sram.levels_on_chip") == 0) {
+            fmt::print("level store: {} bytes hold no level (level 0's records need {}); every access goes to the {} memory\n",
+                       plan.hardware.memory.sram.bytes, stat("sram.level0_bytes"), plan.hardware.memory.kind);
+        } else {
+            fmt::print("level store: {} of {} bytes hold levels 0-{}; {} of {} accesses ({:.1f}%) on chip\n",
+                       stat("sram.footprint_bytes"), plan.hardware.memory.sram.bytes,
+                       static_cast<int64_t>(stat("sram.levels_on_chip")) - 1, on_chip,
+                       on_chip + stat("memory.reads") + stat("memory.writes"),
+                       100.0 * static_cast<double>(on_chip) /
+                           static_cast<double>(std::max<uint64_t>(1, on_chip + stat("memory.reads") + stat("memory.writes"))));
+        }
     }
     for (const std::string& line : memory_energy_lines(result.stats, plan.hardware.memory)) fmt::print("{}\n", line);
     fmt::print("passes: {} ({} geometry submissions)\n", result.stats.at("renderer.passes").get<uint64_t>(),

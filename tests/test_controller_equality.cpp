@@ -200,6 +200,7 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
         config.memory.dram = dram_preset(c.dram);
         config.memory.dram.t_refi = 3 * config.memory.dram.t_rfc;
         config.memory.sram.bytes = 30000;  // and a level store of the coarse levels
+        if (std::string(c.dram) == "hbm2") config.memory.record_order = "level";  // their per-pixel records too
     }
     Controller controller(*renderer, lattice, params, config, policy);
     Differences lockstep;

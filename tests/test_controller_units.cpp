@@ -7,12 +7,14 @@
 #include <algorithm>
 #include <limits>
 #include <optional>
+#include <set>
 #include <vector>
 #include <string>
 
 #include "hw_model/controller/config.hpp"
 #include "hw_model/controller/controller.hpp"
 #include "hw_model/controller/failsafe_requester.hpp"
+#include "hw_model/controller/pyramid_store.hpp"
 #include "hw_model/controller/word_format.hpp"
 #include "hw_model/golden_model.hpp"
 #include "raster/analytic_scenes.hpp"
@@ -190,15 +192,77 @@ TEST_CASE("the level store takes exactly the coarse levels' traffic off the pyra
     CHECK(stat(b, "sram.footprint_bytes") == level_bytes);
     // The accumulator's running records and the values stay in the pyramid memory.
     CHECK(stat(b, "memory.accumulator.reads") > 0);
-    // Too small for level 0: refused, naming the key.
     ControllerConfig tiny = flat;
     tiny.memory.sram.bytes = 16;
-    CHECK_THROWS_WITH(Controller(*renderer, lattice, p, tiny), Catch::Contains("memory.sram.bytes") && Catch::Contains("level 0 needs"));
+    // Too small for level 0: it holds nothing (as for the accumulation buffer's one full level),
+    // every access goes to the pyramid memory, and the stats say what level 0 needed.
+    Controller nothing(*renderer, lattice, p, tiny);
+    const ControllerResult c = nothing.run();
+    CHECK(c.reconstruction.padded == a.reconstruction.padded);
+    CHECK(stat(c, "sram.levels_on_chip") == 0);
+    CHECK(stat(c, "sram.reads") + stat(c, "sram.writes") == 0);
+    CHECK(stat(c, "memory.reads") == stat(a, "memory.reads"));
+    CHECK(stat(c, "sram.level0_bytes") ==
+          nothing.store().level_ranges(0)[0].second - nothing.store().level_ranges(0)[0].first);
     // A level store of level 0 only: "coarsest-first" holds one level.
     ControllerConfig one = flat;
     one.memory.sram.bytes = stored.store().level_ranges(0)[0].second - stored.store().level_ranges(0)[0].first;
     Controller coarse(*renderer, lattice, p, one);
     CHECK(coarse.run().stats.at("sram.levels_on_chip").get<uint64_t>() == 1);
+}
+
+TEST_CASE("records in level order: a level's points are one slice of every per-pixel region", "[controller][memory][sram]") {
+    auto renderer = softshadow();
+    const Lattice lattice(45, 31, 3);
+    HierarchicalParams p = params(3, 5.0, 5);
+    p.demodulate = true;
+    p.geometry_criterion = true;
+    p.primary_spp = 1;
+    const std::vector<uint32_t> n = samples_per_level(lattice, p.spp, p.alpha);
+    const PyramidStore raster(lattice, WordFormat::fp32(), n, 5, true, true, RecordLayout{});
+    const PyramidStore level(lattice, WordFormat::fp32(), n, 5, true, true, RecordLayout{true, true, true});
+    CHECK(level.footprint_bytes() == raster.footprint_bytes());
+    // Every per-pixel address is used once, and each lies in level_ranges() of its pixel's level.
+    std::set<uint64_t> seen;
+    const auto inside = [&](uint64_t address, int l) {
+        for (const auto& [begin, end] : level.level_ranges(l)) {
+            if (address >= begin && address < end) return true;
+        }
+        return false;
+    };
+    bool all_inside = true;
+    for (const Pixel& q : lattice.lattice_points(3)) {
+        const int l = lattice.level_of(q);
+        for (const uint64_t a : {level.running_address(q), level.localized_address(q), level.value_address(q),
+                                 level.output_address(q), level.geometry_address(q), level.iz_address(q)}) {
+            seen.insert(a);
+            all_inside = all_inside && inside(a, l);
+        }
+    }
+    CHECK(seen.size() == 6 * static_cast<size_t>(lattice.padded_pixels()));
+    CHECK(all_inside);
+    // Λ_0's points come first.
+    CHECK(level.running_address(lattice.lattice_points(0).back()) == (lattice.points(0) - 1) * uint64_t{level.record_bytes()});
+    // In the controller: the same image and the same accesses; with a level store more of them
+    // on chip than in raster order (Λ_0's per-pixel records join its level store).
+    ControllerConfig flat;
+    flat.scan_out.enabled = false;
+    flat.memory.sram.bytes = 256 << 10;
+    ControllerConfig ordered = flat;
+    ordered.memory.record_order = "level";
+    Controller a(*renderer, lattice, p, flat);
+    Controller b(*renderer, lattice, p, ordered);
+    const ControllerResult ra = a.run(), rb = b.run();
+    CHECK(rb.reconstruction.padded == ra.reconstruction.padded);
+    const auto stat = [](const ControllerResult& r, const char* key) { return r.stats.at(key).get<uint64_t>(); };
+    CHECK(stat(rb, "memory.reads") + stat(rb, "sram.reads") == stat(ra, "memory.reads") + stat(ra, "sram.reads"));
+    CHECK(stat(rb, "memory.writes") + stat(rb, "sram.writes") == stat(ra, "memory.writes") + stat(ra, "sram.writes"));
+    CHECK(stat(rb, "sram.reads") + stat(rb, "sram.writes") > 2 * (stat(ra, "sram.reads") + stat(ra, "sram.writes")));
+    CHECK(stat(rb, "sram.accumulator.read_bytes") > 0);  // the running records of coarse points
+    CHECK(to_json(ordered)["memory"]["record_order"] == "level");
+    CHECK(!to_json(flat)["memory"].contains("record_order"));
+    CHECK_THROWS_WITH(config_from_json(nlohmann::json::parse(R"({"memory": {"record_order": "morton"}})"), "o.json"),
+                      Catch::Contains("memory.record_order") && Catch::Contains("raster, level"));
 }
 
 TEST_CASE("records without the depth words are 8 bytes smaller and change nothing but the traffic", "[controller][memory]") {
@@ -220,6 +284,31 @@ TEST_CASE("records without the depth words are 8 bytes smaller and change nothin
     CHECK(stat(rb, "memory.read_bytes") < stat(ra, "memory.read_bytes"));
     CHECK(to_json(packed)["memory"]["record_depth_words"] == false);
     CHECK(!to_json(full)["memory"].contains("record_depth_words"));
+}
+
+TEST_CASE("an accumulation buffer's records without min and max: 16 bytes, the same image; refused for m > 0",
+          "[controller][memory]") {
+    auto renderer = softshadow();
+    const Lattice lattice(45, 31, 0);
+    const HierarchicalParams p = params(0, 5.0, 5);
+    ControllerConfig full;
+    full.scan_out.enabled = false;
+    ControllerConfig lean = full;
+    lean.memory.record_depth_words = false;
+    lean.memory.record_min_max = false;
+    Controller a(*renderer, lattice, p, full);
+    Controller b(*renderer, lattice, p, lean);
+    const ControllerResult ra = a.run(), rb = b.run();
+    CHECK(b.store().record_bytes() == 4 + 3 * 4);  // the count and the three sums
+    CHECK(rb.reconstruction.padded == ra.reconstruction.padded);
+    const auto stat = [](const ControllerResult& r, const char* key) { return r.stats.at(key).get<uint64_t>(); };
+    CHECK(stat(rb, "memory.reads") == stat(ra, "memory.reads"));
+    CHECK(stat(rb, "memory.accumulator.read_bytes") * 48 == stat(ra, "memory.accumulator.read_bytes") * 16);
+    CHECK(to_json(lean)["memory"]["record_min_max"] == false);
+    CHECK(!to_json(full)["memory"].contains("record_min_max"));
+    const Lattice deep(45, 31, 3);
+    CHECK_THROWS_WITH(Controller(*renderer, deep, params(3, 5.0, 5), lean),
+                      Catch::Contains("memory.record_min_max") && Catch::Contains("m = 3"));
 }
 
 TEST_CASE("the sample configuration file lists every key with its default", "[controller][config]") {

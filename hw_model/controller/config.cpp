@@ -205,6 +205,11 @@ ControllerConfig config_from_json(const nlohmann::json& json, const std::string&
         r.read("bank_interleave_bytes", c.memory.bank_interleave_bytes, 1, kMaxCount);
         r.read("kind", c.memory.kind);
         r.read("record_depth_words", c.memory.record_depth_words);
+        r.read("record_min_max", c.memory.record_min_max);
+        r.read("record_order", c.memory.record_order);
+        if (c.memory.record_order != "raster" && c.memory.record_order != "level") {
+            r.fail("memory.record_order", "unknown order '" + c.memory.record_order + "' (known: raster, level)");
+        }
         if (c.memory.kind != "flat" && c.memory.kind != "dram") {
             r.fail("memory.kind", "unknown kind '" + c.memory.kind + "' (known: flat, dram)");
         }
@@ -376,6 +381,8 @@ nlohmann::json to_json(const ControllerConfig& c) {
             {"power", dram_power_json(m)}};
     }
     if (!c.memory.record_depth_words) resolved["memory"]["record_depth_words"] = false;
+    if (!c.memory.record_min_max) resolved["memory"]["record_min_max"] = false;
+    if (c.memory.record_order != "raster") resolved["memory"]["record_order"] = c.memory.record_order;
     if (c.memory.sram.bytes > 0) {
         const SramConfig& m = c.memory.sram;
         resolved["memory"]["sram"] = {{"bytes", m.bytes},

@@ -38,6 +38,12 @@ struct MemoryConfig {
     // The record layout: false drops the 8 bytes of depth min/max each record carries from the
     // model's first layout (nothing reads them; criterion 4 reads the Z pyramid).
     bool record_depth_words = true;
+    // false: records without the per-channel min and max (6 words); only for m = 0, the
+    // accumulation buffer, which makes no decisions (refused otherwise when the run starts).
+    bool record_min_max = true;
+    // The order of the per-pixel regions: "raster", or "level" (the points of Λ_0 first, then
+    // Λ_1 \ Λ_0, …: a level's points one slice each, so an on-chip level store can hold them).
+    std::string record_order = "raster";
     uint32_t banks = 8;
     uint32_t latency_cycles = 20;         // accept -> response pushed, for one beat
     uint32_t bytes_per_cycle = 64;        // data bus width: one beat

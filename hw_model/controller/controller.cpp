@@ -22,8 +22,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-HierarchicalParams checked(const HierarchicalParams& params, const Lattice& lattice) {
+HierarchicalParams checked(const HierarchicalParams& params, const Lattice& lattice, const MemoryConfig& memory) {
     validate(params);
+    if (!memory.record_min_max && params.levels > 0) {
+        throw std::invalid_argument("memory.record_min_max: false drops the min and max words the radiance criteria read; only "
+                                    "an accumulation buffer (m = 0) runs without them, this run has m = " +
+                                    std::to_string(params.levels));
+    }
     if (params.levels != lattice.levels()) {
         throw std::invalid_argument("parameters ask for m = " + std::to_string(params.levels) +
                                     " levels but the lattice has " + std::to_string(lattice.levels()));
@@ -35,7 +40,9 @@ HierarchicalParams checked(const HierarchicalParams& params, const Lattice& latt
 
 // The records the level store holds (memory.sram.policy): levels coarse to fine, each whole
 // (its level store and Z records) or not at all; "coarsest-first" stops at the first that does
-// not fit, "fill" goes on with the finer ones. Refused when not even level 0 fits.
+// not fit, "fill" goes on with the finer ones. One too small for level 0 holds nothing (the
+// same hardware running a frame whose coarsest level is too large for it, as the accumulation
+// buffer's one full-resolution level is): sram.level0_bytes says what level 0 needed.
 std::vector<AddressRange> on_chip_ranges(const PyramidStore& store, int levels, const SramConfig& sram, StatsRegistry& stats) {
     std::vector<AddressRange> ranges;
     uint64_t left = sram.bytes, levels_on_chip = 0;
@@ -43,12 +50,9 @@ std::vector<AddressRange> on_chip_ranges(const PyramidStore& store, int levels, 
         uint64_t bytes = 0;
         const auto level = store.level_ranges(l);
         for (const auto& [begin, end] : level) bytes += end - begin;
+        if (l == 0) stats.add_counter("sram.level0_bytes") = bytes;
         if (level.empty()) continue;
         if (bytes > left) {
-            if (l == 0) {
-                throw std::invalid_argument("memory.sram.bytes: " + std::to_string(sram.bytes) +
-                                            " bytes hold no level's records (level 0 needs " + std::to_string(bytes) + ")");
-            }
             if (sram.policy == "coarsest-first") break;
             continue;
         }
@@ -57,6 +61,16 @@ std::vector<AddressRange> on_chip_ranges(const PyramidStore& store, int levels, 
         for (const auto& [begin, end] : level) ranges.push_back({begin, end});
     }
     std::sort(ranges.begin(), ranges.end(), [](const AddressRange& a, const AddressRange& b) { return a.begin < b.begin; });
+    // Adjacent ranges as one (level order: consecutive levels' slices of a region touch).
+    std::vector<AddressRange> merged;
+    for (const AddressRange& r : ranges) {
+        if (!merged.empty() && merged.back().end == r.begin) {
+            merged.back().end = r.end;
+        } else {
+            merged.push_back(r);
+        }
+    }
+    ranges = std::move(merged);
     stats.add_counter("sram.levels_on_chip") = levels_on_chip;
     stats.add_counter("sram.footprint_bytes") = sram.bytes - left;
     return ranges;
@@ -66,14 +80,15 @@ struct Controller::Impl {
     Impl(Renderer& renderer, const Lattice& lattice_in, const HierarchicalParams& params_in, const ControllerConfig& config_in,
          SchedulePolicy policy)
         : lattice(lattice_in),
-          params(checked(params_in, lattice_in)),
+          params(checked(params_in, lattice_in, config_in.memory)),
           config(config_in),
           n(samples_per_level(lattice, params.spp, params.alpha)),
           drawn(samples_drawn_per_level(n)),
           timed(renderer),
           sim(config.watchdog_cycles),
           store(lattice, config.word_format, n, static_cast<uint32_t>(params.n_fail), params.demodulate,
-                params.geometry_criterion, config.memory.record_depth_words) {
+                params.geometry_criterion,
+                RecordLayout{config.memory.record_depth_words, config.memory.record_min_max, config.memory.record_order == "level"}) {
         require_renderer_supports(renderer, params);
         require_level_zero_samples(lattice, params, n);
         const LinksConfig& lc = config.links;

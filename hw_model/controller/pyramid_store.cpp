@@ -5,11 +5,12 @@
 namespace hab::ctl {
 
 PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, const std::vector<uint32_t>& n_per_level,
-                           uint32_t n_fail, bool demodulated, bool geometry, bool depth_words)
+                           uint32_t n_fail, bool demodulated, bool geometry, RecordLayout layout)
     : lattice_(lattice),
       format_(format),
       padded_width_(static_cast<size_t>(lattice.padded_width())),
-      record_bytes_(4 + 9 * format.bytes() + (depth_words ? 8 : 0) + (demodulated ? 3 * format.bytes() : 0)),
+      record_bytes_(4 + 3 * format.bytes() + (layout.min_max ? 6 * format.bytes() : 0) + (layout.depth_words ? 8 : 0) +
+                    (demodulated ? 3 * format.bytes() : 0)),
       value_bytes_(3 * format.bytes() + 1),
       n_(n_per_level),
       running_(static_cast<size_t>(lattice.padded_pixels())),
@@ -59,6 +60,17 @@ PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, con
         }
     }
     end_ = address;
+    if (layout.level_order) {  // Λ_0's points, then Λ_1 \ Λ_0's, …: each in raster order
+        constexpr uint32_t unranked = UINT32_MAX;
+        address_rank_.assign(pixels, unranked);
+        uint32_t next = 0;
+        for (int l = 0; l <= lattice.levels(); ++l) {
+            for (const Pixel& p : lattice.lattice_points(l)) {
+                uint32_t& rank = address_rank_[padded_index(p)];
+                if (rank == unranked) rank = next++;
+            }
+        }
+    }
 }
 
 std::vector<std::pair<uint64_t, uint64_t>> PyramidStore::level_ranges(int level) const {
@@ -67,6 +79,21 @@ std::vector<std::pair<uint64_t, uint64_t>> PyramidStore::level_ranges(int level)
     const auto points = static_cast<uint64_t>(lattice_.points(level));
     if (has_level_store(level)) ranges.emplace_back(level_base_[l], level_base_[l] + points * record_bytes_);
     if (z_pyramid_ && level >= 1) ranges.emplace_back(z_base_[l], z_base_[l] + points * kZRecordBytes);
+    if (!address_rank_.empty()) {
+        // The slice [P_(l-1), P_l) of each per-pixel region: the points of Λ_l \ Λ_(l-1).
+        const uint64_t first = level == 0 ? 0 : static_cast<uint64_t>(lattice_.points(level - 1));
+        const auto slice = [&](uint64_t base, uint64_t bytes) {
+            ranges.emplace_back(base + first * bytes, base + points * bytes);
+        };
+        slice(0, record_bytes_);
+        slice(localized_base_, record_bytes_);
+        slice(value_base_, value_bytes_);
+        if (demodulated_) slice(output_base_, value_bytes_);
+        if (!geometry_.empty()) {
+            slice(geometry_base_, kGeometryRecordBytes);
+            slice(iz_base_, 4);
+        }
+    }
     return ranges;
 }
 

@@ -32,14 +32,28 @@ struct PointRecord {
     SampleStatistics<float> statistics() const { return SampleStatistics<float>{count, sum, min, max}; }
 };
 
+// The address map's layout (memory.record_*): the values are the same in every layout; only
+// the bytes of a record and the addresses change.
+struct RecordLayout {
+    // Each record carries the 8 bytes of depth min/max of the model's first layout (nothing
+    // reads them: criterion 4 reads the Z pyramid).
+    bool depth_words = true;
+    // Each record carries the per-channel min and max (6 words) the radiance criteria read; an
+    // accumulation buffer (m = 0: no decisions) needs only the count and the sums.
+    bool min_max = true;
+    // Every per-pixel region (running and localized records, values, output, G-buffer, 1/z) in
+    // level order: the points of Λ_0 first, then those of Λ_1 \ Λ_0, …, so that the per-pixel
+    // data of a level's own points is one slice of each region (level_ranges); else raster order.
+    bool level_order = false;
+};
+
 class PyramidStore {
 public:
     // `demodulated`: records hold Ls beside D and the output L̂ is a region of its own;
     // `geometry`: the G-buffer of the primary passes and the Z pyramid (ALGORITHM.md §9);
-    // `depth_words`: each record carries the 8 bytes of depth min/max of the model's first
-    // layout (memory.record_depth_words; nothing reads them: criterion 4 reads the Z pyramid).
+    // `layout`: what a record holds and the order of the per-pixel regions (RecordLayout).
     PyramidStore(const Lattice& lattice, const WordFormat& format, const std::vector<uint32_t>& n_per_level,
-                 uint32_t n_fail, bool demodulated = false, bool geometry = false, bool depth_words = true);
+                 uint32_t n_fail, bool demodulated = false, bool geometry = false, RecordLayout layout = {});
 
     const Lattice& lattice() const { return lattice_; }
     const WordFormat& format() const { return format_; }
@@ -57,6 +71,11 @@ public:
     size_t level_index(Pixel p, int level) const { return lattice_.level_index(p, level); }
     size_t padded_index(Pixel p) const {
         return static_cast<size_t>(p.y) * padded_width_ + static_cast<size_t>(p.x);
+    }
+    // The index of p in the per-pixel regions of the address map: raster or level order.
+    size_t address_index(Pixel p) const {
+        const size_t i = padded_index(p);
+        return address_rank_.empty() ? i : address_rank_[i];
     }
 
     Neighbours neighbours(Pixel p) const { return lattice_.neighbours(p); }
@@ -81,7 +100,7 @@ public:
     Rgb& output(Pixel p) { return demodulated_ ? output_[lattice_.padded_index(p)] : value(p); }
     const Rgb& output(Pixel p) const { return demodulated_ ? output_[lattice_.padded_index(p)] : value(p); }
     uint64_t output_address(Pixel p) const {
-        return demodulated_ ? output_base_ + padded_index(p) * uint64_t{value_bytes_} : value_address(p);
+        return demodulated_ ? output_base_ + address_index(p) * uint64_t{value_bytes_} : value_address(p);
     }
 
     // The G-buffer (per pixel: the primary samples' accumulator, then its PixelGeometry), 1/z
@@ -95,8 +114,8 @@ public:
     const ZPyramid& z_pyramid() const { return z_; }
     static constexpr uint32_t kGeometryRecordBytes = 64;  // count, z range, Σ1/z, Σn, Σρ, ΣLe, id, emitters
     static constexpr uint32_t kZRecordBytes = 32;         // 1/z range, Σn, nmin, id (and a pad word)
-    uint64_t geometry_address(Pixel p) const { return geometry_base_ + padded_index(p) * uint64_t{kGeometryRecordBytes}; }
-    uint64_t iz_address(Pixel p) const { return iz_base_ + padded_index(p) * 4; }
+    uint64_t geometry_address(Pixel p) const { return geometry_base_ + address_index(p) * uint64_t{kGeometryRecordBytes}; }
+    uint64_t iz_address(Pixel p) const { return iz_base_ + address_index(p) * 4; }
     uint64_t z_address(Pixel p, int level) const {
         return z_base_[static_cast<size_t>(level)] + level_index(p, level) * uint64_t{kZRecordBytes};
     }
@@ -106,17 +125,19 @@ public:
 
     // Address map (bytes): running records, then the level stores, the localized records, the
     // values L̂ (three words and a flag byte each).
-    uint32_t record_bytes() const { return record_bytes_; }  // 4 + 9 w + 8 (+ 3 w demodulated; - 8 without depth words)
+    // 4 + 9 w + 8 (+ 3 w demodulated; - 8 without depth words; - 6 w without min and max)
+    uint32_t record_bytes() const { return record_bytes_; }
     uint32_t value_bytes() const { return value_bytes_; }    // 3 w + 1
-    uint64_t running_address(Pixel p) const { return padded_index(p) * uint64_t{record_bytes_}; }
+    uint64_t running_address(Pixel p) const { return address_index(p) * uint64_t{record_bytes_}; }
     uint64_t level_address(Pixel p, int level) const {
         return level_base_[static_cast<size_t>(level)] + level_index(p, level) * uint64_t{record_bytes_};
     }
-    uint64_t localized_address(Pixel p) const { return localized_base_ + padded_index(p) * uint64_t{record_bytes_}; }
-    uint64_t value_address(Pixel p) const { return value_base_ + padded_index(p) * uint64_t{value_bytes_}; }
+    uint64_t localized_address(Pixel p) const { return localized_base_ + address_index(p) * uint64_t{record_bytes_}; }
+    uint64_t value_address(Pixel p) const { return value_base_ + address_index(p) * uint64_t{value_bytes_}; }
     uint64_t footprint_bytes() const { return end_; }
     // The address ranges of level l's own records: its level store (when N_l > 0) and its Z
-    // records (criterion 4, l >= 1). What an on-chip level store may hold.
+    // records (criterion 4, l >= 1); in level order also the slice of every per-pixel region
+    // that holds the points of Λ_l \ Λ_(l-1). What an on-chip level store may hold.
     std::vector<std::pair<uint64_t, uint64_t>> level_ranges(int level) const;
 
     const std::vector<Rgb>& values() const { return value_; }
@@ -157,6 +178,7 @@ private:
     uint64_t iz_base_ = 0;
     std::vector<uint64_t> z_base_;
     uint64_t end_ = 0;
+    std::vector<uint32_t> address_rank_;  // level order: per padded index, its address index (empty: raster)
 };
 
 }  // namespace hab::ctl
