@@ -76,8 +76,8 @@ TEST_CASE("a frame's energy is the sum of its counted accesses times the figures
         CHECK(n("energy_pj.dram.read") == Approx(n("memory.dram.read_bursts") * d.read_burst_pj));
         CHECK(n("energy_pj.dram.write") == Approx(n("memory.dram.write_bursts") * d.write_burst_pj));
         const DramTiming timing(config.memory.dram, config.clock_mhz);
-        const double ranks = config.memory.dram.channels * config.memory.dram.ranks;
-        CHECK(n("dram.refreshes_due") == ranks * std::floor(static_cast<double>(r.cycles) / timing.cycles().refi));
+        const double ranks = static_cast<double>(config.memory.dram.channels * config.memory.dram.ranks);
+        CHECK(n("dram.refreshes_due") == ranks * static_cast<double>(r.cycles / timing.cycles().refi));
         CHECK(n("energy_pj.dram.refresh") == Approx(n("dram.refreshes_due") * d.refresh_pj));
         CHECK(n("energy_pj.dram.background") == Approx(ranks * d.background_mw * static_cast<double>(r.cycles)));  // 1 ns cycles
         CHECK(n("energy_pj.dram.total") == Approx(n("energy_pj.dram.activate") + n("energy_pj.dram.read") + n("energy_pj.dram.write") +
