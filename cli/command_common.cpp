@@ -2,6 +2,7 @@
 #include <cmath>
 #include <bit>
 #include <cstdlib>
+#include <filesystem>
 #include <limits>
 #include <map>
 
@@ -531,6 +532,22 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     p.radiance_bound = lmax_given ? o.lmax : scene_bound;
     p.propagate_localization = o.propagate_localization;
     return p;
+}
+
+}  // namespace hab::cli
+
+namespace hab::cli {
+
+ctl::ControllerConfig hardware_option(const std::string& path) {
+    // A directory opens as a stream and then fails to read with a message naming nothing.
+    if (std::filesystem::is_directory(path)) throw std::runtime_error("--hw " + path + ": is a directory, not a configuration file");
+    try {
+        return ctl::load_config(path);
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--hw ") + error.what());
+    } catch (const std::runtime_error& error) {
+        throw std::runtime_error(std::string("--hw ") + error.what());
+    }
 }
 
 }  // namespace hab::cli

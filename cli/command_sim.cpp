@@ -136,17 +136,7 @@ SimPlan plan_sim(const SimOptions& o) {
                                                  static_cast<double>(limit) / gib));
         }
     }
-    if (!o.hw.empty()) {
-        // A directory opens as a stream and then fails to read with a message naming nothing.
-        if (std::filesystem::is_directory(o.hw)) throw std::runtime_error("--hw " + o.hw + ": is a directory, not a configuration file");
-        try {
-            plan.hardware = ctl::load_config(o.hw);
-        } catch (const std::invalid_argument& error) {
-            throw UsageError(std::string("--hw ") + error.what());
-        } catch (const std::runtime_error& error) {
-            throw std::runtime_error(std::string("--hw ") + error.what());
-        }
-    }
+    if (!o.hw.empty()) plan.hardware = hardware_option(o.hw);
     try {
         plan.trace_window = ctl::parse_trace_window(o.trace_window);
     } catch (const std::invalid_argument& error) {

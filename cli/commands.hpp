@@ -16,6 +16,7 @@
 
 #include "cli/display_views.hpp"
 #include "hw_model/color.hpp"
+#include "hw_model/controller/config.hpp"
 #include "hw_model/golden_model.hpp"
 #include "hw_model/sampler.hpp"
 #include "raster/analytic_scenes.hpp"
@@ -178,6 +179,20 @@ struct SimOptions {
 };
 CLI::App* add_sim_command(CLI::App& app, SimOptions& options);
 int run_sim(const SimOptions& options);
+
+// `hab config [--hw FILE] [--hash | --markdown]`: the controller's resolved configuration as
+// JSON (the defaults without --hw: hw_model/controller/default_config.json is this output),
+// its hash, or the parameter table docs/controller.md holds.
+struct ConfigOptions {
+    std::string hw;
+    bool hash = false;
+    bool markdown = false;
+};
+CLI::App* add_config_command(CLI::App& app, ConfigOptions& options);
+// The configuration file of --hw, read as `sim` and `config` read it: a bad key or value is a
+// usage error, a file that cannot be read a runtime failure, each naming --hw and the file.
+ctl::ControllerConfig hardware_option(const std::string& path);
+int run_config(const ConfigOptions& options);
 
 CLI::App* add_render_command(CLI::App& app, RenderOptions& options);
 struct ViewOptions {

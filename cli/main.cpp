@@ -49,6 +49,8 @@ int main(int argc, char** argv) {
         CLI::App* sim = add_sim_command(app, sim_options);
         CompareOptions compare_options;
         CLI::App* compare = add_compare_command(app, compare_options);
+        ConfigOptions config_options;
+        CLI::App* config = add_config_command(app, config_options);
 
         try {
             app.parse(argc, argv);
@@ -95,6 +97,10 @@ int main(int argc, char** argv) {
             if (compare->parsed()) {
                 command = "hab compare";
                 return run_compare(compare_options);
+            }
+            if (config->parsed()) {
+                command = "hab config";
+                return run_config(config_options);
             }
             if (scenes->parsed()) {
                 command = "hab scenes";

@@ -295,6 +295,13 @@ CASES = [
     case("view-exposure-zero", "view {dir}/dump.exr --exposure 0", USAGE, "--exposure", "0"),
     case("view-frames-negative", "view {dir}/dump.exr --frames -1", USAGE, "--frames", "-1"),
     # --- scenes
+    # --- config
+    case("config-hw-missing", f"config --hw {{dir}}/missing.json", FAILURE, "--hw", "missing.json", "cannot open"),
+    case("config-hw-directory", f"config --hw {{dir}}/a_dir", FAILURE, "--hw", "a_dir", "directory"),
+    case("config-hw-malformed", f"config --hw {{dir}}/hw_garbage.json", FAILURE, "hw_garbage.json", "not valid JSON"),
+    case("config-hash-and-markdown", "config --hash --markdown", USAGE, "--hash", "--markdown"),
+    case("config-markdown-with-hw", f"config --markdown --hw {{dir}}/hw_garbage.json", USAGE, "--markdown", "--hw"),
+    case("config-unknown-option", "config --bogus", USAGE, "--bogus"),
     case("scenes-unknown-option", "scenes --bogus", USAGE, "--bogus"),
     case("scenes-extra-argument", "scenes extra", USAGE, "extra", "not a scene file"),
     case("scenes-file-missing", "scenes nope.json", USAGE, "nope.json", "no such file"),
@@ -377,7 +384,7 @@ def test_a_bad_input_fails_with_a_clear_message_and_leaves_nothing(tmp_path, inp
 
 def test_the_table_covers_every_command():
     commands = {case_of(c).args[0] for c in CASES if case_of(c).args}
-    assert {"render", "master", "sim", "sweep", "inspect", "view", "scenes"} <= commands
+    assert {"render", "master", "sim", "sweep", "inspect", "view", "scenes", "config"} <= commands
     assert len({case_of(c).id for c in CASES}) == len(CASES)
 
 

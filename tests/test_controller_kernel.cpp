@@ -167,13 +167,57 @@ struct MemoryBench {
         auto& req = sim.add_link<MemRequest>("requests", request_link);
         auto& resp = sim.add_link<MemResponse>("responses", response_link);
         client = &sim.add_unit<MemoryClient>("client", req, resp, std::move(requests));
-        sim.add_unit<PyramidMemory>("memory", config, std::vector<PyramidMemory::Client>{{"client", &req, &resp}}, sim.stats(),
+        sim.add_unit<PyramidMemory>("memory", config, std::vector<PyramidMemory::Client>{{"client", &req, &resp}}, StatsScope(sim.stats(), "memory"),
                                     1000.0 / config.dram.tck_ns);  // a DRAM's timing counts one cycle per DRAM clock
     }
     void run() {
         sim.run([&] { return all_done(sim); }, 100000);
     }
 };
+
+TEST_CASE("statistics are scoped by the unit's instance: two memories in one simulator count apart", "[controller][kernel][stats]") {
+    Simulator sim;
+    const MemoryConfig config;
+    const auto add_memory = [&](const std::string& name, std::vector<MemRequest> requests) {
+        auto& req = sim.add_link<MemRequest>(name + ".requests", LinkParams{1, 1, 4});
+        auto& resp = sim.add_link<MemResponse>(name + ".responses", LinkParams{1, 1, 4});
+        sim.add_unit<MemoryClient>(name + ".client", req, resp, std::move(requests));
+        sim.add_unit<PyramidMemory>(name, config, std::vector<PyramidMemory::Client>{{"client", &req, &resp}},
+                                    StatsScope(sim.stats(), name), 1000.0);
+    };
+    add_memory("near", {MemRequest{MemOp::read, 0, 48, 0}});
+    add_memory("far", {MemRequest{MemOp::read, 0, 48, 0}, MemRequest{MemOp::write, 64, 48, 1}});
+    sim.run([&] { return all_done(sim); }, 10000);
+    CHECK(sim.stats().get("near.reads") == 1);
+    CHECK(sim.stats().get("far.reads") == 1);
+    CHECK(sim.stats().get("far.writes") == 1);
+    CHECK(sim.stats().get("near.client.read_bytes") == 48);
+    CHECK(sim.stats().get("far.client.write_bytes") == 48);
+    // A second instance in the same scope collides, naming the counter.
+    Simulator other;
+    auto& req = other.add_link<MemRequest>("r", LinkParams{});
+    auto& resp = other.add_link<MemResponse>("s", LinkParams{});
+    other.add_unit<PyramidMemory>("a", config, std::vector<PyramidMemory::Client>{{"c", &req, &resp}},
+                                  StatsScope(other.stats(), "memory"), 1000.0);
+    CHECK_THROWS_WITH(other.add_unit<PyramidMemory>("b", config, std::vector<PyramidMemory::Client>{},
+                                                    StatsScope(other.stats(), "memory"), 1000.0),
+                      Catch::Contains("'memory.reads' is registered twice"));
+}
+
+TEST_CASE("frame counters are shared by every unit that adds to them, and never alias a unit's counter", "[controller][kernel][stats]") {
+    StatsRegistry stats;
+    const StatsScope a(stats, "a"), b(stats, "b");
+    uint64_t& total_a = a.frame_counter("points.interpolated");
+    uint64_t& total_b = b.frame_counter("points.interpolated");
+    total_a += 2;
+    total_b += 3;
+    CHECK(&total_a == &total_b);
+    CHECK(stats.get("points.interpolated") == 5);
+    a.counter("reads") = 7;
+    CHECK(stats.get("a.reads") == 7);
+    CHECK_THROWS_WITH(stats.frame_counter("a.reads"), Catch::Contains("registered twice"));
+    CHECK_THROWS_WITH(stats.add_counter("points.interpolated"), Catch::Contains("registered twice"));
+}
 
 }  // namespace
 
@@ -528,7 +572,8 @@ TEST_CASE("the renderer port streams fragments_per_cycle after submission_setup_
             auto& passes = sim.add_link<PassRequest>("passes", LinkParams{1, 1, 2});
             auto& fragments = sim.add_link<Fragment>("fragments", LinkParams{1, rate, 64});
             sim.add_unit<OnePass>(passes, PassRequest{0, PassKind::estimation, 2, 0, 3, hab::PixelSet::lattice_level(2)});
-            sim.add_unit<RendererPort>("port", RendererPortConfig{rate, setup}, *renderer, lattice, passes, fragments, nullptr, false, sim.stats());
+            sim.add_unit<RendererPort>("port", RendererPortConfig{rate, setup}, *renderer, lattice, passes, fragments, nullptr, false,
+                                    StatsScope(sim.stats(), "renderer"));
             auto& sink = sim.add_unit<FragmentSink>(fragments, 3 * 153);
             sim.run([&] { return all_done(sim); }, 100000);
             INFO("rate " << rate << ", setup " << setup);

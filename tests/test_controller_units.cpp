@@ -311,14 +311,73 @@ TEST_CASE("an accumulation buffer's records without min and max: 16 bytes, the s
                       Catch::Contains("memory.record_min_max") && Catch::Contains("m = 3"));
 }
 
-TEST_CASE("the sample configuration file lists every key with its default", "[controller][config]") {
+namespace {
+
+std::string source_text(const std::string& relative) {
+    std::ifstream in(std::string(HAB_SOURCE_DIR) + "/" + relative, std::ios::binary);
+    REQUIRE(in);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void leaf_keys(const nlohmann::json& json, const std::string& prefix, std::set<std::string>& keys) {
+    for (auto it = json.begin(); it != json.end(); ++it) {
+        if (it->is_object()) {
+            leaf_keys(*it, prefix + it.key() + ".", keys);
+        } else {
+            keys.insert(prefix + it.key());
+        }
+    }
+}
+
+}  // namespace
+
+TEST_CASE("the sample configuration file is the declared defaults, byte for byte", "[controller][config]") {
     const std::string path = std::string(HAB_SOURCE_DIR) + "/hw_model/controller/default_config.json";
     const ControllerConfig config = load_config(path);
     CHECK(to_json(config) == to_json(ControllerConfig{}));
-    std::ifstream in(path);
-    const nlohmann::json text = nlohmann::json::parse(in);
-    CHECK(text == to_json(ControllerConfig{}));
+    // `hab config` prints exactly this; regenerate the file with `build/hab config > …`.
+    CHECK(source_text("hw_model/controller/default_config.json") == to_json(ControllerConfig{}).dump(2) + "\n");
     CHECK_THROWS_WITH(load_config("/nonexistent/hw.json"), Catch::Contains("/nonexistent/hw.json"));
+}
+
+TEST_CASE("docs/controller.md's parameter table is the units' declarations", "[controller][config]") {
+    const std::string doc = source_text("docs/controller.md");
+    const std::string begin = "<!-- parameters: `build/hab config --markdown` prints this table -->\n";
+    const std::string end = "<!-- end of parameters -->";
+    const size_t from = doc.find(begin);
+    REQUIRE(from != std::string::npos);
+    const size_t to = doc.find(end, from);
+    REQUIRE(to != std::string::npos);
+    // Regenerate with `build/hab config --markdown` between the two markers.
+    CHECK(doc.substr(from + begin.size(), to - from - begin.size()) == parameter_table_markdown(parameter_rows()));
+}
+
+TEST_CASE("every key of the resolved configuration is declared once, with a row of the table", "[controller][config]") {
+    // Every conditional key present: a fixed-point word, a DRAM, a level store, the record options.
+    ControllerConfig all;
+    all.word_format = WordFormat::fixed(6, 10);
+    all.memory.kind = "dram";
+    all.memory.sram.bytes = 4096;
+    all.memory.record_depth_words = false;
+    all.memory.record_min_max = false;
+    all.memory.record_order = "level";
+    const nlohmann::json resolved = to_json(all);
+    std::set<std::string> written;
+    leaf_keys(resolved, "", written);
+    std::set<std::string> documented;
+    for (const ParameterRow& row : parameter_rows()) {
+        CHECK(documented.insert(row.key).second);  // no key twice
+        CHECK(!row.meaning.empty());
+    }
+    CHECK(written == documented);
+    // The resolved form reads back to itself, and the defaults leave the conditional keys out.
+    CHECK(to_json(config_from_json(resolved, "all.json")) == resolved);
+    std::set<std::string> defaults;
+    leaf_keys(to_json(ControllerConfig{}), "", defaults);
+    for (const char* key : {"memory.kind", "memory.dram.preset", "memory.sram.bytes", "memory.record_order",
+                            "word_format.integer_bits"}) {
+        CHECK(defaults.count(key) == 0);
+    }
 }
 
 TEST_CASE("the failsafe mask is walked hierarchically: empty tiles are culled and cost nothing", "[controller][failsafe]") {

@@ -43,14 +43,14 @@ HierarchicalParams checked(const HierarchicalParams& params, const Lattice& latt
 // not fit, "fill" goes on with the finer ones. One too small for level 0 holds nothing (the
 // same hardware running a frame whose coarsest level is too large for it, as the accumulation
 // buffer's one full-resolution level is): sram.level0_bytes says what level 0 needed.
-std::vector<AddressRange> on_chip_ranges(const PyramidStore& store, int levels, const SramConfig& sram, StatsRegistry& stats) {
+std::vector<AddressRange> on_chip_ranges(const PyramidStore& store, int levels, const SramConfig& sram, const StatsScope& stats) {
     std::vector<AddressRange> ranges;
     uint64_t left = sram.bytes, levels_on_chip = 0;
     for (int l = 0; l <= levels; ++l) {
         uint64_t bytes = 0;
         const auto level = store.level_ranges(l);
         for (const auto& [begin, end] : level) bytes += end - begin;
-        if (l == 0) stats.add_counter("sram.level0_bytes") = bytes;
+        if (l == 0) stats.counter("level0_bytes") = bytes;
         if (level.empty()) continue;
         if (bytes > left) {
             if (sram.policy == "coarsest-first") break;
@@ -71,8 +71,8 @@ std::vector<AddressRange> on_chip_ranges(const PyramidStore& store, int levels, 
         }
     }
     ranges = std::move(merged);
-    stats.add_counter("sram.levels_on_chip") = levels_on_chip;
-    stats.add_counter("sram.footprint_bytes") = sram.bytes - left;
+    stats.counter("levels_on_chip") = levels_on_chip;
+    stats.counter("footprint_bytes") = sram.bytes - left;
     return ranges;
 }
 
@@ -123,23 +123,23 @@ struct Controller::Impl {
         // Pipeline order (producers first); the simulator ticks them in reverse.
         scheduler = &sim.add_unit<PassScheduler>("pass_scheduler", policy, lattice, drawn,
                                                  primary ? params.primary_spp : 0u, pass_requests, refine, pass_done,
-                                                 geometry_done, failsafe, level_done, stats);
+                                                 geometry_done, failsafe, level_done, StatsScope(stats, "scheduler"));
         sim.add_unit<RendererPort>("renderer_port", config.renderer_port, timed, lattice, pass_requests, fragments,
-                                   primary_fragments, params.demodulate, stats);
+                                   primary_fragments, params.demodulate, StatsScope(stats, "renderer"));
         if (primary) {
             sim.add_unit<GeometryBuilder>("geometry_builder", config.geometry, store, params.primary_spp, *primary_fragments,
-                                          *geo_req, *geo_resp, *geometry_done, stats);
+                                          *geo_req, *geo_resp, *geometry_done, StatsScope(stats, "geometry"));
         }
         sim.add_unit<SampleAccumulator>("sample_accumulator", config.accumulator, store, fragments, acc_req, acc_resp,
-                                        pass_done, stats);
+                                        pass_done, StatsScope(stats, "accumulator"));
         sim.add_unit<Refiner>("refiner", config.refiner, params, store, refine, ref_req, ref_resp, localized, level_done,
-                              level_done_display, stats);
+                              level_done_display, StatsScope(stats, "refiner"));
         std::vector<uint32_t> localized_count;
         for (int l = 0; l <= lattice.levels(); ++l) localized_count.push_back(store.localized_count(l));
         sim.add_unit<FailsafeRequester>("failsafe_requester", config.failsafe, lattice, drawn, localized_count, localized,
-                                        failsafe, stats);
+                                        failsafe, StatsScope(stats, "failsafe"));
         scan_out = &sim.add_unit<ScanOut>("scan_out", config.scan_out, config.clock_mhz, store, level_done_display, scan_req,
-                                          scan_resp, stats);
+                                          scan_resp, StatsScope(stats, "scan_out"));
         std::vector<PyramidMemory::Client> clients{{"accumulator", &acc_req, &acc_resp},
                                                    {"refiner", &ref_req, &ref_resp},
                                                    {"scan_out", &scan_req, &scan_resp}};
@@ -148,7 +148,7 @@ struct Controller::Impl {
         if (config.memory.sram.bytes > 0) {
             // The on-chip level store: the router sends each client's requests to the SRAM or
             // to the pyramid memory by address.
-            const std::vector<AddressRange> on_chip = on_chip_ranges(store, lattice.levels(), config.memory.sram, stats);
+            const std::vector<AddressRange> on_chip = on_chip_ranges(store, lattice.levels(), config.memory.sram, StatsScope(stats, kLevelStoreScope));
             std::vector<MemoryRouter::Port> ports;
             std::vector<SramMemory::Client> sram_clients;
             std::vector<PyramidMemory::Client> memory_clients;
@@ -165,11 +165,12 @@ struct Controller::Impl {
                 ports.push_back(p);
             }
             sim.add_unit<MemoryRouter>("memory_router", on_chip, ports);
-            sim.add_unit<SramMemory>("level_store", config.memory.sram, sram_clients, stats);
+            sim.add_unit<SramMemory>("level_store", config.memory.sram, sram_clients, StatsScope(stats, kLevelStoreScope));
             clients = memory_clients;
         }
-        sim.add_unit<PyramidMemory>("pyramid_memory", config.memory, clients, stats, config.clock_mhz);
-        stats.add_counter("memory.footprint_bytes") = store.footprint_bytes();
+        sim.add_unit<PyramidMemory>("pyramid_memory", config.memory, clients, StatsScope(stats, kPyramidMemoryScope),
+                                    config.clock_mhz);
+        stats.add_counter(std::string(kPyramidMemoryScope) + ".footprint_bytes") = store.footprint_bytes();
         sim.start();
     }
 

@@ -5,12 +5,117 @@
 #include <map>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 namespace hab::ctl {
 namespace {
 
 bool power_of_two(uint64_t v) { return v != 0 && (v & (v - 1)) == 0; }
 
+// memory.dram.power: per supply rail its volts ("vdd") and currents in mA, one array entry per
+// rail; each key given replaces that figure of every rail. A "vdd" of another length than the
+// preset's replaces the rails, and then every current must be given.
+struct DramCurrent {
+    const char* key;
+    double DramSupply::*field;
+    const char* meaning;
+};
+const DramCurrent kDramCurrents[] = {
+    {"idd0", &DramSupply::idd0, "IDD0 (one bank activating and precharging)"},
+    {"idd2n", &DramSupply::idd2n, "IDD2N (precharge standby)"},
+    {"idd3n", &DramSupply::idd3n, "IDD3N (active standby)"},
+    {"idd4r", &DramSupply::idd4r, "IDD4R (burst read)"},
+    {"idd4w", &DramSupply::idd4w, "IDD4W (burst write)"},
+    {"idd5", &DramSupply::idd5, "IDD5 (all-bank refresh burst)"}};
+
+void read_dram_power(ConfigReader& parent, DramConfig& m) {
+    const nlohmann::json* json = parent.object("power");
+    if (json == nullptr) return;
+    ConfigReader r(*json, parent.source(), parent.key_path("power"));
+    std::vector<double> values;
+    bool new_rails = false;
+    if (r.read_numbers("vdd", values, 1e-3, 100)) {
+        new_rails = values.size() != m.supplies.size();
+        if (new_rails) m.supplies.assign(values.size(), DramSupply{});
+        for (size_t i = 0; i < values.size(); ++i) m.supplies[i].volts = values[i];
+    }
+    for (const auto& [key, field, meaning] : kDramCurrents) {
+        if (!r.read_numbers(key, values, 0, 1e6)) {
+            if (new_rails) r.fail(r.key_path(key), "must be given: \"vdd\" names another number of supplies than the preset");
+            continue;
+        }
+        if (values.size() != m.supplies.size()) {
+            r.fail(r.key_path(key), fmt::format("has {} entries for {} supplies (one per entry of \"vdd\")", values.size(),
+                                                m.supplies.size()));
+        }
+        for (size_t i = 0; i < values.size(); ++i) m.supplies[i].*field = values[i];
+    }
+    r.finish();
+}
+
+nlohmann::json dram_power_json(const DramConfig& m) {
+    nlohmann::json out = nlohmann::json::object();
+    for (const DramSupply& s : m.supplies) out["vdd"].push_back(s.volts);
+    for (const auto& [key, field, meaning] : kDramCurrents) {
+        for (const DramSupply& s : m.supplies) out[key].push_back(s.*field);
+    }
+    return out;
+}
+
+std::string rails_text(const DramConfig& m, double DramSupply::*field) {
+    std::string out;
+    for (const DramSupply& s : m.supplies) out += (out.empty() ? "" : ", ") + fmt::format("{}", s.*field);
+    return out;
+}
+
 }  // namespace
+
+void declare_parameters(Parameters<DramConfig>& p) {
+    p.custom({"preset",
+              [](ConfigReader& r, DramConfig& c) {
+                  std::string preset = c.preset;
+                  r.read("preset", preset);
+                  try {
+                      c = dram_preset(preset);  // then the keys given override it
+                  } catch (const std::invalid_argument& error) {
+                      r.fail(r.key_path("preset"), error.what());
+                  }
+              },
+              [](const DramConfig& c, nlohmann::json& out) { out["preset"] = c.preset; },
+              [](const std::string& prefix, const DramConfig& defaults, std::vector<ParameterRow>& rows) {
+                  rows.push_back({prefix + "preset", defaults.preset, "lpddr4-3200, hbm2",
+                                  "the part whose figures the other keys default to (see [DRAM](#dram))"});
+              }});
+    p.number("tck_ns", &DramConfig::tck_ns, 1e-3, 1e3, "the DRAM clock period the `t_*` keys count");
+    p.whole("channels", &DramConfig::channels, 1, 1024, "channels, each its own data bus (a power of two)");
+    p.whole("ranks", &DramConfig::ranks, 1, 64, "ranks per channel (a power of two)");
+    p.whole("banks", &DramConfig::banks, 1, 1024, "banks per rank (a power of two)");
+    p.whole("rows", &DramConfig::rows, 1, uint64_t{1} << 24, "rows per bank (a power of two)");
+    p.whole("row_bytes", &DramConfig::row_bytes, 1, kMaxCount, "a row (page) of one bank in one channel");
+    p.whole("burst_bytes", &DramConfig::burst_bytes, 1, kMaxCount, "one burst on one channel's data bus");
+    p.whole("queue_depth", &DramConfig::queue_depth, 1, 65536, "requests in flight at most (the transaction queue)");
+    p.text("address_mapping", &DramConfig::address_mapping, "ro, ra, ba, co, ch in any order",
+           "the address fields from the most to the least significant");
+    p.whole("t_burst", &DramConfig::t_burst, 0, kMaxCount, "tBURST, DRAM clocks");
+    p.whole("t_cl", &DramConfig::t_cl, 0, kMaxCount, "tCL (read CAS to data)");
+    p.whole("t_cwl", &DramConfig::t_cwl, 0, kMaxCount, "tCWL (write CAS to data)");
+    p.whole("t_rcd", &DramConfig::t_rcd, 0, kMaxCount, "tRCD (ACT to CAS)");
+    p.whole("t_rp", &DramConfig::t_rp, 0, kMaxCount, "tRP (PRE to ACT)");
+    p.whole("t_ras", &DramConfig::t_ras, 0, kMaxCount, "tRAS (ACT to PRE)");
+    p.whole("t_wr", &DramConfig::t_wr, 0, kMaxCount, "tWR (write data to PRE)");
+    p.whole("t_refi", &DramConfig::t_refi, 0, kMaxCount, "tREFI (refresh interval)");
+    p.whole("t_rfc", &DramConfig::t_rfc, 0, kMaxCount, "tRFC (all-bank refresh)");
+    p.custom({"power", read_dram_power,
+              [](const DramConfig& c, nlohmann::json& out) { out["power"] = dram_power_json(c); },
+              [](const std::string& prefix, const DramConfig& defaults, std::vector<ParameterRow>& rows) {
+                  rows.push_back({prefix + "power.vdd", rails_text(defaults, &DramSupply::volts),
+                                  "[0.001, 100], one entry per rail", "supply volts (see [Energy](#energy))"});
+                  for (const auto& [key, field, meaning] : kDramCurrents) {
+                      rows.push_back({prefix + "power." + key, rails_text(defaults, field), "[0, 1e+06], one per rail",
+                                      std::string(meaning) + ", mA per channel and rank"});
+                  }
+              }});
+}
 
 DramConfig dram_preset(const std::string& name) {
     DramConfig c;  // the defaults are the LPDDR4-3200 preset

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "hw_model/controller/parameters.hpp"
+
 namespace hab::ctl {
 
 // The datasheet currents the energy model (memory_energy.hpp) reads, one entry per supply
@@ -66,6 +68,8 @@ DramConfig dram_preset(const std::string& name);
 // Checks sizes (powers of two where the mapping needs them) and the mapping's fields; throws
 // std::invalid_argument naming the key.
 void check_dram_config(const DramConfig& config);
+// memory.dram's keys: "preset" first (its figures, then the keys given override them).
+void declare_parameters(Parameters<DramConfig>& p);
 
 class DramTiming {
 public:

@@ -4,9 +4,14 @@
 
 namespace hab::ctl {
 
+void declare_parameters(Parameters<FailsafeConfig>& p) {
+    p.whole("cycles_per_tile", &FailsafeConfig::cycles_per_tile, 0, kMaxCount,
+            "per tile of the mask hierarchy holding a pending point");
+}
+
 FailsafeRequester::FailsafeRequester(std::string name, const FailsafeConfig& config, const Lattice& lattice,
                                      std::vector<uint32_t> drawn_per_level, std::vector<uint32_t> localized_count_per_level,
-                                     Link<LocalizedPoint>& localized, Link<FailsafeRequest>& requests, StatsRegistry& stats)
+                                     Link<LocalizedPoint>& localized, Link<FailsafeRequest>& requests, StatsScope stats)
     : Unit(std::move(name)),
       config_(config),
       lattice_(lattice),
@@ -14,11 +19,11 @@ FailsafeRequester::FailsafeRequester(std::string name, const FailsafeConfig& con
       localized_count_(std::move(localized_count_per_level)),
       localized_(localized),
       requests_(requests),
-      masked_passes_(stats.add_counter("failsafe.masked_passes")),
-      masked_points_(stats.add_counter("failsafe.masked_points")),
-      tiles_visited_(stats.add_counter("failsafe.tiles_visited")),
-      tiles_culled_(stats.add_counter("failsafe.tiles_culled")),
-      walk_cycles_(stats.add_counter("failsafe.walk_cycles")) {
+      masked_passes_(stats.counter("masked_passes")),
+      masked_points_(stats.counter("masked_points")),
+      tiles_visited_(stats.counter("tiles_visited")),
+      tiles_culled_(stats.counter("tiles_culled")),
+      walk_cycles_(stats.counter("walk_cycles")) {
     consumes(localized_);
     produces(requests_);
 }

@@ -10,18 +10,23 @@
 #include <string>
 #include <vector>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/parameters.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/stats.hpp"
 #include "hw_model/controller/unit.hpp"
 
 namespace hab::ctl {
 
+struct FailsafeConfig {
+    uint32_t cycles_per_tile = 1;  // per tile of the mask hierarchy that holds a pending point
+};
+void declare_parameters(Parameters<FailsafeConfig>& p);
+
 class FailsafeRequester : public Unit {
 public:
     FailsafeRequester(std::string name, const FailsafeConfig& config, const Lattice& lattice,
                       std::vector<uint32_t> drawn_per_level, std::vector<uint32_t> localized_count_per_level,
-                      Link<LocalizedPoint>& localized, Link<FailsafeRequest>& requests, StatsRegistry& stats);
+                      Link<LocalizedPoint>& localized, Link<FailsafeRequest>& requests, StatsScope stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;

@@ -5,13 +5,19 @@
 
 namespace hab::ctl {
 
+void declare_parameters(Parameters<GeometryConfig>& p) {
+    p.whole("max_outstanding", &GeometryConfig::max_outstanding, 1, 65536, "G-buffer read-modify-writes, or Z points, in flight");
+    p.whole("compute_latency_cycles", &GeometryConfig::compute_latency_cycles, 0, kMaxCount,
+            "one aggregate (a pixel's finish, a Z record)");
+}
+
 namespace {
 constexpr size_t kQueueLimit = 16;  // requests waiting for the request link
 }
 
 GeometryBuilder::GeometryBuilder(std::string name, const GeometryConfig& config, PyramidStore& store, uint32_t primary_spp,
                                  Link<PrimaryFragment>& fragments, Link<MemRequest>& memory_requests,
-                                 Link<MemResponse>& memory_responses, Link<PassDone>& done, StatsRegistry& stats)
+                                 Link<MemResponse>& memory_responses, Link<PassDone>& done, StatsScope stats)
     : Unit(std::move(name)),
       config_(config),
       store_(store),
@@ -23,13 +29,13 @@ GeometryBuilder::GeometryBuilder(std::string name, const GeometryConfig& config,
       done_(done),
       slots_(config.max_outstanding),
       jobs_(config.max_outstanding),
-      fragments_in_(stats.add_counter("geometry.primary_fragments")),
-      pixel_records_(stats.add_counter("geometry.pixel_records")),
-      z_records_(stats.add_counter("geometry.z_records")),
-      hazard_stall_cycles_(stats.add_counter("geometry.hazard_stall_cycles")),
-      memory_stall_cycles_(stats.add_counter("geometry.memory_stall_cycles")),
-      accumulate_cycles_(stats.add_counter("geometry.accumulate_cycles")),
-      build_cycles_(stats.add_counter("geometry.build_cycles")) {
+      fragments_in_(stats.counter("primary_fragments")),
+      pixel_records_(stats.counter("pixel_records")),
+      z_records_(stats.counter("z_records")),
+      hazard_stall_cycles_(stats.counter("hazard_stall_cycles")),
+      memory_stall_cycles_(stats.counter("memory_stall_cycles")),
+      accumulate_cycles_(stats.counter("accumulate_cycles")),
+      build_cycles_(stats.counter("build_cycles")) {
     if (!store.demodulated() && !store.has_z_pyramid()) {
         throw std::logic_error("geometry builder: the pyramid store holds no G-buffer");
     }

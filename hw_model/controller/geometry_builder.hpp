@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/parameters.hpp"
 #include "hw_model/controller/fifo.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/pyramid_store.hpp"
@@ -23,11 +23,18 @@
 
 namespace hab::ctl {
 
+// GeometryBuilder (ALGORITHM.md §9): the G-buffer and the Z pyramid.
+struct GeometryConfig {
+    uint32_t max_outstanding = 64;        // read-modify-writes, or points being built, in flight
+    uint32_t compute_latency_cycles = 4;  // one aggregate (a pixel's finish, a Z_l record)
+};
+void declare_parameters(Parameters<GeometryConfig>& p);
+
 class GeometryBuilder : public Unit {
 public:
     GeometryBuilder(std::string name, const GeometryConfig& config, PyramidStore& store, uint32_t primary_spp,
                     Link<PrimaryFragment>& fragments, Link<MemRequest>& memory_requests,
-                    Link<MemResponse>& memory_responses, Link<PassDone>& done, StatsRegistry& stats);
+                    Link<MemResponse>& memory_responses, Link<PassDone>& done, StatsScope stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;

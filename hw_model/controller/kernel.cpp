@@ -10,6 +10,12 @@
 
 namespace hab::ctl {
 
+void declare_parameters(Parameters<LinkParams>& p) {
+    p.whole("latency_cycles", &LinkParams::latency_cycles, 1, kMaxCount, "push to visible");
+    p.whole("items_per_cycle", &LinkParams::items_per_cycle, 1, 1024, "pushes per cycle");
+    p.whole("capacity", &LinkParams::capacity, 1, kMaxCount, "items in flight plus items waiting");
+}
+
 const char* to_string(UnitState state) {
     switch (state) {
         case UnitState::idle: return "idle";
@@ -59,10 +65,19 @@ void LinkBase::bind_consumer(const Unit& unit, bool* asleep, uint64_t* wake) {
 // --- StatsRegistry -------------------------------------------------------------------------
 
 uint64_t& StatsRegistry::add_counter(const std::string& name) {
-    if (figures_.count(name) != 0) throw std::logic_error("statistic '" + name + "' is registered twice");
+    if (figures_.count(name) != 0 || frame_counters_.count(name) != 0) {
+        throw std::logic_error("statistic '" + name + "' is registered twice");
+    }
     auto [it, inserted] = counters_.emplace(name, 0);
     if (!inserted) throw std::logic_error("statistic '" + name + "' is registered twice");
     return it->second;
+}
+
+uint64_t& StatsRegistry::frame_counter(const std::string& name) {
+    if (frame_counters_.count(name) != 0) return counters_.at(name);
+    uint64_t& counter = add_counter(name);
+    frame_counters_.insert(name);
+    return counter;
 }
 
 uint64_t StatsRegistry::get(const std::string& name) const {

@@ -14,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include "hw_model/controller/parameters.hpp"
+
 namespace hab::ctl {
 
 class Unit;
@@ -23,6 +25,7 @@ struct LinkParams {
     uint32_t items_per_cycle = 1;  // >= 1
     uint32_t capacity = 4;         // >= 1
 };
+void declare_parameters(Parameters<LinkParams>& p);
 
 class LinkBase {
 public:

@@ -42,40 +42,41 @@ SramEnergyFigures sram_energy_figures(const SramConfig& c) {
 void add_memory_figures(const MemoryConfig& memory, double clock_mhz, uint64_t cycles, const std::vector<std::string>& clients,
                         StatsRegistry& stats) {
     const auto get = [&](const std::string& name) { return static_cast<double>(stats.get(name)); };
+    const std::string m = std::string(kPyramidMemoryScope) + ".", s = std::string(kLevelStoreScope) + ".";
     std::vector<double> by_client(clients.size(), 0.0);
     double sram_total = 0;
     const bool sram = memory.sram.bytes > 0;
     if (sram) {
-        stats.add_counter("sram.bytes_read") = stats.get("sram.read_bytes");
-        stats.add_counter("sram.bytes_written") = stats.get("sram.write_bytes");
+        stats.add_counter(s + "bytes_read") = stats.get(s + "read_bytes");
+        stats.add_counter(s + "bytes_written") = stats.get(s + "write_bytes");
         const SramEnergyFigures f = sram_energy_figures(memory.sram);
-        const double read = 8 * get("sram.read_bytes") * f.read_pj_per_bit;
-        const double write = 8 * get("sram.write_bytes") * f.write_pj_per_bit;
+        const double read = 8 * get(s + "read_bytes") * f.read_pj_per_bit;
+        const double write = 8 * get(s + "write_bytes") * f.write_pj_per_bit;
         sram_total = read + write;
         stats.add_figure("energy_pj.sram.read", read);
         stats.add_figure("energy_pj.sram.write", write);
         stats.add_figure("energy_pj.sram.total", sram_total);
         for (size_t c = 0; c < clients.size(); ++c) {
-            by_client[c] += 8 * (get("sram." + clients[c] + ".read_bytes") * f.read_pj_per_bit +
-                                 get("sram." + clients[c] + ".write_bytes") * f.write_pj_per_bit);
+            by_client[c] += 8 * (get(s + clients[c] + ".read_bytes") * f.read_pj_per_bit +
+                                 get(s + clients[c] + ".write_bytes") * f.write_pj_per_bit);
         }
     }
     if (memory.kind != "dram") return;
     const DramConfig& d = memory.dram;
     const DramTiming timing(d, clock_mhz);
-    stats.add_counter("dram.bytes_read") = stats.get("memory.read_bytes");
-    stats.add_counter("dram.bytes_written") = stats.get("memory.write_bytes");
-    const double accesses = get("memory.dram.row_hits") + get("memory.dram.row_misses") + get("memory.dram.row_conflicts");
-    stats.add_figure("dram.row_hit_rate", accesses > 0 ? get("memory.dram.row_hits") / accesses : 0.0);
+    stats.add_counter("dram.bytes_read") = stats.get(m + "read_bytes");
+    stats.add_counter("dram.bytes_written") = stats.get(m + "write_bytes");
+    const double accesses = get(m + "dram.row_hits") + get(m + "dram.row_misses") + get(m + "dram.row_conflicts");
+    stats.add_figure("dram.row_hit_rate", accesses > 0 ? get(m + "dram.row_hits") / accesses : 0.0);
     const double channel_cycles = static_cast<double>(d.channels) * static_cast<double>(cycles);
-    stats.add_figure("dram.bandwidth_utilisation", channel_cycles > 0 ? get("memory.bus_busy_cycles") / channel_cycles : 0.0);
+    stats.add_figure("dram.bandwidth_utilisation", channel_cycles > 0 ? get(m + "bus_busy_cycles") / channel_cycles : 0.0);
     // Every rank refreshes every tREFI, traffic or not: the refreshes due within the frame.
     const uint64_t refreshes = uint64_t{d.channels} * d.ranks * (cycles / timing.cycles().refi);
     stats.add_counter("dram.refreshes_due") = refreshes;
     const DramEnergyFigures f = dram_energy_figures(d);
-    const double activate = (get("memory.dram.row_misses") + get("memory.dram.row_conflicts")) * f.activate_pj;
-    const double read = get("memory.dram.read_bursts") * f.read_burst_pj;
-    const double write = get("memory.dram.write_bursts") * f.write_burst_pj;
+    const double activate = (get(m + "dram.row_misses") + get(m + "dram.row_conflicts")) * f.activate_pj;
+    const double read = get(m + "dram.read_bursts") * f.read_burst_pj;
+    const double write = get(m + "dram.write_bursts") * f.write_burst_pj;
     const double refresh = static_cast<double>(refreshes) * f.refresh_pj;
     const double background =
         f.background_mw * d.channels * d.ranks * static_cast<double>(cycles) * (1000.0 / clock_mhz);  // mW x ns = pJ
@@ -88,7 +89,7 @@ void add_memory_figures(const MemoryConfig& memory, double clock_mhz, uint64_t c
     stats.add_figure("energy_pj.dram.total", dram_total);
     stats.add_figure("energy_pj.total", dram_total + sram_total);
     for (size_t c = 0; c < clients.size(); ++c) {
-        const std::string prefix = "memory.dram." + clients[c] + ".";
+        const std::string prefix = m + "dram." + clients[c] + ".";
         by_client[c] += get(prefix + "activates") * f.activate_pj + get(prefix + "read_bursts") * f.read_burst_pj +
                         get(prefix + "write_bursts") * f.write_burst_pj;
         stats.add_figure("energy_pj.by_client." + clients[c], by_client[c]);

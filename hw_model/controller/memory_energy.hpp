@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/pyramid_memory.hpp"
 #include "hw_model/controller/stats.hpp"
 
 namespace hab::ctl {
@@ -42,6 +42,11 @@ struct SramEnergyFigures {
 };
 // The configured figures; a figure of 0 takes sram_pj_per_bit(bytes).
 SramEnergyFigures sram_energy_figures(const SramConfig& config);
+
+// The statistics scopes the controller wires its memories with: PyramidMemory's counters are
+// "memory.<name>", the level store's "sram.<name>" (the figures below read them).
+inline constexpr const char* kPyramidMemoryScope = "memory";
+inline constexpr const char* kLevelStoreScope = "sram";
 
 // Adds the derived statistics of a run of `cycles` controller cycles: for a DRAM,
 // dram.bytes_read / dram.bytes_written, dram.row_hit_rate, dram.bandwidth_utilisation and

@@ -17,7 +17,7 @@ SchedulePolicy parse_schedule_policy(const std::string& name) {
 PassScheduler::PassScheduler(std::string name, SchedulePolicy policy, const Lattice& lattice,
                              const std::vector<uint32_t>& drawn, uint32_t primary_spp, Link<PassRequest>& passes,
                              Link<RefineCommand>& refine, Link<PassDone>& pass_done, Link<PassDone>* geometry_done,
-                             Link<FailsafeRequest>& failsafe, Link<LevelDone>& level_done, StatsRegistry& stats)
+                             Link<FailsafeRequest>& failsafe, Link<LevelDone>& level_done, StatsScope stats)
     : Unit(std::move(name)),
       lattice_(lattice),
       passes_(passes),
@@ -26,12 +26,12 @@ PassScheduler::PassScheduler(std::string name, SchedulePolicy policy, const Latt
       geometry_done_(geometry_done),
       failsafe_(failsafe),
       level_done_(level_done),
-      estimation_cycles_(stats.add_counter("phase.estimation.cycles")),
-      decide_cycles_(stats.add_counter("phase.decide.cycles")),
-      failsafe_cycles_(stats.add_counter("phase.failsafe.cycles")),
-      finalize_cycles_(stats.add_counter("phase.finalize.cycles")),
-      reconstruction_cycles_(stats.add_counter("cycles.reconstruction")),
-      pass_stall_cycles_(stats.add_counter("scheduler.pass_stall_cycles")) {
+      estimation_cycles_(stats.frame_counter("phase.estimation.cycles")),
+      decide_cycles_(stats.frame_counter("phase.decide.cycles")),
+      failsafe_cycles_(stats.frame_counter("phase.failsafe.cycles")),
+      finalize_cycles_(stats.frame_counter("phase.finalize.cycles")),
+      reconstruction_cycles_(stats.frame_counter("cycles.reconstruction")),
+      pass_stall_cycles_(stats.counter("pass_stall_cycles")) {
     const int m = lattice.levels();
     ready_after_.assign(static_cast<size_t>(m) + 1, 0);
     auto add = [&](int level, uint32_t first, uint32_t end, PixelSet pixels) {
@@ -55,11 +55,11 @@ PassScheduler::PassScheduler(std::string name, SchedulePolicy policy, const Latt
     estimation_done_.assign(plan_.size(), false);
     for (int l = 0; l <= m; ++l) {
         const std::string p = "level." + std::to_string(l) + ".";
-        level_counters_.push_back(LevelCounters{&stats.add_counter(p + "estimates_ready_cycle"),
-                                                &stats.add_counter(p + "decide_cycles"),
-                                                &stats.add_counter(p + "failsafe_cycles"),
-                                                &stats.add_counter(p + "finalize_cycles"),
-                                                &stats.add_counter(p + "complete_cycle")});
+        level_counters_.push_back(LevelCounters{&stats.frame_counter(p + "estimates_ready_cycle"),
+                                                &stats.frame_counter(p + "decide_cycles"),
+                                                &stats.frame_counter(p + "failsafe_cycles"),
+                                                &stats.frame_counter(p + "finalize_cycles"),
+                                                &stats.frame_counter(p + "complete_cycle")});
     }
     produces(passes_);
     produces(refine_);

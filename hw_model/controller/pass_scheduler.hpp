@@ -36,7 +36,7 @@ public:
     PassScheduler(std::string name, SchedulePolicy policy, const Lattice& lattice, const std::vector<uint32_t>& drawn_per_level,
                   uint32_t primary_spp, Link<PassRequest>& passes, Link<RefineCommand>& refine, Link<PassDone>& pass_done,
                   Link<PassDone>* geometry_done, Link<FailsafeRequest>& failsafe, Link<LevelDone>& level_done,
-                  StatsRegistry& stats);
+                  StatsScope stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;

@@ -5,19 +5,56 @@
 
 namespace hab::ctl {
 
-PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsRegistry& stats,
+void declare_parameters(Parameters<MemoryConfig>& p) {
+    p.whole("banks", &MemoryConfig::banks, 1, 1024, "banks of the flat memory");
+    p.whole("latency_cycles", &MemoryConfig::latency_cycles, 1, kMaxCount, "accept -> response pushed, one beat");
+    p.whole("bytes_per_cycle", &MemoryConfig::bytes_per_cycle, 1, kMaxCount, "data bus: one beat");
+    p.whole("bank_busy_cycles", &MemoryConfig::bank_busy_cycles, 1, kMaxCount, "a bank's recovery after an access");
+    p.whole("bank_interleave_bytes", &MemoryConfig::bank_interleave_bytes, 1, kMaxCount, "bank interleaving granule");
+    // The keys below came after the flat memory: each is written to the resolved configuration
+    // only when it is not its default, so a flat memory's configuration (and its hash) is what
+    // it was before they existed.
+    p.choice("kind", &MemoryConfig::kind, {"flat", "dram"},
+             "the timing model; `dram` reads `memory.dram` (see [DRAM](#dram)), the keys above then do not apply")
+        .written_unless_default(&MemoryConfig::kind);
+    p.flag("record_depth_words", &MemoryConfig::record_depth_words,
+           "false: records without the 8 bytes of depth min/max (nothing reads them); timing and traffic only")
+        .written_unless_default(&MemoryConfig::record_depth_words);
+    p.flag("record_min_max", &MemoryConfig::record_min_max,
+           "false: records without the per-channel min and max (6 words): an accumulation buffer's record "
+           "(`m = 0` only; refused for `m > 0`, whose criteria read them); timing and traffic only")
+        .written_unless_default(&MemoryConfig::record_min_max);
+    p.choice("record_order", &MemoryConfig::record_order, {"raster", "level"},
+             "the order of the per-pixel regions; `level`: a level's points one slice each, which the level store "
+             "holds with the level (see the address map)")
+        .written_unless_default(&MemoryConfig::record_order);
+    p.group("dram", &MemoryConfig::dram)
+        .accepted_when([](const MemoryConfig& c) { return c.kind == "dram"; }, "only applies to \"kind\": \"dram\"")
+        .written_when([](const MemoryConfig& c) { return c.kind == "dram"; });
+    p.group("sram", &MemoryConfig::sram).written_when([](const MemoryConfig& c) { return c.sram.bytes > 0; });
+    p.check([](ConfigReader& r, const MemoryConfig& c) {
+        if (c.kind != "dram") return;
+        try {
+            check_dram_config(c.dram);
+        } catch (const std::invalid_argument& error) {
+            r.fail(r.path(), error.what());
+        }
+    });
+}
+
+PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsScope stats,
                              double clock_mhz)
     : Unit(std::move(name)),
       config_(config),
       clients_(std::move(clients)),
       bank_free_(config.banks, 0),
-      reads_(stats.add_counter("memory.reads")),
-      writes_(stats.add_counter("memory.writes")),
-      read_bytes_(stats.add_counter("memory.read_bytes")),
-      write_bytes_(stats.add_counter("memory.write_bytes")),
-      bank_conflict_cycles_(stats.add_counter("memory.bank_conflict_cycles")),
-      bus_busy_cycles_(stats.add_counter("memory.bus_busy_cycles")),
-      response_stall_cycles_(stats.add_counter("memory.response_stall_cycles")) {
+      reads_(stats.counter("reads")),
+      writes_(stats.counter("writes")),
+      read_bytes_(stats.counter("read_bytes")),
+      write_bytes_(stats.counter("write_bytes")),
+      bank_conflict_cycles_(stats.counter("bank_conflict_cycles")),
+      bus_busy_cycles_(stats.counter("bus_busy_cycles")),
+      response_stall_cycles_(stats.counter("response_stall_cycles")) {
     if (config_.banks < 1 || config_.bytes_per_cycle < 1 || config_.latency_cycles < 1 || config_.bank_interleave_bytes < 1) {
         throw std::invalid_argument("memory: banks, bytes_per_cycle, latency_cycles and bank_interleave_bytes must be >= 1");
     }
@@ -30,26 +67,26 @@ PyramidMemory::PyramidMemory(std::string name, const MemoryConfig& config, std::
         produces(*c.responses);
         requests_.push_back(c.requests);
         responses_.push_back(c.responses);
-        client_counters_.push_back(ClientCounters{&stats.add_counter("memory." + c.name + ".reads"),
-                                                  &stats.add_counter("memory." + c.name + ".writes"),
-                                                  &stats.add_counter("memory." + c.name + ".read_bytes"),
-                                                  &stats.add_counter("memory." + c.name + ".write_bytes"),
-                                                  &stats.add_counter("memory." + c.name + ".bank_conflict_cycles")});
+        client_counters_.push_back(ClientCounters{&stats.counter(c.name + ".reads"),
+                                                  &stats.counter(c.name + ".writes"),
+                                                  &stats.counter(c.name + ".read_bytes"),
+                                                  &stats.counter(c.name + ".write_bytes"),
+                                                  &stats.counter(c.name + ".bank_conflict_cycles")});
     }
     if (config_.kind == "dram") {
         dram_ = std::unique_ptr<Dram>(new Dram{DramTiming(config_.dram, clock_mhz), {}, 0,
-                                               stats.add_counter("memory.dram.row_hits"),
-                                               stats.add_counter("memory.dram.row_misses"),
-                                               stats.add_counter("memory.dram.row_conflicts"),
-                                               stats.add_counter("memory.dram.refresh_waits"),
-                                               stats.add_counter("memory.dram.queue_full_cycles"),
-                                               stats.add_counter("memory.dram.read_bursts"),
-                                               stats.add_counter("memory.dram.write_bursts"),
+                                               stats.counter("dram.row_hits"),
+                                               stats.counter("dram.row_misses"),
+                                               stats.counter("dram.row_conflicts"),
+                                               stats.counter("dram.refresh_waits"),
+                                               stats.counter("dram.queue_full_cycles"),
+                                               stats.counter("dram.read_bursts"),
+                                               stats.counter("dram.write_bursts"),
                                                {}});
         for (const Client& c : clients_) {
-            const std::string prefix = "memory.dram." + c.name + ".";
-            dram_->clients.push_back({&stats.add_counter(prefix + "activates"), &stats.add_counter(prefix + "read_bursts"),
-                                      &stats.add_counter(prefix + "write_bursts")});
+            const std::string prefix = "dram." + c.name + ".";
+            dram_->clients.push_back({&stats.counter(prefix + "activates"), &stats.counter(prefix + "read_bursts"),
+                                      &stats.counter(prefix + "write_bursts")});
         }
     }
 }

@@ -24,13 +24,37 @@
 #include <string>
 #include <vector>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/parameters.hpp"
+#include "hw_model/controller/sram_memory.hpp"
 #include "hw_model/controller/dram_timing.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/stats.hpp"
 #include "hw_model/controller/unit.hpp"
 
 namespace hab::ctl {
+
+struct MemoryConfig {
+    // "flat": the banked memory below (latency, bus, bank conflicts); "dram": DramTiming with
+    // `dram` (channels, ranks, banks, rows, open pages, refresh: docs/controller.md#dram).
+    std::string kind = "flat";
+    DramConfig dram;
+    SramConfig sram;
+    // The record layout: false drops the 8 bytes of depth min/max each record carries from the
+    // model's first layout (nothing reads them; criterion 4 reads the Z pyramid).
+    bool record_depth_words = true;
+    // false: records without the per-channel min and max (6 words); only for m = 0, the
+    // accumulation buffer, which makes no decisions (refused otherwise when the run starts).
+    bool record_min_max = true;
+    // The order of the per-pixel regions: "raster", or "level" (the points of Λ_0 first, then
+    // Λ_1 \ Λ_0, …: a level's points one slice each, so an on-chip level store can hold them).
+    std::string record_order = "raster";
+    uint32_t banks = 8;
+    uint32_t latency_cycles = 20;         // accept -> response pushed, for one beat
+    uint32_t bytes_per_cycle = 64;        // data bus width: one beat
+    uint32_t bank_busy_cycles = 2;        // a bank accepts a new access this many cycles after the last
+    uint32_t bank_interleave_bytes = 64;  // consecutive blocks of this size go to consecutive banks
+};
+void declare_parameters(Parameters<MemoryConfig>& p);
 
 class PyramidMemory : public Unit {
 public:
@@ -41,7 +65,7 @@ public:
     };
 
     // clock_mhz: the controller's clock, in which a DRAM's timing is counted.
-    PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsRegistry& stats,
+    PyramidMemory(std::string name, const MemoryConfig& config, std::vector<Client> clients, StatsScope stats,
                   double clock_mhz);
 
     void tick(uint64_t cycle) override;

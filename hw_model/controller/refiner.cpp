@@ -9,12 +9,18 @@
 
 namespace hab::ctl {
 
+void declare_parameters(Parameters<RefinerConfig>& p) {
+    p.whole("max_outstanding_points", &RefinerConfig::max_outstanding_points, 1, 65536, "point contexts");
+    p.whole("compute_latency_cycles", &RefinerConfig::compute_latency_cycles, 0, kMaxCount,
+            "predictor, corrector, criteria (criterion 4 included), decision");
+}
+
 using namespace equations;
 
 Refiner::Refiner(std::string name, const RefinerConfig& config, const HierarchicalParams& params, PyramidStore& store,
                  Link<RefineCommand>& commands, Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses,
                  Link<LocalizedPoint>& localized, Link<LevelDone>& level_done, Link<LevelDone>& level_done_display,
-                 StatsRegistry& stats)
+                 StatsScope stats)
     : Unit(std::move(name)),
       config_(config),
       params_(params),
@@ -29,24 +35,24 @@ Refiner::Refiner(std::string name, const RefinerConfig& config, const Hierarchic
       word_arithmetic_(store.format().kind != WordKind::fp32),
       contexts_(config.max_outstanding_points),
       localized_(static_cast<size_t>(store.lattice().levels()) + 1),
-      points_decided_(stats.add_counter("refiner.points_decided")),
-      points_finalized_(stats.add_counter("refiner.points_finalized")),
-      memory_stall_cycles_(stats.add_counter("refiner.memory_stall_cycles")),
-      output_stall_cycles_(stats.add_counter("refiner.output_stall_cycles")),
-      saturations_(stats.add_counter("refiner.saturated_words")) {
+      points_decided_(stats.counter("points_decided")),
+      points_finalized_(stats.counter("points_finalized")),
+      memory_stall_cycles_(stats.counter("memory_stall_cycles")),
+      output_stall_cycles_(stats.counter("output_stall_cycles")),
+      saturations_(stats.counter("saturated_words")) {
     arithmetic_ = WordArithmetic{store.format(), &saturations_};
     for (uint32_t tag = config.max_outstanding_points; tag-- > 0;) free_contexts_.push_back(tag);
     for (int f = 0; f < kPointFlagCount; ++f) {
-        flag_counts_[f] = &stats.add_counter(std::string("points.") + to_string(static_cast<PointFlag>(f)));
+        flag_counts_[f] = &stats.frame_counter(std::string("points.") + to_string(static_cast<PointFlag>(f)));
     }
     for (size_t r = 0; r < kLocalizationReasons.size(); ++r) {
-        reason_counts_[r] = &stats.add_counter(std::string("localization.reason.") + kLocalizationReasons[r].id);
+        reason_counts_[r] = &stats.frame_counter(std::string("localization.reason.") + kLocalizationReasons[r].id);
     }
     for (int l = 0; l <= store.lattice().levels(); ++l) {
-        level_localized_.push_back(&stats.add_counter("level." + std::to_string(l) + ".localized_points"));
+        level_localized_.push_back(&stats.frame_counter("level." + std::to_string(l) + ".localized_points"));
     }
     for (size_t part = 0; part < kGeometryParts.size(); ++part) {
-        geometry_part_counts_[part] = &stats.add_counter(std::string("localization.geometry.") + kGeometryParts[part].id);
+        geometry_part_counts_[part] = &stats.frame_counter(std::string("localization.geometry.") + kGeometryParts[part].id);
     }
     consumes(commands_);
     produces(requests_);

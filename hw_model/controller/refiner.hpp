@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/parameters.hpp"
 #include "hw_model/controller/fifo.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/pyramid_store.hpp"
@@ -26,12 +26,18 @@
 
 namespace hab::ctl {
 
+struct RefinerConfig {
+    uint32_t max_outstanding_points = 16;
+    uint32_t compute_latency_cycles = 8;  // predictor, corrector, criteria, decision
+};
+void declare_parameters(Parameters<RefinerConfig>& p);
+
 class Refiner : public Unit {
 public:
     Refiner(std::string name, const RefinerConfig& config, const HierarchicalParams& params, PyramidStore& store,
             Link<RefineCommand>& commands, Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses,
             Link<LocalizedPoint>& localized, Link<LevelDone>& level_done, Link<LevelDone>& level_done_display,
-            StatsRegistry& stats);
+            StatsScope stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;

@@ -5,13 +5,19 @@
 
 namespace hab::ctl {
 
+void declare_parameters(Parameters<RendererPortConfig>& p) {
+    p.whole("fragments_per_cycle", &RendererPortConfig::fragments_per_cycle, 1, 1024, "rasterizer output rate");
+    p.whole("submission_setup_cycles", &RendererPortConfig::submission_setup_cycles, 0, kMaxCount,
+            "per geometry submission (one sample index of a pass)");
+}
+
 namespace {
 constexpr size_t kMaxChunkEntries = size_t{1} << 20;
 }
 
 RendererPort::RendererPort(std::string name, const RendererPortConfig& config, Renderer& renderer, const Lattice& lattice,
                            Link<PassRequest>& requests, Link<Fragment>& fragments,
-                           Link<PrimaryFragment>* primary_fragments, bool reflected, StatsRegistry& stats)
+                           Link<PrimaryFragment>* primary_fragments, bool reflected, StatsScope stats)
     : Unit(std::move(name)),
       config_(config),
       renderer_(renderer),
@@ -20,14 +26,14 @@ RendererPort::RendererPort(std::string name, const RendererPortConfig& config, R
       fragments_(fragments),
       primary_fragments_(primary_fragments),
       reflected_(reflected),
-      passes_(stats.add_counter("renderer.passes")),
-      estimation_passes_(stats.add_counter("renderer.estimation_passes")),
-      failsafe_passes_(stats.add_counter("renderer.failsafe_passes")),
-      primary_passes_(stats.add_counter("renderer.primary_passes")),
-      submissions_(stats.add_counter("renderer.geometry_submissions")),
-      fragments_sent_(stats.add_counter("renderer.fragments")),
-      setup_cycles_(stats.add_counter("renderer.setup_cycles")),
-      stall_cycles_(stats.add_counter("renderer.output_stall_cycles")) {
+      passes_(stats.counter("passes")),
+      estimation_passes_(stats.counter("estimation_passes")),
+      failsafe_passes_(stats.counter("failsafe_passes")),
+      primary_passes_(stats.counter("primary_passes")),
+      submissions_(stats.counter("geometry_submissions")),
+      fragments_sent_(stats.counter("fragments")),
+      setup_cycles_(stats.counter("setup_cycles")),
+      stall_cycles_(stats.counter("output_stall_cycles")) {
     consumes(requests_);
     produces(fragments_);
     if (primary_fragments_ != nullptr) produces(*primary_fragments_);

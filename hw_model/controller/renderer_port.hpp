@@ -10,7 +10,7 @@
 #include <optional>
 #include <string>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/parameters.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/stats.hpp"
 #include "hw_model/controller/unit.hpp"
@@ -18,12 +18,18 @@
 
 namespace hab::ctl {
 
+struct RendererPortConfig {
+    uint32_t fragments_per_cycle = 4;
+    uint32_t submission_setup_cycles = 64;  // per geometry submission (one sample index of a pass)
+};
+void declare_parameters(Parameters<RendererPortConfig>& p);
+
 class RendererPort : public Unit {
 public:
     // `primary_fragments` may be null when no primary pass is ever asked for.
     RendererPort(std::string name, const RendererPortConfig& config, Renderer& renderer, const Lattice& lattice,
                  Link<PassRequest>& requests, Link<Fragment>& fragments, Link<PrimaryFragment>* primary_fragments,
-                 bool reflected, StatsRegistry& stats);
+                 bool reflected, StatsScope stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;

@@ -5,9 +5,13 @@
 
 namespace hab::ctl {
 
+void declare_parameters(Parameters<AccumulatorConfig>& p) {
+    p.whole("max_outstanding", &AccumulatorConfig::max_outstanding, 1, 65536, "read-modify-writes in flight");
+}
+
 SampleAccumulator::SampleAccumulator(std::string name, const AccumulatorConfig& config, PyramidStore& store,
                                      Link<Fragment>& fragments, Link<MemRequest>& memory_requests,
-                                     Link<MemResponse>& memory_responses, Link<PassDone>& pass_done, StatsRegistry& stats)
+                                     Link<MemResponse>& memory_responses, Link<PassDone>& pass_done, StatsScope stats)
     : Unit(std::move(name)),
       store_(store),
       fragments_(fragments),
@@ -16,12 +20,12 @@ SampleAccumulator::SampleAccumulator(std::string name, const AccumulatorConfig& 
       pass_done_(pass_done),
       slots_(config.max_outstanding),
       locked_(static_cast<size_t>(store.lattice().padded_pixels()), 0),
-      samples_(stats.add_counter("accumulator.samples")),
-      scatter_writes_(stats.add_counter("accumulator.scatter_writes")),
-      hazard_stall_cycles_(stats.add_counter("accumulator.hazard_stall_cycles")),
-      memory_stall_cycles_(stats.add_counter("accumulator.memory_stall_cycles")),
-      saturations_(stats.add_counter("accumulator.saturated_words")),
-      nonfinite_(stats.add_counter("accumulator.nonfinite_samples_zeroed")) {
+      samples_(stats.counter("samples")),
+      scatter_writes_(stats.counter("scatter_writes")),
+      hazard_stall_cycles_(stats.counter("hazard_stall_cycles")),
+      memory_stall_cycles_(stats.counter("memory_stall_cycles")),
+      saturations_(stats.counter("saturated_words")),
+      nonfinite_(stats.counter("nonfinite_samples_zeroed")) {
     for (uint32_t i = config.max_outstanding; i-- > 0;) free_.push_back(i);
     consumes(fragments_);
     produces(requests_);

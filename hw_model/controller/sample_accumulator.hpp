@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/parameters.hpp"
 #include "hw_model/controller/fifo.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/pyramid_store.hpp"
@@ -22,11 +22,16 @@
 
 namespace hab::ctl {
 
+struct AccumulatorConfig {
+    uint32_t max_outstanding = 64;  // read-modify-writes in flight
+};
+void declare_parameters(Parameters<AccumulatorConfig>& p);
+
 class SampleAccumulator : public Unit {
 public:
     SampleAccumulator(std::string name, const AccumulatorConfig& config, PyramidStore& store, Link<Fragment>& fragments,
                       Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses, Link<PassDone>& pass_done,
-                      StatsRegistry& stats);
+                      StatsScope stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;

@@ -4,9 +4,15 @@
 
 namespace hab::ctl {
 
+void declare_parameters(Parameters<ScanOutConfig>& p) {
+    p.flag("enabled", &ScanOutConfig::enabled, "false: no scan-out (no display reads, no display image)");
+    p.number("pixel_clock_mhz", &ScanOutConfig::pixel_clock_mhz, 1e-3, 1e6, "display pixel clock");
+    p.whole("max_outstanding", &ScanOutConfig::max_outstanding, 1, 65536, "reads in flight");
+}
+
 ScanOut::ScanOut(std::string name, const ScanOutConfig& config, double clock_mhz, const PyramidStore& store,
                  Link<LevelDone>& level_done, Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses,
-                 StatsRegistry& stats)
+                 StatsScope stats)
     : Unit(std::move(name)),
       config_(config),
       pixels_per_cycle_(config.pixel_clock_mhz / clock_mhz),
@@ -16,12 +22,12 @@ ScanOut::ScanOut(std::string name, const ScanOutConfig& config, double clock_mhz
       requests_(memory_requests),
       responses_(memory_responses),
       frame_(store.lattice().width(), store.lattice().height()),
-      frames_(stats.add_counter("scan_out.frames")),
-      pixels_(stats.add_counter("scan_out.pixels")),
-      underrun_cycles_(stats.add_counter("scan_out.underrun_cycles")),
-      final_frame_cycle_(stats.add_counter("scan_out.final_frame_cycle")) {
+      frames_(stats.counter("frames")),
+      pixels_(stats.counter("pixels")),
+      underrun_cycles_(stats.counter("underrun_cycles")),
+      final_frame_cycle_(stats.counter("final_frame_cycle")) {
     for (int l = 0; l <= store.lattice().levels(); ++l) {
-        frames_per_level_.push_back(&stats.add_counter("scan_out.frames_at_level." + std::to_string(l)));
+        frames_per_level_.push_back(&stats.counter("frames_at_level." + std::to_string(l)));
     }
     consumes(level_done_);
     produces(requests_);

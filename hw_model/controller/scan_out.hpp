@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/parameters.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/pyramid_store.hpp"
 #include "hw_model/controller/stats.hpp"
@@ -20,11 +20,18 @@
 
 namespace hab::ctl {
 
+struct ScanOutConfig {
+    bool enabled = true;
+    double pixel_clock_mhz = 148.5;
+    uint32_t max_outstanding = 16;
+};
+void declare_parameters(Parameters<ScanOutConfig>& p);
+
 class ScanOut : public Unit {
 public:
     ScanOut(std::string name, const ScanOutConfig& config, double clock_mhz, const PyramidStore& store,
             Link<LevelDone>& level_done, Link<MemRequest>& memory_requests, Link<MemResponse>& memory_responses,
-            StatsRegistry& stats);
+            StatsScope stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;

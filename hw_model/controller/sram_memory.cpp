@@ -1,21 +1,42 @@
 #include "hw_model/controller/sram_memory.hpp"
 
+#include "hw_model/controller/memory_energy.hpp"
+
 #include <algorithm>
 #include <stdexcept>
 
 namespace hab::ctl {
 
-SramMemory::SramMemory(std::string name, const SramConfig& config, std::vector<Client> clients, StatsRegistry& stats)
+void declare_parameters(Parameters<SramConfig>& p) {
+    p.whole("bytes", &SramConfig::bytes, 0, uint64_t{1} << 40,
+            "on-chip level store size; 0: none (see [On-chip level store](#on-chip-level-store))");
+    p.whole("ports", &SramConfig::ports, 1, 64, "requests started per cycle");
+    p.whole("banks", &SramConfig::banks, 1, 1024, "banks");
+    p.whole("latency_cycles", &SramConfig::latency_cycles, 1, kMaxCount, "accept -> response pushed, one beat");
+    p.whole("bytes_per_cycle", &SramConfig::bytes_per_cycle, 1, kMaxCount, "a port's width: one beat");
+    p.whole("bank_interleave_bytes", &SramConfig::bank_interleave_bytes, 1, kMaxCount, "bank interleaving granule");
+    p.choice("policy", &SramConfig::policy, {"coarsest-first", "fill"},
+             "which levels it holds: the coarsest that fit in order, or every level that fits");
+    // The resolved configuration holds the figure the energy model uses.
+    p.number("read_pj_per_bit", &SramConfig::read_pj_per_bit, 0, 1e6,
+             "energy per bit read; 0: Horowitz's figure for `bytes` (see [Energy](#energy))")
+        .written_as([](const SramConfig& c) { return sram_energy_figures(c).read_pj_per_bit; });
+    p.number("write_pj_per_bit", &SramConfig::write_pj_per_bit, 0, 1e6,
+             "energy per bit written; 0: Horowitz's figure for `bytes`")
+        .written_as([](const SramConfig& c) { return sram_energy_figures(c).write_pj_per_bit; });
+}
+
+SramMemory::SramMemory(std::string name, const SramConfig& config, std::vector<Client> clients, StatsScope stats)
     : Unit(std::move(name)),
       config_(config),
       clients_(std::move(clients)),
       bank_free_(config.banks, 0),
-      reads_(stats.add_counter("sram.reads")),
-      writes_(stats.add_counter("sram.writes")),
-      read_bytes_(stats.add_counter("sram.read_bytes")),
-      write_bytes_(stats.add_counter("sram.write_bytes")),
-      bank_conflict_cycles_(stats.add_counter("sram.bank_conflict_cycles")),
-      response_stall_cycles_(stats.add_counter("sram.response_stall_cycles")) {
+      reads_(stats.counter("reads")),
+      writes_(stats.counter("writes")),
+      read_bytes_(stats.counter("read_bytes")),
+      write_bytes_(stats.counter("write_bytes")),
+      bank_conflict_cycles_(stats.counter("bank_conflict_cycles")),
+      response_stall_cycles_(stats.counter("response_stall_cycles")) {
     if (config_.banks < 1 || config_.ports < 1 || config_.latency_cycles < 1 || config_.bytes_per_cycle < 1 ||
         config_.bank_interleave_bytes < 1) {
         throw std::invalid_argument("sram: banks, ports, latency_cycles, bytes_per_cycle and bank_interleave_bytes must be >= 1");
@@ -23,10 +44,10 @@ SramMemory::SramMemory(std::string name, const SramConfig& config, std::vector<C
     for (const Client& c : clients_) {
         consumes(*c.requests);
         produces(*c.responses);
-        client_reads_.push_back(&stats.add_counter("sram." + c.name + ".reads"));
-        client_writes_.push_back(&stats.add_counter("sram." + c.name + ".writes"));
-        client_read_bytes_.push_back(&stats.add_counter("sram." + c.name + ".read_bytes"));
-        client_write_bytes_.push_back(&stats.add_counter("sram." + c.name + ".write_bytes"));
+        client_reads_.push_back(&stats.counter(c.name + ".reads"));
+        client_writes_.push_back(&stats.counter(c.name + ".writes"));
+        client_read_bytes_.push_back(&stats.counter(c.name + ".read_bytes"));
+        client_write_bytes_.push_back(&stats.counter(c.name + ".write_bytes"));
     }
 }
 

@@ -13,12 +13,28 @@
 #include <string>
 #include <vector>
 
-#include "hw_model/controller/config.hpp"
+#include "hw_model/controller/parameters.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/stats.hpp"
 #include "hw_model/controller/unit.hpp"
 
 namespace hab::ctl {
+
+// The on-chip level store (docs/controller.md#on-chip-level-store): an SRAM holding the records
+// of whichever levels fit, by `policy`; 0 bytes: none (every record in the pyramid memory).
+struct SramConfig {
+    uint64_t bytes = 0;
+    uint32_t ports = 2;                   // requests started per cycle
+    uint32_t banks = 8;
+    uint32_t latency_cycles = 2;          // accept -> response pushed, one beat
+    uint32_t bytes_per_cycle = 32;        // a port's width: one beat
+    uint32_t bank_interleave_bytes = 32;
+    std::string policy = "coarsest-first";  // or "fill": every level that fits, coarse to fine
+    // Energy per bit read and written (memory_energy.hpp); 0: Horowitz's figure for `bytes`.
+    double read_pj_per_bit = 0;
+    double write_pj_per_bit = 0;
+};
+void declare_parameters(Parameters<SramConfig>& p);
 
 class SramMemory : public Unit {
 public:
@@ -27,7 +43,7 @@ public:
         Link<MemRequest>* requests;
         Link<MemResponse>* responses;
     };
-    SramMemory(std::string name, const SramConfig& config, std::vector<Client> clients, StatsRegistry& stats);
+    SramMemory(std::string name, const SramConfig& config, std::vector<Client> clients, StatsScope stats);
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
