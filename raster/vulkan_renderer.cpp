@@ -14,7 +14,10 @@
 
 #include "hw_model/golden_model.hpp"
 #include "raster/bvh.hpp"
+#include "raster/vulkan_camera.hpp"
+#include "raster/vulkan_scene_checks.hpp"
 #include "raster/vulkan_pipeline.hpp"
+#include "raster/vulkan_readback.hpp"
 #include "shaders/shared_layout.h"
 
 namespace hab {
@@ -32,8 +35,6 @@ gpu::vec4 vec4_of(const Vec3f& v, double w) {
 
 double dot3(const Vec3f& a, const Vec3f& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-std::string finite_text(double v) { return std::to_string(v); }
-
 void memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
                     VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access) {
     VkMemoryBarrier2 b{};
@@ -47,63 +48,6 @@ void memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAcce
     dep.memoryBarrierCount = 1;
     dep.pMemoryBarriers = &b;
     vkCmdPipelineBarrier2(cmd, &dep);
-}
-
-// Where request pixels land in the target. The target is always a whole lattice level: target
-// pixel (a, b) <-> padded pixel (a, b) * stride, over level_width x level_height. A lattice
-// level renders all of it; a pixel list (any padded pixels: stride 1, i.e. level m) renders
-// the region of its bounding box of the full-resolution target, with the very projection,
-// viewport and per-pass constants of the whole level-m pass, the rest scissored away. So the
-// rasterization (coverage, depth, the triangle seen) of a listed pixel is the whole pass's,
-// and its value, computed from the pixel's own view ray (scene.frag), the same bits.
-struct Target {
-    int stride = 1;
-    uint32_t width = 0, height = 0;            // the whole level's target
-    uint32_t region_x = 0, region_y = 0;       // the rendered region (scissor, readback), target pixels
-    uint32_t region_width = 0, region_height = 0;
-    bool masked = false;
-    std::vector<uint32_t> index;  // per request pixel: (b - region_y) * region_width + (a - region_x)
-    std::vector<uint8_t> listed;  // per region pixel, when masked
-    size_t pixels() const { return static_cast<size_t>(region_width) * region_height; }  // region pixels
-};
-
-Target make_target(const Lattice& lattice, const PixelSet& set, const std::vector<Pixel>& pixels) {
-    Target t;
-    const int level = set.whole_level ? set.level : lattice.levels();
-    t.stride = lattice.stride(level);
-    t.width = static_cast<uint32_t>(lattice.level_width(level));
-    t.height = static_cast<uint32_t>(lattice.level_height(level));
-    if (set.whole_level) {
-        t.region_width = t.width;
-        t.region_height = t.height;
-        t.index.reserve(pixels.size());
-        for (const Pixel& p : pixels) {
-            t.index.push_back(static_cast<uint32_t>(p.y / t.stride) * t.width + static_cast<uint32_t>(p.x / t.stride));
-        }
-        return t;
-    }
-    int x0 = pixels[0].x, x1 = pixels[0].x, y0 = pixels[0].y, y1 = pixels[0].y;
-    for (const Pixel& p : pixels) {
-        x0 = std::min(x0, p.x);
-        x1 = std::max(x1, p.x);
-        y0 = std::min(y0, p.y);
-        y1 = std::max(y1, p.y);
-    }
-    t.region_x = static_cast<uint32_t>(x0);
-    t.region_y = static_cast<uint32_t>(y0);
-    t.region_width = static_cast<uint32_t>(x1 - x0 + 1);
-    t.region_height = static_cast<uint32_t>(y1 - y0 + 1);
-    t.listed.assign(t.pixels(), 0);
-    t.index.reserve(pixels.size());
-    size_t distinct = 0;
-    for (const Pixel& p : pixels) {
-        const uint32_t i = static_cast<uint32_t>(p.y - y0) * t.region_width + static_cast<uint32_t>(p.x - x0);
-        t.index.push_back(i);
-        if (t.listed[i] == 0) ++distinct;
-        t.listed[i] = 1;
-    }
-    t.masked = distinct < t.pixels();
-    return t;
 }
 
 // A colour attachment of a rendering and the value it is cleared to.
@@ -172,28 +116,6 @@ uint32_t total_light_samples_of(const TriangleScene& scene) {
     return k;
 }
 
-// The faces of a light point's shadow cube that can hold an occluder of a lit point: a face
-// whose whole 90-degree frustum lies on or behind the light's plane sees only points that the
-// one-sided light does not illuminate (cos theta' <= 0), so it is never rendered. Bit f for face
-// f (axis f / 2, +axis for even f), the mapping of shadow_face_clip in shaders/common.glsl.
-uint32_t shadow_faces_in_front(const Vec3f& light_normal) {
-    uint32_t faces = 0;
-    for (int face = 0; face < HAB_SHADOW_FACES; ++face) {
-        const int axis = face / 2;
-        const double sign = face % 2 == 0 ? 1.0 : -1.0;
-        bool in_front = false;
-        for (int corner = 0; corner < 4 && !in_front; ++corner) {
-            Vec3f d{};
-            d[axis] = sign;
-            d[(axis + 1) % 3] = (corner & 1) != 0 ? 1.0 : -1.0;
-            d[(axis + 2) % 3] = (corner & 2) != 0 ? 1.0 : -1.0;
-            in_front = dot3(d, light_normal) > 0.0;
-        }
-        if (in_front) faces |= 1u << face;
-    }
-    return faces;
-}
-
 }  // namespace
 
 struct VulkanRenderer::Impl {
@@ -203,7 +125,7 @@ struct VulkanRenderer::Impl {
     VulkanRenderStats stats;
     uint32_t vertex_count = 0;
     uint32_t occluder_vertex_count = 0;
-    double tan_x = 0, tan_y = 0;  // set per lattice (they depend on W / H)
+    FilmTangents tan;  // set per lattice (they depend on W / H)
     SampleLayout layout;
     struct LightRange {
         uint32_t first_triangle = 0, triangles = 0;  // its emitter triangles (after the occluders)
@@ -290,7 +212,6 @@ struct VulkanRenderer::Impl {
     bool has_light() const { return !scene.lights.empty(); }
     // One layer per light sample: its cube's faces side by side (shadow_face_tile).
     uint32_t shadow_layers() const { return std::max<uint32_t>(total_light_samples, 1); }
-    void check_scene() const;
 
     void init();
     void upload_scene();
@@ -311,8 +232,6 @@ struct VulkanRenderer::Impl {
     void check_device_limit(const char* what, uint64_t amount, uint64_t limit, const char* units) const;
     void check_storage_buffer(const char* what, uint64_t bytes) const;
     void set_camera(const Lattice& lattice, int light);
-    gpu::mat4 jittered_projection(const Lattice& lattice, const Target& target, double t0, double t1, double lens_x,
-                                  double lens_y) const;
     void record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light);
     void record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, PassKind kind, int light);
     // Renders samples [first, end) of the target in submissions of up to `batch` passes, calling
@@ -323,114 +242,11 @@ struct VulkanRenderer::Impl {
     void shade(int light, const Lattice& lattice, const ShadeRequest& request, ShadeResult& out);
     void primary(int light, const Lattice& lattice, const ShadeRequest& request, PrimaryResult& out);
     const float* wait_for(Slot& slot);
-    void decode_shade(const Slot& slot, const float* data, const Target& target, bool reflected, ShadeResult& out);
-    void decode_primary(const Slot& slot, const float* data, const Target& target, PrimaryResult& out);
 };
-
-void VulkanRenderer::Impl::check_scene() const {
-    const std::string name = "scene '" + scene.info.name + "'";
-    if (!sampler) throw std::invalid_argument(name + " needs a sampler");
-    // The dimensions are the scene's (sample_layout), never a fixed maximum.
-    std::string parts = "2 pixel";
-    if (layout.light >= 0) parts += " + 2 light";
-    if (layout.lens >= 0) parts += " + 2 lens";
-    if (layout.time >= 0) parts += " + 1 time";
-    const std::string expected = std::to_string(layout.dimensions) + " sample dimensions (" + parts + ")";
-    if (scene.info.sample_dimensions != layout.dimensions) {
-        throw std::invalid_argument(name + " declares " + std::to_string(scene.info.sample_dimensions) +
-                                    " sample dimensions but needs " + expected);
-    }
-    if (sampler->dimensions() != layout.dimensions) {
-        throw std::invalid_argument(name + " needs " + expected + " but the sampler has " +
-                                    std::to_string(sampler->dimensions()));
-    }
-    if (scene.triangles.empty()) throw std::invalid_argument(name + " has no triangles");
-    if (scene.lights.size() > HAB_MAX_LIGHTS) {
-        throw std::invalid_argument(name + " has " + std::to_string(scene.lights.size()) + " lights; at most " +
-                                    std::to_string(HAB_MAX_LIGHTS) + " are rendered (HAB_MAX_LIGHTS)");
-    }
-    int total = 0;
-    for (size_t j = 0; j < scene.lights.size(); ++j) {
-        const QuadLight& l = scene.lights[j];
-        if (l.splitting_u < 1 || l.splitting_v < 1 || l.splitting() > HAB_MAX_SPLITTING) {
-            throw std::invalid_argument(name + ": light " + std::to_string(j) + " splitting " +
-                                        std::to_string(l.splitting_u) + "x" + std::to_string(l.splitting_v) +
-                                        " must be 1 to " + std::to_string(HAB_MAX_SPLITTING) + " light samples");
-        }
-        total += l.splitting();
-    }
-    if (total > HAB_MAX_LIGHT_SAMPLES) {
-        throw std::invalid_argument(name + ": its lights take " + std::to_string(total) +
-                                    " light samples (shadow cubes) per sample together; at most " +
-                                    std::to_string(HAB_MAX_LIGHT_SAMPLES) + " (HAB_MAX_LIGHT_SAMPLES)");
-    }
-    if (scene.animated.size() > HAB_MAX_OBJECTS) {
-        throw std::invalid_argument(name + " has " + std::to_string(scene.animated.size()) +
-                                    " animated objects; at most " + std::to_string(HAB_MAX_OBJECTS) +
-                                    " (HAB_MAX_OBJECTS)");
-    }
-    for (const AnimatedTransform& a : scene.animated) {
-        for (int c = 0; c < 3; ++c) {
-            const double s0 = a.open.scale[c], s1 = a.close.scale[c];
-            if (!(s0 * s1 > 0.0) || !std::isfinite(s0) || !std::isfinite(s1)) {
-                throw std::invalid_argument(name + ": animated object '" + a.name +
-                                            "': each scale component must be non-zero with the same sign at the open "
-                                            "and the close, got " + finite_text(s0) + " and " + finite_text(s1));
-            }
-        }
-    }
-    if (scene.textures.size() > HAB_MAX_TEXTURES) {
-        throw std::invalid_argument(name + " has " + std::to_string(scene.textures.size()) + " textures; at most " +
-                                    std::to_string(HAB_MAX_TEXTURES) + " (HAB_MAX_TEXTURES)");
-    }
-    size_t texel_floats = 0;
-    for (const Texture& t : scene.textures) {
-        if (t.width < 1 || t.height < 1 ||
-            t.rgb.size() != static_cast<size_t>(t.width) * static_cast<size_t>(t.height) * 3) {
-            throw std::invalid_argument(name + ": texture '" + t.source + "' is " + std::to_string(t.width) + "x" +
-                                        std::to_string(t.height) + " with " + std::to_string(t.rgb.size()) +
-                                        " floats (3 per texel expected)");
-        }
-        texel_floats += t.rgb.size();
-    }
-    if (texel_floats > (size_t{1} << 30)) throw std::invalid_argument(name + ": textures larger than 4 GiB");
-    for (size_t k = 0; k < scene.triangles.size(); ++k) {
-        const SceneTriangle& t = scene.triangles[k];
-        const std::string tri = name + ": triangle " + std::to_string(k);
-        if (t.texture < -1 || t.texture >= static_cast<int>(scene.textures.size())) {
-            throw std::invalid_argument(tri + " has texture " + std::to_string(t.texture) + " of " +
-                                        std::to_string(scene.textures.size()));
-        }
-        if (t.object < -1 || t.object >= static_cast<int>(scene.animated.size())) {
-            throw std::invalid_argument(tri + " has animated object " + std::to_string(t.object) + " of " +
-                                        std::to_string(scene.animated.size()));
-        }
-        if (t.emitter && (t.light < 0 || t.light >= static_cast<int>(scene.lights.size()))) {
-            throw std::invalid_argument(tri + " is an emitter of light " + std::to_string(t.light) + " but the scene has " +
-                                        std::to_string(scene.lights.size()) + " lights");
-        }
-        if (t.emitter && t.object >= 0) {
-            throw std::invalid_argument(tri + " is an emitter on an animated object; lights do not move");
-        }
-    }
-    const Camera& c = scene.camera;
-    if (!std::isfinite(c.aperture_radius) || c.aperture_radius < 0.0) {
-        throw std::invalid_argument(name + ": aperture radius must be a finite number >= 0, got " +
-                                    finite_text(c.aperture_radius));
-    }
-    if (c.thin_lens() && !(std::isfinite(c.focus_distance) && c.focus_distance > 0.0)) {
-        throw std::invalid_argument(name + ": a thin lens needs a positive focus distance, got " +
-                                    finite_text(c.focus_distance));
-    }
-    if (options.light < -1 || options.light >= static_cast<int>(scene.lights.size())) {
-        throw std::invalid_argument(name + ": light " + std::to_string(options.light) + " selected but the scene has " +
-                                    std::to_string(scene.lights.size()) + " lights");
-    }
-}
 
 void VulkanRenderer::Impl::init() {
     layout = sample_layout(scene);
-    check_scene();
+    check_renderable_scene(scene, sampler.get(), layout, options.light);
     t_stride = layout.dimensions > 4 ? 2 : 1;
     stats.shadow_passes_per_light.assign(scene.lights.size(), 0);
     if (options.ring_size < 1 || options.max_samples_per_submission < 1 || options.shadow_resolution < 1) {
@@ -831,20 +647,11 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
 
 void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
     const PinholeCamera& c = scene.camera;
-    const double w = lattice.width(), h = lattice.height();
-    const double tan_half = std::tan(c.fov_degrees * std::numbers::pi / 360.0);
-    // fov_axis "smaller": the field of view spans the smaller image axis.
-    if (w <= h) {
-        tan_x = tan_half;
-        tan_y = tan_half * h / w;
-    } else {
-        tan_y = tan_half;
-        tan_x = tan_half * w / h;
-    }
+    tan = film_tangents(c, lattice.width(), lattice.height());
     gpu::SceneUniforms u{};
     u.eye = vec4_of(c.eye, 1.0);
-    u.right = vec4_of(c.right, tan_x);
-    u.up = vec4_of(c.up, tan_y);
+    u.right = vec4_of(c.right, tan.x);
+    u.up = vec4_of(c.up, tan.y);
     u.forward = vec4_of(c.forward, c.near_clip);
     u.lens = {static_cast<float>(c.aperture_radius), static_cast<float>(c.focus_distance), 0.0f, 0.0f};
     for (size_t j = 0; j < scene.lights.size(); ++j) {
@@ -882,51 +689,6 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
     u.bvh = bvh_counts;
     std::memcpy(uniforms.mapped(), &u, sizeof(u));
     uniforms.flush();
-}
-
-gpu::mat4 VulkanRenderer::Impl::jittered_projection(const Lattice& lattice, const Target& target, double t0,
-                                                    double t1, double lens_x, double lens_y) const {
-    // clip = (xv / tan_x, -yv / tan_y, (zv - n) f / (f - n), zv) for view coordinates
-    // xv = d·right, yv = d·up, zv = d·forward, d = p - eye; then the film -> target affine map:
-    // target pixel centre a + 1/2 <-> film x = a·stride + t0 (and likewise in y). It depends on
-    // the level only (never on a pixel list's region), so a list pass and the whole pass agree.
-    // A thin lens (lens_x, lens_y: the lens point along right and up, world units) moves the
-    // eye to e' = eye + lens_x·right + lens_y·up and shears: a point at view depth zv seen from
-    // e' lands where the pinhole sees it when zv = focus distance F, so the film x of view
-    // coordinates (xv', zv) relative to e' is (xv' + lens_x·zv/F) / (zv·tan_x): the shear adds
-    // lens_x/(F·tan_x) (times the film scale) to the zv column, like the jitter does.
-    const PinholeCamera& c = scene.camera;
-    const double n = c.near_clip, f = c.far_clip;
-    const double s = target.stride;
-    const double W = lattice.width(), H = lattice.height();
-    const double tw = target.width, th = target.height;
-    const double sx = W / (s * tw), ox = W / (s * tw) + (1.0 - 2.0 * t0 / s) / tw - 1.0;
-    const double sy = H / (s * th), oy = H / (s * th) + (1.0 - 2.0 * t1 / s) / th - 1.0;
-    Vec3f eye = c.eye;
-    double shear_x = ox, shear_y = oy;
-    if (c.thin_lens()) {
-        for (int k = 0; k < 3; ++k) eye[k] += lens_x * c.right[k] + lens_y * c.up[k];
-        shear_x = ox + sx * lens_x / (c.focus_distance * tan_x);
-        shear_y = oy - sy * lens_y / (c.focus_distance * tan_y);
-    }
-    // rows of clip_from_view, then composed with view_from_world.
-    double rows[4][3];
-    for (int k = 0; k < 3; ++k) {
-        const double xv = c.right[k] / tan_x, yv = -c.up[k] / tan_y, zv = c.forward[k];
-        rows[0][k] = sx * xv + shear_x * zv;
-        rows[1][k] = sy * yv + shear_y * zv;
-        rows[2][k] = zv * f / (f - n);
-        rows[3][k] = zv;
-    }
-    const double ez[4] = {0, 0, -n * f / (f - n), 0};
-    gpu::mat4 m{};
-    for (int r = 0; r < 4; ++r) {
-        const Vec3f row{rows[r][0], rows[r][1], rows[r][2]};
-        const double translation = -dot3(row, eye) + ez[r];
-        for (int k = 0; k < 3; ++k) m.m[k * 4 + r] = static_cast<float>(rows[r][k]);
-        m.m[12 + r] = static_cast<float>(translation);
-    }
-    return m;
 }
 
 void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light) {
@@ -1015,7 +777,7 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                 pc.eye = vec4_of(eye, 0.0);
             }
             const float t0 = sampler->sample(i, 0, shared_stream), t1 = sampler->sample(i, 1, shared_stream);
-            pc.clip_from_world = jittered_projection(lattice, target, t0, t1, lens_x, lens_y);
+            pc.clip_from_world = jittered_projection(scene.camera, tan, lattice, target, t0, t1, lens_x, lens_y);
             // The film offset of the pass for the fragment shader's view ray (scene.frag).
             pc.pass_sample.w = t0;
             pc.eye.w = t1;
@@ -1091,75 +853,7 @@ const float* VulkanRenderer::Impl::wait_for(Slot& slot) {
 namespace {
 
 // Replaces NaN/Inf channels by 0; true when there was one.
-bool zero_nonfinite(Rgb& v) {
-    bool found = false;
-    for (int c = 0; c < kChannels; ++c) {
-        if (!std::isfinite(v[c])) {
-            v[c] = 0.0f;
-            found = true;
-        }
-    }
-    return found;
-}
-
 }  // namespace
-
-void VulkanRenderer::Impl::decode_shade(const Slot& slot, const float* data, const Target& target, bool reflected,
-                                        ShadeResult& out) {
-    const size_t target_pixels = target.pixels();
-    const uint32_t attachments = reflected ? 2 : 1;
-    // Results are pixel-major, the readback pass-major: go through the pixels in blocks small
-    // enough that a block's entries for every pass of the batch stay in cache.
-    constexpr size_t kBlock = 64;
-    for (size_t k0 = 0; k0 < out.pixels.size(); k0 += kBlock) {
-        const size_t k1 = std::min(out.pixels.size(), k0 + kBlock);
-        for (uint32_t b = 0; b < slot.count; ++b) {
-            const uint32_t i = slot.first + b;
-            const float* pass = data + static_cast<size_t>(b) * attachments * target_pixels * 4;
-            for (size_t k = k0; k < k1; ++k) {
-                const float* v = pass + static_cast<size_t>(target.index[k]) * 4;
-                Rgb radiance{{v[0], v[1], v[2]}};
-                float d = v[3];
-                bool nonfinite = zero_nonfinite(radiance);
-                if (!std::isfinite(d)) {
-                    d = 0.0f;
-                    nonfinite = true;
-                }
-                const size_t e = out.index(k, i);
-                if (reflected) {
-                    const float* r = v + target_pixels * 4;
-                    Rgb value{{r[0], r[1], r[2]}};
-                    nonfinite |= zero_nonfinite(value);
-                    out.reflected[e] = value;
-                }
-                if (nonfinite) ++stats.nonfinite_samples;
-                out.radiance[e] = radiance;
-                out.depth[e] = d;
-            }
-        }
-    }
-}
-
-void VulkanRenderer::Impl::decode_primary(const Slot& slot, const float* data, const Target& target, PrimaryResult& out) {
-    const size_t target_pixels = target.pixels();
-    for (uint32_t b = 0; b < slot.count; ++b) {
-        const uint32_t i = slot.first + b;
-        const float* pass = data + static_cast<size_t>(b) * 3 * target_pixels * 4;
-        for (size_t k = 0; k < out.pixels.size(); ++k) {
-            const float* n = pass + static_cast<size_t>(target.index[k]) * 4;
-            const float* a = n + target_pixels * 4;
-            const float* e = a + target_pixels * 4;
-            PrimarySample& s = out.hits[out.index(k, i)];
-            s = PrimarySample{};
-            s.object = static_cast<int32_t>(a[3]);
-            if (s.object == kNoObject) continue;  // the clear value: nothing there
-            s.depth = n[3];
-            s.normal = {n[0], n[1], n[2]};
-            s.albedo = Rgb{{a[0], a[1], a[2]}};
-            s.emission = Rgb{{e[0], e[1], e[2]}};
-        }
-    }
-}
 
 template <class Decode>
 void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& target, const ShadeRequest& request,
@@ -1300,7 +994,9 @@ void VulkanRenderer::Impl::shade(int light, const Lattice& lattice, const ShadeR
     const Target target = make_target(lattice, request.pixels, out.pixels);
     const PassKind kind = request.reflected ? PassKind::shade_reflected : PassKind::shade;
     run_passes(lattice, target, request, raycast, kind, light,
-               [&](const Slot& slot, const float* data) { decode_shade(slot, data, target, request.reflected, out); });
+               [&](const Slot& slot, const float* data) {
+                   stats.nonfinite_samples += decode_shade(slot.first, slot.count, data, target, request.reflected, out);
+               });
     stats.shaded_samples += entries;
 }
 
@@ -1319,7 +1015,7 @@ void VulkanRenderer::Impl::primary(int light, const Lattice& lattice, const Shad
     if (out.pixels.empty()) return;
     const Target target = make_target(lattice, request.pixels, out.pixels);
     run_passes(lattice, target, request, false, PassKind::primary, light,
-               [&](const Slot& slot, const float* data) { decode_primary(slot, data, target, out); });
+               [&](const Slot& slot, const float* data) { decode_primary(slot.first, slot.count, data, target, out); });
 }
 
 RigidPose pose_at(const AnimatedTransform& motion, double tau) {
@@ -1360,20 +1056,6 @@ Vec3f apply_pose_to_normal(const RigidPose& pose, const Vec3f& n) {
     const Vec3f r = rotate(pose, {n[0] / pose.scale[0], n[1] / pose.scale[1], n[2] / pose.scale[2]});
     const double l = std::sqrt(dot3(r, r));
     return {r[0] / l, r[1] / l, r[2] / l};
-}
-
-Vec2d concentric_disk(double u, double v) {
-    const double a = 2.0 * u - 1.0, b = 2.0 * v - 1.0;
-    if (a == 0.0 && b == 0.0) return {0.0, 0.0};
-    double r, phi;
-    if (std::abs(a) > std::abs(b)) {
-        r = a;
-        phi = (std::numbers::pi / 4.0) * (b / a);
-    } else {
-        r = b;
-        phi = std::numbers::pi / 2.0 - (std::numbers::pi / 4.0) * (a / b);
-    }
-    return {r * std::cos(phi), r * std::sin(phi)};
 }
 
 }  // namespace hab

@@ -121,7 +121,5 @@ RigidPose pose_at(const AnimatedTransform& motion, double tau);
 Vec3f apply_pose(const RigidPose& pose, const Vec3f& x);
 // A normal under the pose: normalize(R · (n / scale)).
 Vec3f apply_pose_to_normal(const RigidPose& pose, const Vec3f& n);
-// Shirley and Chiu's concentric mapping of [0,1)^2 onto the unit disk (the lens samples).
-Vec2d concentric_disk(double u, double v);
 
 }  // namespace hab

@@ -15,6 +15,36 @@ layout(std430, set = 0, binding = 5) readonly buffer Texels { float texels[]; };
 
 const float kPi = 3.14159265358979323846;
 
+// The packed fields of the scene uniforms and the push constants by name (shared_layout.h
+// documents each vector): shaders read them only through these.
+int light_count() { return scene.counts.x; }
+int object_count() { return scene.counts.y; }
+int selected_light() { return scene.counts.z; }  // -1: every light
+int t_entry_stride() { return scene.counts.w; }  // vec4s per entry of the per-pixel t buffer
+ivec2 camera_size() { return scene.image.xy; }   // W, H of the unpadded image
+int triangle_count() { return scene.image.z; }
+int light_dimension() { return scene.dims.x; }   // the first of two; -1 when absent
+int lens_dimension() { return scene.dims.y; }    // the first of two; -1 when absent
+int time_dimension() { return scene.dims.z; }    // -1 when absent
+float shadow_near() { return scene.shadow.x; }
+float shadow_bias_texels() { return scene.shadow.z; }
+float shadow_resolution() { return scene.shadow.w; }
+int bvh_node_count() { return scene.bvh.x; }        // 0: test every triangle
+int bvh_static_entries() { return scene.bvh.y; }    // the BVH's triangle entries; the animated ones follow
+int bvh_animated_triangles() { return scene.bvh.z; }
+bool pass_has(int flag) { return (pc.control.y & flag) != 0; }  // HAB_FLAG_* of this pass
+ivec2 region_origin() { return pc.target.xy; }
+int film_stride() { return pc.target.z; }  // padded pixels per target pixel
+int region_width() { return pc.target.w; }
+int first_t_entry() { return pc.control.z; }  // the pass's first entry in the per-pixel t buffer
+vec2 pass_light_sample() { return pc.pass_sample.xy; }  // t_i[2], t_i[3]
+float pass_time() { return pc.pass_sample.z; }          // tau
+vec2 pass_film_offset() { return vec2(pc.pass_sample.w, pc.eye.w); }  // t_i[0], t_i[1]
+// Shadow passes: the light, its light sample and the cube face being rendered.
+int shadow_pass_light() { return pc.target.x; }
+int shadow_pass_sample() { return pc.target.y; }
+int shadow_pass_face() { return pc.target.z; }
+
 // The shadow cube of a light point: face f looks along +axis (f even) or -axis (f odd), axis
 // f / 2, with a 90 degree frustum. Lookups select the face by the major axis of the direction,
 // so rendering and lookup use exactly this one mapping. Depth is reversed with no far plane:
@@ -26,7 +56,7 @@ vec4 shadow_face_clip(int face, vec3 d) {
     float w = s * d[axis];
     float x = d[(axis + 1) % 3];
     float y = d[(axis + 2) % 3];
-    return vec4(x, y, scene.shadow.x, w);
+    return vec4(x, y, shadow_near(), w);
 }
 
 int shadow_face_of(vec3 d) {
@@ -37,7 +67,7 @@ int shadow_face_of(vec3 d) {
 }
 
 // Whether light `l` contributes to this render (all lights, or only the selected one).
-bool light_selected(int l) { return scene.counts.z < 0 || scene.counts.z == l; }
+bool light_selected(int l) { return selected_light() < 0 || selected_light() == l; }
 
 // Direct illumination from one sample y of light l: albedo/π · L_e · cosθ · cosθ' / r² · A.
 vec3 direct_light(int l, vec3 p, vec3 n, vec3 albedo, vec3 y) {
@@ -64,7 +94,7 @@ vec3 light_point_of(int l, vec2 u, int j) {
 // The unnormalized pinhole view ray direction (forward component 1) through film point `film`
 // (pixel units) of the W x H camera.
 vec3 film_ray(vec2 film) {
-    vec2 ndc = 2.0 * film / vec2(scene.image.xy) - 1.0;
+    vec2 ndc = 2.0 * film / vec2(camera_size()) - 1.0;
     return scene.forward.xyz + ndc.x * scene.right.w * scene.right.xyz - ndc.y * scene.up.w * scene.up.xyz;
 }
 
@@ -135,17 +165,17 @@ vec3 surface_albedo(vec3 albedo, int tex, vec2 uv) {
     return albedo * texture_albedo(tex, uv);
 }
 
-// Index of a target pixel inside the rendered region (pc.target.xy, pc.target.w wide): the
+// Index of a target pixel inside the rendered region (region_origin(), region_width() wide): the
 // per-pass mask and per-pixel t entries are per region pixel.
-int region_index(ivec2 target_pixel) { return (target_pixel.y - pc.target.y) * pc.target.w + (target_pixel.x - pc.target.x); }
+int region_index(ivec2 target_pixel) { return (target_pixel.y - region_origin().y) * region_width() + (target_pixel.x - region_origin().x); }
 
 bool masked_out(ivec2 target_pixel) {
-    if ((pc.control.y & HAB_FLAG_MASK) == 0) return false;
+    if (!pass_has(HAB_FLAG_MASK)) return false;
     return pixel_mask[region_index(target_pixel)] == 0u;
 }
 
 // The film point of a target pixel: padded pixel target_pixel · stride plus the offset t.
-vec2 film_point(ivec2 target_pixel, vec2 t) { return vec2(target_pixel * pc.target.z) + t; }
+vec2 film_point(ivec2 target_pixel, vec2 t) { return vec2(target_pixel * film_stride()) + t; }
 
 // The view ray through film point `film` from `origin` (the eye, or a point on the lens: then
 // through the pinhole ray's point on the focus plane). The same arithmetic in the raster and

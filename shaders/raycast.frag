@@ -16,8 +16,8 @@ vec3 g_pose_t[HAB_MAX_OBJECTS];
 // The BVH of the static triangles (raster/bvh.hpp): node n is (lo, a) and (hi, count) at
 // texels 2n, 2n + 1 of bvh_nodes; a leaf (count > 0) holds entries a .. a + count - 1 of
 // bvh_triangles, each (p0, triangle index) (e1) (e2) in three texels; an inner node's first
-// child is n + 1, its second a, and -count - 1 its split axis. After the BVH's scene.bvh.y
-// entries come the scene.bvh.z animated triangles (their index in p0.w), tested one by one.
+// child is n + 1, its second a, and -count - 1 its split axis. After the BVH's bvh_static_entries()
+// entries come the bvh_animated_triangles() animated triangles (their index in p0.w), tested one by one.
 // Texel buffers (R32G32B32A32_UINT: the words bit for bit, floats through uintBitsToFloat), not
 // storage buffers: lavapipe (Mesa 22.3) loads a storage buffer lane by lane with a bounds check
 // each, a texel fetch as one gather; the pass is 3x faster so (bench_raycast). The vertex
@@ -110,8 +110,8 @@ int trace_nearest(vec3 o, vec3 d, float t_min, float t_max, out float t_hit, out
     int best = -1;
     t_hit = t_max;
     bary = vec2(0.0);
-    if (scene.bvh.x == 0 || (pc.control.y & HAB_FLAG_BRUTE_FORCE) != 0) {
-        for (int tri = 0; tri < scene.image.z; ++tri) {
+    if (bvh_node_count() == 0 || pass_has(HAB_FLAG_BRUTE_FORCE)) {
+        for (int tri = 0; tri < triangle_count(); ++tri) {
             vec2 b;
             float t = intersect_triangle(o, d, tri, b);
             if (t > t_min && t < t_hit) {
@@ -122,7 +122,7 @@ int trace_nearest(vec3 o, vec3 d, float t_min, float t_max, out float t_hit, out
         }
         return best;
     }
-    for (int k = scene.bvh.y; k < scene.bvh.y + scene.bvh.z; ++k) {
+    for (int k = bvh_static_entries(); k < bvh_static_entries() + bvh_animated_triangles(); ++k) {
         int tri = bvh_entry_triangle(k);
         vec2 b;
         float t = intersect_triangle(o, d, tri, b);
@@ -156,8 +156,8 @@ int trace_nearest(vec3 o, vec3 d, float t_min, float t_max, out float t_hit, out
 // Whether anything but light l's own emitter lies on the segment o + t d, t in (t_min, t_max).
 bool occluded(int l, vec3 o, vec3 d, float t_min, float t_max) {
     int skip_first = scene.lights[l].info.x, skip_end = skip_first + scene.lights[l].info.y;
-    if (scene.bvh.x == 0 || (pc.control.y & HAB_FLAG_BRUTE_FORCE) != 0) {
-        for (int tri = 0; tri < scene.image.z; ++tri) {
+    if (bvh_node_count() == 0 || pass_has(HAB_FLAG_BRUTE_FORCE)) {
+        for (int tri = 0; tri < triangle_count(); ++tri) {
             if (tri == skip_first && skip_end > skip_first) {
                 tri = skip_end - 1;
                 continue;
@@ -168,7 +168,7 @@ bool occluded(int l, vec3 o, vec3 d, float t_min, float t_max) {
         }
         return false;
     }
-    for (int k = scene.bvh.y; k < scene.bvh.y + scene.bvh.z; ++k) {
+    for (int k = bvh_static_entries(); k < bvh_static_entries() + bvh_animated_triangles(); ++k) {
         int tri = bvh_entry_triangle(k);
         if (tri >= skip_first && tri < skip_end) continue;
         vec2 b;
@@ -202,18 +202,27 @@ bool occluded(int l, vec3 o, vec3 d, float t_min, float t_max) {
     return false;
 }
 
+// A shadow ray from p to the light point, stopped short of both ends.
+float light_point_visibility(int l, int j, vec3 p, vec3 n, vec3 y) {
+    vec3 to_light = y - p;
+    float r = length(to_light);
+    return occluded(l, p, to_light / r, 1e-4 * r, r * (1.0 - 1e-4)) ? 0.0 : 1.0;
+}
+
+#include "direct_lighting.glsl"
+
 void main() {
     ivec2 target_pixel = ivec2(gl_FragCoord.xy);
     if (masked_out(target_pixel)) discard;
-    int entry = (pc.control.z + region_index(target_pixel)) * scene.counts.w;
+    int entry = (first_t_entry() + region_index(target_pixel)) * t_entry_stride();
     vec4 t = pixel_samples(entry);
-    if ((pc.control.y & HAB_FLAG_DEBUG_T) != 0) {
+    if (pass_has(HAB_FLAG_DEBUG_T)) {
         out_radiance_depth = t;
         return;
     }
-    if ((pc.control.y & HAB_FLAG_MOTION) != 0) {
-        float tau = sample_t(entry, scene.dims.z);
-        for (int k = 0; k < scene.counts.y; ++k) {
+    if (pass_has(HAB_FLAG_MOTION)) {
+        float tau = sample_t(entry, time_dimension());
+        for (int k = 0; k < object_count(); ++k) {
             mat3 nm;
             object_pose(k, tau, g_pose_m[k], nm, g_pose_t[k]);
         }
@@ -222,7 +231,7 @@ void main() {
     vec3 o = scene.eye.xyz;
     if (scene.lens.x > 0.0) {
         // Thin lens: from the lens point through the pinhole ray's point on the focus plane.
-        vec2 disk = scene.lens.x * concentric_disk(vec2(sample_t(entry, scene.dims.y), sample_t(entry, scene.dims.y + 1)));
+        vec2 disk = scene.lens.x * concentric_disk(vec2(sample_t(entry, lens_dimension()), sample_t(entry, lens_dimension() + 1)));
         o = scene.eye.xyz + disk.x * scene.right.xyz + disk.y * scene.up.xyz;
     }
     vec3 d = view_direction(film, o);
@@ -238,35 +247,23 @@ void main() {
         if (v.info.y >= 0) {
             mat3 m, nm;
             vec3 tr;
-            object_pose(v.info.y, sample_t(entry, scene.dims.z), m, nm, tr);
+            object_pose(v.info.y, sample_t(entry, time_dimension()), m, nm, tr);
             n = normalize(nm * n);
         }
         vec3 radiance = vec3(0.0);
         if (v.albedo.w > 0.5 && dot(n, -d) > 0.0 && light_selected(v.info.z)) radiance += scene.lights[v.info.z].radiance.rgb;
-        if ((pc.control.y & HAB_FLAG_LIGHT) != 0 && v.albedo.w < 0.5) {
+        if (pass_has(HAB_FLAG_LIGHT) && v.albedo.w < 0.5) {
             vec3 albedo = v.albedo.rgb;
             if (v.info.x >= 0) {
                 vec2 uv = (1.0 - bary.x - bary.y) * v.uv.xy + bary.x * vertex_texel(3 * tri + 1, 3).xy +
                           bary.y * vertex_texel(3 * tri + 2, 3).xy;
                 albedo = surface_albedo(albedo, v.info.x, uv);
             }
-            vec2 light_t = vec2(sample_t(entry, scene.dims.x), sample_t(entry, scene.dims.x + 1));
-            for (int l = 0; l < scene.counts.x; ++l) {
-                if (!light_selected(l)) continue;
-                int k = light_splitting(l);
-                vec3 sum = vec3(0.0);
-                for (int j = 0; j < k; ++j) {
-                    vec3 y = light_point_of(l, light_t, j);
-                    vec3 to_light = y - p;
-                    float r = length(to_light);
-                    if (dot(n, to_light) > 0.0 && !occluded(l, p, to_light / r, 1e-4 * r, r * (1.0 - 1e-4))) {
-                        sum += direct_light(l, p, n, albedo, y);
-                    }
-                }
-                radiance += sum / float(k);
-            }
+            vec2 light_t = vec2(sample_t(entry, light_dimension()), sample_t(entry, light_dimension() + 1));
+            vec3 reflected;
+            radiance += direct_lighting(p, n, albedo, light_t, reflected);
         }
-        if ((pc.control.y & HAB_FLAG_DEBUG_NAN) != 0 && ((target_pixel.x + target_pixel.y) & 1) == 1) {
+        if (pass_has(HAB_FLAG_DEBUG_NAN) && ((target_pixel.x + target_pixel.y) & 1) == 1) {
             radiance = vec3(uintBitsToFloat(0x7fc00000u));
         }
         result = vec4(radiance, dot(p - scene.eye.xyz, scene.forward.xyz));

@@ -24,7 +24,7 @@ void main() {
     if (v.info.y >= 0) {
         mat3 m, nm;
         vec3 t;
-        object_pose(v.info.y, pc.pass_sample.z, m, nm, t);
+        object_pose(v.info.y, pass_time(), m, nm, t);
         p = t + m * p;
         n = normalize(nm * n);
     }
@@ -40,7 +40,7 @@ void main() {
     if (v.info.y >= 0) {
         mat3 m, nm;
         vec3 t;
-        object_pose(v.info.y, pc.pass_sample.z, m, nm, t);
+        object_pose(v.info.y, pass_time(), m, nm, t);
         for (int k = 0; k < 3; ++k) c[k] = t + m * c[k];
     }
     out_corner0 = c[0];

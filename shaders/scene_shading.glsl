@@ -12,20 +12,27 @@ float light_visibility(vec3 p, vec3 n, vec3 y, int layer) {
     int face = shadow_face_of(d);
     vec4 clip = shadow_face_clip(face, d);
     vec2 uv = 0.5 * clip.xy / clip.w + 0.5;
-    int res = int(scene.shadow.w);
-    ivec2 tap = clamp(ivec2(floor(uv * scene.shadow.w)), ivec2(0), ivec2(res - 1)) +
+    int res = int(shadow_resolution());
+    ivec2 tap = clamp(ivec2(floor(uv * shadow_resolution())), ivec2(0), ivec2(res - 1)) +
                 res * ivec2(face % HAB_SHADOW_TILES_X, face / HAB_SHADOW_TILES_X);
     float stored = texelFetch(shadow_map, ivec3(tap, layer), 0).r;
     // The occluder's distance along the face's axis (stored depth near / w, 0: none).
-    float occluder_w = scene.shadow.x / max(stored, 1e-30);
+    float occluder_w = shadow_near() / max(stored, 1e-30);
     float r = length(d);
     // Slope-scaled bias: a texel spans about 2 r / (resolution · w/r) along the receiver; scale
     // by the receiver's slope towards the light; compared along the axis (w = r · clip.w / r).
     float cos_surface = max(dot(n, -d / r), 0.05);
-    float texel = 2.0 * r / scene.shadow.w * (r / clip.w);
-    float bias = scene.shadow.z * texel / cos_surface + 1e-4 * r;
+    float texel = 2.0 * r / shadow_resolution() * (r / clip.w);
+    float bias = shadow_bias_texels() * texel / cos_surface + 1e-4 * r;
     return clip.w <= occluder_w + bias * (clip.w / r) ? 1.0 : 0.0;
 }
+
+// Light sample j of light l: its layer of the shadow atlas (the light's first sample's, plus j).
+float light_point_visibility(int l, int j, vec3 p, vec3 n, vec3 y) {
+    return light_visibility(p, n, y, scene.lights[l].info.z + j);
+}
+
+#include "direct_lighting.glsl"
 
 void main() {
     ivec2 target_pixel = ivec2(gl_FragCoord.xy);
@@ -40,29 +47,11 @@ void main() {
     if (in_albedo.w > 0.5 && dot(n, to_eye) > 0.0 && light_selected(in_info.y)) {
         radiance += scene.lights[in_info.y].radiance.rgb;
     }
-    if ((pc.control.y & HAB_FLAG_LIGHT) != 0 && in_albedo.w < 0.5) {
+    if (pass_has(HAB_FLAG_LIGHT) && in_albedo.w < 0.5) {
         vec3 albedo = surface_albedo(in_albedo.rgb, in_info.x, uv);
-        for (int l = 0; l < scene.counts.x; ++l) {
-            if (!light_selected(l)) continue;
-            int k = light_splitting(l);
-            int first = scene.lights[l].info.z;
-            vec3 sum = vec3(0.0);
-            vec3 reflected_sum = vec3(0.0);
-            for (int j = 0; j < k; ++j) {
-                vec3 y = light_point_of(l, pc.pass_sample.xy, j);
-                if (dot(n, y - p) > 0.0) {
-                    float visibility = light_visibility(p, n, y, first + j);
-                    sum += visibility * direct_light(l, p, n, albedo, y);
-#ifdef HAB_REFLECTED
-                    reflected_sum += visibility * direct_light(l, p, n, vec3(1.0), y);
-#endif
-                }
-            }
-            radiance += sum / float(k);
-            reflected += reflected_sum / float(k);
-        }
+        radiance += direct_lighting(p, n, albedo, pass_light_sample(), reflected);
     }
-    if ((pc.control.y & HAB_FLAG_DEBUG_NAN) != 0 && ((target_pixel.x + target_pixel.y) & 1) == 1) {
+    if (pass_has(HAB_FLAG_DEBUG_NAN) && ((target_pixel.x + target_pixel.y) & 1) == 1) {
         radiance = vec3(uintBitsToFloat(0x7fc00000u));
     }
     out_radiance_depth = vec4(radiance, dot(p - scene.eye.xyz, scene.forward.xyz));

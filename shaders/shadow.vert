@@ -17,10 +17,10 @@ void main() {
     if (v.info.y >= 0) {
         mat3 m, nm;
         vec3 t;
-        object_pose(v.info.y, pc.pass_sample.z, m, nm, t);
+        object_pose(v.info.y, pass_time(), m, nm, t);
         p = t + m * p;
     }
-    vec3 d = p - light_point_of(pc.target.x, pc.pass_sample.xy, pc.target.y);
-    gl_Position = shadow_face_clip(pc.target.z, d);
-    gl_ClipDistance[0] = dot(d, scene.lights[pc.target.x].normal.xyz);
+    vec3 d = p - light_point_of(shadow_pass_light(), pass_light_sample(), shadow_pass_sample());
+    gl_Position = shadow_face_clip(shadow_pass_face(), d);
+    gl_ClipDistance[0] = dot(d, scene.lights[shadow_pass_light()].normal.xyz);
 }

@@ -22,7 +22,7 @@ void visible_surface(ivec2 target_pixel, out vec3 p, out vec2 uv) {
     p = in_position;
     uv = in_uv;
     vec3 o = pc.eye.xyz;
-    vec3 d = view_direction(film_point(target_pixel, vec2(pc.pass_sample.w, pc.eye.w)), o);
+    vec3 d = view_direction(film_point(target_pixel, pass_film_offset()), o);
     float t_hit;
     vec2 bary;
     // (Parallel to the ray, or behind the eye: only a degenerate sliver; keep the interpolants.)

@@ -21,6 +21,7 @@
 #include "hw_model/lattice.hpp"
 #include "hw_model/sampler.hpp"
 #include "raster/cornell_box.hpp"
+#include "raster/vulkan_camera.hpp"
 #include "raster/vulkan_renderer.hpp"
 #include "tests/vulkan_support.hpp"
 #include "shaders/shared_layout.h"
