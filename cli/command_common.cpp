@@ -11,7 +11,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/exr_io.hpp"
-#include "raster/cornell_box.hpp"
+#include "raster/scene_registry.hpp"
 #include "raster/scene_file.hpp"
 #include "raster/scene_hash.hpp"
 #include "raster/vulkan_renderer.hpp"
@@ -39,15 +39,14 @@ uint32_t whole_spp(double spp, const std::string& what_needs_it) {
     return static_cast<uint32_t>(spp);
 }
 
-const AnalyticSceneEntry& cornell_entry() {
-    static const AnalyticSceneEntry entry{cornell_box_info(), nullptr};
-    return entry;
+SceneRegistry& scene_registry() {
+    static SceneRegistry registry;  // the process's scenes: built-ins, and each scene file read once
+    return registry;
 }
 
 std::vector<const AnalyticSceneEntry*> all_scenes() {
     std::vector<const AnalyticSceneEntry*> scenes;
-    for (const AnalyticSceneEntry& entry : analytic_scenes()) scenes.push_back(&entry);
-    scenes.push_back(&cornell_entry());
+    for (const SceneSource* source : scene_registry().builtins()) scenes.push_back(&source->entry);
     return scenes;
 }
 
@@ -65,30 +64,11 @@ bool list_devices_if_asked(const std::string& device) {
     return true;
 }
 
-namespace {
-
-// The scene files --scene named (a path ending in .json), read once per process.
-struct LoadedSceneFile {
-    AnalyticSceneEntry entry;
-    TriangleScene scene;
-};
-std::map<std::string, std::unique_ptr<LoadedSceneFile>>& loaded_scene_files() {
-    static std::map<std::string, std::unique_ptr<LoadedSceneFile>> files;
-    return files;
-}
-const LoadedSceneFile* loaded_scene_file(const SceneInfo& scene) {
-    for (const auto& [path, file] : loaded_scene_files()) {
-        if (&file->entry.info == &scene) return file.get();
-    }
-    return nullptr;
-}
-
-}  // namespace
-
-bool is_scene_file(const std::string& scene) { return scene.size() > 5 && scene.ends_with(".json"); }
+bool is_scene_file(const std::string& scene) { return SceneRegistry::is_scene_file(scene); }
 
 bool is_vulkan_scene(const SceneInfo& scene) {
-    return loaded_scene_file(scene) != nullptr || scene.name == cornell_box_info().name;
+    const SceneSource* source = scene_registry().source_of(scene);
+    return source != nullptr && source->vulkan();
 }
 
 int resolved_shadow_resolution(const SceneInfo& scene, int given, int width, int height) {
@@ -100,14 +80,14 @@ int resolved_shadow_resolution(const SceneInfo& scene, int given, int width, int
 namespace {
 
 // What make_scene_renderer checks before it makes anything (the device and the splitting for
-// the scene): nullptr for an analytic scene, else the triangle scene to draw, with the device
+// the scene): nullptr for an analytic scene, else the Vulkan scene's source, with the device
 // chosen in `options`.
-const TriangleScene* checked_vulkan_scene(const SceneInfo& scene, const SceneRendererOptions& given,
+const SceneSource* checked_vulkan_scene(const SceneInfo& scene, const SceneRendererOptions& given,
                                           VulkanRendererOptions& options) {
     const std::string& device = given.device;
     const int splitting = given.splitting;
-    const LoadedSceneFile* file = loaded_scene_file(scene);
-    if (file == nullptr && scene.name != cornell_box_info().name) {
+    const SceneSource* source = scene_registry().source_of(scene);
+    if (source == nullptr || !source->vulkan()) {
         if (!device.empty()) {
             throw UsageError("--device: scene '" + scene.name + "' is an analytic scene rendered on the CPU");
         }
@@ -133,19 +113,12 @@ const TriangleScene* checked_vulkan_scene(const SceneInfo& scene, const SceneRen
         }
         options.context.device = static_cast<int>(index);
     }
-    if (splitting < 0 || splitting > HAB_MAX_SPLITTING) {
-        throw UsageError(fmt::format("--splitting: must be 1 to {} light samples, got {}", HAB_MAX_SPLITTING, splitting));
+    try {
+        source->check_splitting(splitting);
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--splitting: ") + error.what());
     }
-    static const TriangleScene cornell = make_cornell_box();
-    const TriangleScene* triangles = file != nullptr ? &file->scene : &cornell;
-    if (splitting > 0) {  // given (0: the scene's own; the built-in Cornell box's is 1)
-        const int64_t total = static_cast<int64_t>(splitting) * static_cast<int64_t>(triangles->lights.size());
-        if (total > HAB_MAX_LIGHT_SAMPLES) {
-            throw UsageError(fmt::format("--splitting: {} light samples for each of the {} lights is more than {} in all",
-                                         splitting, triangles->lights.size(), HAB_MAX_LIGHT_SAMPLES));
-        }
-    }
-    return triangles;
+    return source;
 }
 
 // --hierarchy for a scene with `lights` area lights of its own (0: an analytic scene).
@@ -180,52 +153,34 @@ void add_shadow_resolution_option(CLI::App* command, int& value) {
         ->check(in_range);
 }
 
-namespace {
-
-// The scene with --splitting applied: a x b = splitting strata per light, a the largest divisor
-// <= sqrt(splitting); 0 keeps the scene's own (the built-in Cornell box's is 1).
-TriangleScene with_splitting(TriangleScene triangles, int splitting) {
-    if (splitting > 0) {
-        int rows = 1;
-        for (int a = 1; a * a <= splitting; ++a) {
-            if (splitting % a == 0) rows = a;
-        }
-        for (QuadLight& light : triangles.lights) {
-            light.splitting_u = splitting / rows;
-            light.splitting_v = rows;
-        }
-    }
-    return triangles;
-}
-
-}  // namespace
-
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
                                               const SceneRendererOptions& given) {
     VulkanRendererOptions options;
-    const TriangleScene* source = checked_vulkan_scene(scene, given, options);
-    if (source == nullptr) return make_analytic_scene(scene.name, std::move(sampler));
-    return std::make_unique<VulkanRenderer>(with_splitting(*source, given.splitting), std::move(sampler), options);
+    checked_vulkan_scene(scene, given, options);
+    const SceneSource* source = scene_registry().source_of(scene);
+    if (source == nullptr) return make_analytic_scene(scene.name, std::move(sampler));  // an info no registry holds
+    return source->make_renderer(std::move(sampler), options, given.splitting);
 }
 
 int scene_lights(const SceneInfo& scene) {
     VulkanRendererOptions unused;
-    const TriangleScene* source = checked_vulkan_scene(scene, {}, unused);
-    return source == nullptr ? 0 : static_cast<int>(source->lights.size());
+    const SceneSource* source = checked_vulkan_scene(scene, {}, unused);
+    return source == nullptr ? 0 : static_cast<int>(source->triangles->lights.size());
 }
 
 std::string scene_content_key(const SceneInfo& scene, int splitting) {
     VulkanRendererOptions unused;
-    const TriangleScene* source = checked_vulkan_scene(scene, {"", splitting, 0}, unused);
+    const SceneSource* source = checked_vulkan_scene(scene, {"", splitting, 0}, unused);
     if (source == nullptr) return "analytic-" + scene.name;
-    return hab::scene_content_key(with_splitting(*source, splitting));
+    return hab::scene_content_key(source->drawn(splitting));
 }
 
 int check_scene_renderer_options(const SceneInfo& scene, const SceneRendererOptions& given,
                                  const std::string& hierarchy) {
     VulkanRendererOptions options;
-    const TriangleScene* triangles = checked_vulkan_scene(scene, given, options);
-    return hierarchies_for(hierarchy, triangles != nullptr ? static_cast<int>(triangles->lights.size()) : 0, scene.name);
+    const SceneSource* source = checked_vulkan_scene(scene, given, options);
+    return hierarchies_for(hierarchy, source != nullptr ? static_cast<int>(source->triangles->lights.size()) : 0,
+                           scene.name);
 }
 
 int splitting_option_value(const CLI::Option* option, int value) {
@@ -293,25 +248,12 @@ std::vector<std::string> renderer_report(const Renderer& renderer) {
 }
 
 const AnalyticSceneEntry& scene_option(const std::string& name) {
-    if (name == cornell_box_info().name) return cornell_entry();
-    if (is_scene_file(name)) {
-        auto& files = loaded_scene_files();
-        if (auto it = files.find(name); it != files.end()) return it->second->entry;
-        auto file = std::make_unique<LoadedSceneFile>();
-        try {
-            file->scene = load_scene_file(name);
-        } catch (const SceneFileError& error) {
-            throw UsageError(std::string("--scene: ") + error.what());
-        }
-        file->entry = AnalyticSceneEntry{file->scene.info, nullptr};
-        return files.emplace(name, std::move(file)).first->second->entry;
-    }
     try {
-        return find_analytic_scene(name);
-    } catch (const std::invalid_argument&) {
-        std::string known;
-        for (const AnalyticSceneEntry* entry : all_scenes()) known += (known.empty() ? "" : ", ") + entry->info.name;
-        throw UsageError("--scene: unknown scene '" + name + "' (known: " + known + "; or a scene file FILE.json)");
+        return scene_registry().find(name).entry;
+    } catch (const SceneFileError& error) {
+        throw UsageError(std::string("--scene: ") + error.what());
+    } catch (const std::invalid_argument& error) {
+        throw UsageError(std::string("--scene: ") + error.what());
     }
 }
 

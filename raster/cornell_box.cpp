@@ -8,33 +8,16 @@
 
 #include <cmath>
 
+#include "raster/host_math.hpp"
+
 namespace hab {
 
-double QuadLight::area() const {
-    const Vec3f& a = edge_u;
-    const Vec3f& b = edge_v;
-    const double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2], cz = a[0] * b[1] - a[1] * b[0];
-    return std::sqrt(cx * cx + cy * cy + cz * cz);
-}
+double QuadLight::area() const { return length(cross(edge_u, edge_v)); }
 
 namespace {
 
-using Matrix = std::array<std::array<double, 4>, 3>;  // the top three rows of to_world
+using Matrix = Affine;  // the top three rows of to_world
 
-Vec3f transform_point(const Matrix& m, double x, double y, double z) {
-    Vec3f out{};
-    for (int r = 0; r < 3; ++r) out[r] = m[r][0] * x + m[r][1] * y + m[r][2] * z + m[r][3];
-    return out;
-}
-
-Vec3f sub(const Vec3f& a, const Vec3f& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3f cross(const Vec3f& a, const Vec3f& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-Vec3f normalized(const Vec3f& a) {
-    const double l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    return {a[0] / l, a[1] / l, a[2] / l};
-}
 
 // The local square z = 0, (x, y) in [-1, 1]^2 (normal +z), under `m`, or one face of the cube:
 // local point = origin + x·ex + y·ey with ex × ey the outward normal.

@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "raster/host_math.hpp"
 #include "raster/scene_mesh.hpp"
 #include "shaders/shared_layout.h"
 
@@ -34,7 +35,6 @@ constexpr size_t kMaxObjects = 4096;
 constexpr size_t kMaxMaterials = 4096;
 constexpr size_t kMaxStringBytes = 4096;
 
-using Affine = std::array<std::array<double, 4>, 3>;  // the top three rows of a to_world matrix
 
 // One JSON pointer reference token (RFC 6901), printable.
 std::string token(std::string_view key) {
@@ -49,31 +49,9 @@ std::string token(std::string_view key) {
 
 std::string format_double(double v) { return fmt::format("{}", v); }
 
-Vec3f sub(const Vec3f& a, const Vec3f& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3f add(const Vec3f& a, const Vec3f& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3f cross(const Vec3f& a, const Vec3f& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double length(const Vec3f& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
-Vec3f normalized(const Vec3f& a) {
-    const double l = length(a);
-    return {a[0] / l, a[1] / l, a[2] / l};
-}
 bool finite_unit(const Vec3f& a) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); }
 
-// The arithmetic of raster/cornell_box.cpp, so that the built-in shapes give the same bits.
-Vec3f transform_point(const Affine& m, double x, double y, double z) {
-    Vec3f out{};
-    for (int r = 0; r < 3; ++r) out[r] = m[r][0] * x + m[r][1] * y + m[r][2] * z + m[r][3];
-    return out;
-}
-
-constexpr Affine kIdentity{{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}};
-
-double determinant(const Affine& m) {
-    return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-}
+constexpr Affine kIdentity = kIdentityAffine;
 
 // x ↦ translate + R(axis, degrees) · (scale ⊙ x) as a matrix (Rodrigues' formula).
 Affine pose_matrix(const RigidPose& pose) {

@@ -15,6 +15,8 @@
 #include <sstream>
 #include <system_error>
 
+#include "raster/host_math.hpp"
+
 namespace hab::scene_detail {
 
 namespace fs = std::filesystem;
@@ -55,12 +57,10 @@ bool finite_point(const Vec3f& p) {
 }  // namespace
 
 bool triangle_normal(const std::array<Vec3f, 3>& p, Vec3f& normal) {
-    const Vec3f a{p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-    const Vec3f b{p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-    const Vec3f c{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-    const double length = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-    if (!(length > 0.0) || !std::isfinite(length)) return false;
-    normal = {c[0] / length, c[1] / length, c[2] / length};
+    const Vec3f c = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+    const double l = length(c);
+    if (!(l > 0.0) || !std::isfinite(l)) return false;
+    normal = {c[0] / l, c[1] / l, c[2] / l};
     return std::isfinite(normal[0]) && std::isfinite(normal[1]) && std::isfinite(normal[2]);
 }
 
@@ -246,26 +246,9 @@ LoadedMesh load_obj(const fs::path& file, const std::string& scene_name, const s
 
 namespace {
 
-using Affine = std::array<std::array<double, 4>, 3>;
 
-constexpr Affine kIdentity{{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}};
+constexpr Affine kIdentity = kIdentityAffine;
 
-Affine compose(const Affine& a, const Affine& b) {
-    Affine out{};
-    for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 4; ++c) {
-            double v = c == 3 ? a[r][3] : 0.0;
-            for (int k = 0; k < 3; ++k) v += a[r][k] * b[k][c];
-            out[r][c] = v;
-        }
-    }
-    return out;
-}
-
-double determinant(const Affine& m) {
-    return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-}
 
 // Keeps the encoded bytes: decode_texture decodes them (the scene decides sRGB and the limits).
 bool keep_encoded_image(tinygltf::Image* image, const int, std::string*, std::string*, int, int,

@@ -4,13 +4,9 @@
 #include <cmath>
 #include <numbers>
 
+#include "raster/host_math.hpp"
+
 namespace hab {
-namespace {
-
-double dot3(const Vec3f& a, const Vec3f& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-}  // namespace
-
 Target make_target(const Lattice& lattice, const PixelSet& set, const std::vector<Pixel>& pixels) {
     Target t;
     const int level = set.whole_level ? set.level : lattice.levels();
@@ -103,7 +99,7 @@ gpu::mat4 jittered_projection(const PinholeCamera& c, FilmTangents tan, const La
     gpu::mat4 m{};
     for (int r = 0; r < 4; ++r) {
         const Vec3f row{rows[r][0], rows[r][1], rows[r][2]};
-        const double translation = -dot3(row, eye) + ez[r];
+        const double translation = -dot(row, eye) + ez[r];
         for (int k = 0; k < 3; ++k) m.m[k * 4 + r] = static_cast<float>(rows[r][k]);
         m.m[12 + r] = static_cast<float>(translation);
     }
@@ -121,7 +117,7 @@ uint32_t shadow_faces_in_front(const Vec3f& light_normal) {
             d[axis] = sign;
             d[(axis + 1) % 3] = (corner & 1) != 0 ? 1.0 : -1.0;
             d[(axis + 2) % 3] = (corner & 2) != 0 ? 1.0 : -1.0;
-            in_front = dot3(d, light_normal) > 0.0;
+            in_front = dot(d, light_normal) > 0.0;
         }
         if (in_front) faces |= 1u << face;
     }

@@ -14,6 +14,7 @@
 
 #include "hw_model/golden_model.hpp"
 #include "raster/bvh.hpp"
+#include "raster/host_math.hpp"
 #include "raster/vulkan_camera.hpp"
 #include "raster/vulkan_scene_checks.hpp"
 #include "raster/vulkan_pipeline.hpp"
@@ -32,8 +33,6 @@ constexpr float kShadowNear = 1e-3f;
 gpu::vec4 vec4_of(const Vec3f& v, double w) {
     return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]), static_cast<float>(w)};
 }
-
-double dot3(const Vec3f& a, const Vec3f& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 void memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags2 src_stage, VkAccessFlags2 src_access,
                     VkPipelineStageFlags2 dst_stage, VkAccessFlags2 dst_access) {
@@ -1054,7 +1053,7 @@ Vec3f apply_pose(const RigidPose& pose, const Vec3f& x) {
 
 Vec3f apply_pose_to_normal(const RigidPose& pose, const Vec3f& n) {
     const Vec3f r = rotate(pose, {n[0] / pose.scale[0], n[1] / pose.scale[1], n[2] / pose.scale[2]});
-    const double l = std::sqrt(dot3(r, r));
+    const double l = length(r);
     return {r[0] / l, r[1] / l, r[2] / l};
 }
 

@@ -21,7 +21,9 @@
 #include "raster/cornell_box.hpp"
 #include "raster/scene_file.hpp"
 #include "raster/scene_hash.hpp"
+#include "raster/scene_registry.hpp"
 #include "raster/vulkan_renderer.hpp"
+#include "shaders/shared_layout.h"
 
 namespace fs = std::filesystem;
 using namespace hab;
@@ -97,6 +99,54 @@ bool near(const Vec3f& a, const Vec3f& b, double tolerance = 1e-12) {
 }
 
 }  // namespace
+
+TEST_CASE("the scene registry: built-ins by kind, scene files read once, sources found by their info") {
+    SceneRegistry registry;
+    const std::vector<const SceneSource*> builtins = registry.builtins();
+    REQUIRE(builtins.size() == analytic_scenes().size() + 1);
+    for (size_t k = 0; k < analytic_scenes().size(); ++k) {
+        CHECK(builtins[k]->kind == SceneKind::analytic);
+        CHECK(builtins[k]->entry.info.name == analytic_scenes()[k].info.name);
+        CHECK(!builtins[k]->vulkan());
+        CHECK(builtins[k]->triangles == nullptr);
+    }
+    const SceneSource& cornell = registry.find("cornell");
+    CHECK(&cornell == builtins.back());
+    CHECK(cornell.kind == SceneKind::builtin_vulkan);
+    REQUIRE(cornell.triangles != nullptr);
+    CHECK(cornell.triangles->triangles.size() == make_cornell_box().triangles.size());
+    CHECK(&registry.find("cornell") == &cornell);  // built once
+
+    const std::string path = std::string(HAB_SOURCE_DIR) + "/scenes/two-lights.json";
+    const SceneSource& file = registry.find(path);
+    CHECK(file.kind == SceneKind::scene_file);
+    CHECK(file.vulkan());
+    CHECK(file.triangles->lights.size() == 2);
+    CHECK(&registry.find(path) == &file);  // read once
+    CHECK(registry.source_of(file.entry.info) == &file);
+    const SceneInfo copy = cornell.entry.info;  // a copy of a built-in's info: found by its name
+    CHECK(registry.source_of(copy) == &cornell);
+    CHECK(registry.source_of(SceneInfo{"nowhere", "", 2, 1.0f, 8, 8}) == nullptr);
+    CHECK(SceneRegistry::is_scene_file("a.json"));
+    CHECK(!SceneRegistry::is_scene_file(".json"));
+    CHECK_THROWS_WITH(registry.find("teapot"), Catch::Contains("unknown scene 'teapot'") && Catch::Contains("softshadow") &&
+                                                   Catch::Contains("cornell") && Catch::Contains("FILE.json"));
+    CHECK_THROWS_AS(registry.find("/nonexistent/scene.json"), SceneFileError);
+    // Splitting: the scene's own (0), a x b strata per light, and the limits.
+    CHECK(file.drawn(0).lights[0].splitting() == file.triangles->lights[0].splitting());
+    const TriangleScene split = file.drawn(6);
+    for (const QuadLight& light : split.lights) CHECK((light.splitting_u == 3 && light.splitting_v == 2));
+    CHECK_THROWS_WITH(file.drawn(17), Catch::Contains("must be 1 to 16"));
+    CHECK_THROWS_WITH(file.check_splitting(16 + 1), Catch::Contains("got 17"));
+    SceneSource three;  // three lights: 11 samples each is more than HAB_MAX_LIGHT_SAMPLES in all
+    three.kind = SceneKind::scene_file;
+    TriangleScene lights = make_cornell_box();
+    lights.lights = {lights.lights[0], lights.lights[0], lights.lights[0]};
+    three.triangles = std::make_unique<const TriangleScene>(lights);
+    CHECK_NOTHROW(three.check_splitting(HAB_MAX_LIGHT_SAMPLES / 3));
+    CHECK_THROWS_WITH(three.check_splitting(HAB_MAX_LIGHT_SAMPLES / 3 + 1), Catch::Contains("for each of the 3 lights"));
+    CHECK_NOTHROW(cornell.check_splitting(HAB_MAX_SPLITTING));
+}
 
 TEST_CASE("scenes/cornell.json is the built-in Cornell box, triangle for triangle") {
     const TriangleScene file = load_scene_file(kScenes / "cornell.json");
