@@ -222,7 +222,6 @@ public:
     void document(const std::string& prefix, const C& defaults, std::vector<ParameterRow>& rows) const {
         for (const Entry& e : entries_) e.document(prefix, defaults, rows);
     }
-    const std::vector<Entry>& entries() const { return entries_; }
 
 private:
     template <class T, class ReadFn, class TextFn>
