@@ -30,6 +30,11 @@ public:
     // Throws std::out_of_range when dimension >= dimensions().
     float sample(uint64_t index, int dimension, uint64_t stream = 0) const;
 
+    // Whether t_i[k] is sobol_coordinate of the stream's seed words (hw_model/sampler_sobol.hpp),
+    // so that a device may compute the samples itself: the Sobol sampler, not one that wraps
+    // or alters it (whatever kind() such a sampler reports).
+    virtual bool is_sobol_sequence() const { return false; }
+
 protected:
     Sampler(SamplerKind kind, uint64_t seed, int dimensions);
     virtual float compute(uint64_t index, int dimension, uint64_t stream) const = 0;

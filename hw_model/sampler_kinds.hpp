@@ -40,6 +40,7 @@ public:
     static constexpr uint64_t kMaxIndex = uint64_t{1} << 32;  // indices must stay below
 
     SobolSampler(uint64_t seed, int dimensions);
+    bool is_sobol_sequence() const override { return true; }
 
 protected:
     // Throws std::out_of_range when index >= kMaxIndex.

@@ -1,14 +1,17 @@
+#include "hw_model/sampler_sobol.hpp"
+
 #include "hw_model/sampler_kinds.hpp"
 
 #include <array>
 #include <stdexcept>
 #include <string>
 
-namespace hab::detail {
+namespace hab {
 namespace {
 
-constexpr int kBits = 32;
-constexpr int kDims = SobolSampler::kSobolDimensions;
+constexpr int kBits = kSobolBits;
+constexpr int kDims = kSobolDimensions;
+static_assert(kDims == detail::SobolSampler::kSobolDimensions);
 
 // A primitive polynomial over GF(2) of degree s, its inner coefficients a (s-1 bits, the
 // highest one first) and the initial direction numbers m_1 … m_s (Joe & Kuo).
@@ -89,17 +92,9 @@ constexpr uint32_t reverse_bits(uint32_t x) {
 static_assert(reverse_bits(1u) == 0x80000000u && reverse_bits(0x80000001u) == 0x80000001u &&
               reverse_bits(0x12345678u) == 0x1e6a2c48u);
 
-// Burley's Laine-Karras style hash: each output bit depends only on the input bits at or
-// below it, so, applied between bit reversals, it is a nested uniform (Owen) scramble: bit j
-// from the top is flipped depending only on the bits above it.
-constexpr uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
-    x += seed;
-    x ^= x * 0x6c50b47cu;
-    x ^= x * 0xb82f1e52u;
-    x ^= x * 0xc7afe638u;
-    x ^= x * 0x8d22f6e6u;
-    return x;
-}
+// laine_karras_permutation: between bit reversals, bit j from the top is flipped depending only
+// on the bits above it (shared with the shader, which must compute the same bits).
+#include "shaders/laine_karras.h"
 
 constexpr uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
     return reverse_bits(laine_karras_permutation(reverse_bits(x), seed));
@@ -112,7 +107,47 @@ constexpr uint64_t kScrambleTag = 0x736372616d626c65ULL;  // "scramble"
 
 uint32_t seed32(uint64_t h) { return static_cast<uint32_t>(h >> 32); }
 
+uint32_t shuffle_seed(uint64_t stream_hash, int group) {
+    return seed32(hash_combine(stream_hash, kShuffleTag ^ static_cast<uint64_t>(group)));
+}
+
+uint32_t scramble_seed(uint64_t stream_hash, int dimension) {
+    return seed32(hash_combine(stream_hash, kScrambleTag ^ static_cast<uint64_t>(dimension)));
+}
+
 }  // namespace
+
+const SobolDirections& sobol_directions() { return kDirections; }
+
+void sobol_stream_seeds(uint64_t seed, uint64_t stream, int dimensions, std::span<uint32_t> words) {
+    if (dimensions < 1 || words.size() != static_cast<size_t>(sobol_seed_words(dimensions))) {
+        throw std::invalid_argument("sobol_stream_seeds: " + std::to_string(words.size()) + " words for " +
+                                    std::to_string(dimensions) + " dimensions, expected " +
+                                    std::to_string(sobol_seed_words(dimensions)));
+    }
+    const uint64_t stream_hash = hash_combine(seed, stream);
+    const int groups = sobol_seed_words(dimensions) - dimensions;
+    for (int g = 0; g < groups; ++g) words[static_cast<size_t>(g)] = shuffle_seed(stream_hash, g);
+    for (int d = 0; d < dimensions; ++d) words[static_cast<size_t>(groups + d)] = scramble_seed(stream_hash, d);
+}
+
+float sobol_coordinate(uint32_t index, int dimension, uint32_t shuffle_seed, uint32_t scramble_seed) {
+    // The index, Owen scrambled as a 32-bit word, most significant bit first, with a seed of
+    // its dimension group: each bit of the result depends on that bit and the more significant
+    // ones only, so each aligned block [j 2^m, (j+1) 2^m) of indices maps onto an aligned
+    // block, itself a (0, m, 2)-net in Sobol' dimensions 0 and 1; the groups' blocks are
+    // paired at random. (Index bits 24 and up only reach the coordinates' bits below 2^-24,
+    // which the float drops: in float, the sequence has 2^24 distinct points per group.)
+    const uint32_t shuffled = nested_uniform_scramble(index, shuffle_seed);
+
+    // The coordinate, Owen scrambled with a seed of its own dimension.
+    const uint32_t x = nested_uniform_scramble(sobol(shuffled, dimension % kDims), scramble_seed);
+
+    // The top 24 bits, scaled by 2^-24: exactly representable, at most 1 - 2^-24.
+    return static_cast<float>(x >> 8) * 0x1p-24f;
+}
+
+namespace detail {
 
 SobolSampler::SobolSampler(uint64_t seed, int dimensions)
     : Sampler(SamplerKind::sobol, seed, dimensions) {}
@@ -123,24 +158,9 @@ float SobolSampler::compute(uint64_t index, int dimension, uint64_t stream) cons
                                 " out of range, indices must be below 2^32");
     }
     const uint64_t stream_hash = hash_combine(seed(), stream);
-    const auto group = static_cast<uint64_t>(dimension / kDims);
-
-    // The index, Owen scrambled as a 32-bit word, most significant bit first, with a seed of
-    // its dimension group: each bit of the result depends on that bit and the more significant
-    // ones only, so each aligned block [j 2^m, (j+1) 2^m) of indices maps onto an aligned
-    // block, itself a (0, m, 2)-net in Sobol' dimensions 0 and 1; the groups' blocks are
-    // paired at random. (Index bits 24 and up only reach the coordinates' bits below 2^-24,
-    // which the float drops: in float, the sequence has 2^24 distinct points per group.)
-    const uint32_t shuffled = nested_uniform_scramble(
-        static_cast<uint32_t>(index), seed32(hash_combine(stream_hash, kShuffleTag ^ group)));
-
-    // The coordinate, Owen scrambled with a seed of its own dimension.
-    const uint32_t x = nested_uniform_scramble(
-        sobol(shuffled, dimension % kDims),
-        seed32(hash_combine(stream_hash, kScrambleTag ^ static_cast<uint64_t>(dimension))));
-
-    // The top 24 bits, scaled by 2^-24: exactly representable, at most 1 - 2^-24.
-    return static_cast<float>(x >> 8) * 0x1p-24f;
+    return sobol_coordinate(static_cast<uint32_t>(index), dimension, shuffle_seed(stream_hash, dimension / kDims),
+                            scramble_seed(stream_hash, dimension));
 }
 
-}  // namespace hab::detail
+}  // namespace detail
+}  // namespace hab

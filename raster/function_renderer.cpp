@@ -41,12 +41,24 @@ void FunctionRenderer::for_each_sample(const Lattice& lattice, const ShadeReques
     ctx.image_height = lattice.height();
     ctx.t = t.data();
     ctx.dimensions = dims;
+    // The shared stream's t_i are every pixel's: computed once per request, not once per pixel.
+    const bool shared = request.stream == SampleStream::shared;
+    std::vector<float> shared_t;
+    if (shared) {
+        shared_t.reserve(static_cast<size_t>(request.sample_count()) * static_cast<size_t>(dims));
+        for (uint32_t i = request.first_sample; i < request.end_sample; ++i) {
+            for (int d = 0; d < dims; ++d) shared_t.push_back(sampler_->sample(i, d, 0));
+        }
+    }
     for (size_t k = 0; k < pixels.size(); ++k) {
         const Pixel p = pixels[k];
-        const uint64_t stream = request.stream == SampleStream::shared ? 0 : pixel_stream(p.x, p.y);
+        const uint64_t stream = shared ? 0 : pixel_stream(p.x, p.y);
         ctx.pixel = p;
         for (uint32_t i = request.first_sample; i < request.end_sample; ++i) {
-            for (int d = 0; d < dims; ++d) t[static_cast<size_t>(d)] = sampler_->sample(i, d, stream);
+            const float* shared_ti = shared ? shared_t.data() + static_cast<size_t>(i - request.first_sample) * dims : nullptr;
+            for (int d = 0; d < dims; ++d) {
+                t[static_cast<size_t>(d)] = shared ? shared_ti[d] : sampler_->sample(i, d, stream);
+            }
             ctx.sample_index = i;
             ctx.film_x = p.x + static_cast<double>(t[0]);
             ctx.film_y = p.y + static_cast<double>(t[1]);

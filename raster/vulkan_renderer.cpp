@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "hw_model/golden_model.hpp"
+#include "hw_model/sampler_sobol.hpp"
 #include "raster/bvh.hpp"
 #include "raster/host_math.hpp"
 #include "raster/vulkan_camera.hpp"
@@ -134,6 +135,9 @@ struct VulkanRenderer::Impl {
     std::vector<LightRange> light_ranges;
     uint32_t total_light_samples = 0;  // all lights' k together
     uint32_t t_stride = 1;             // vec4s per entry of the per-pixel t buffer
+    bool device_sobol = false;         // HAB_FLAG_DEVICE_SOBOL: the buffer holds seed words per pixel instead
+    uint32_t seed_stride = 1;          // then vec4s of seed words per target pixel
+    uint64_t requests = 0;             // ray-cast requests so far (which one a slot's seed words are of)
 
     std::unique_ptr<VulkanContext> ctx;  // first member with Vulkan objects: destroyed last
     VulkanBuffer vertices;
@@ -164,7 +168,8 @@ struct VulkanRenderer::Impl {
         VkFence fence = VK_NULL_HANDLE;
         VkDescriptorSet set = VK_NULL_HANDLE;
         VulkanBuffer readback;   // RGBA32F per target pixel and sample of the batch
-        VulkanBuffer pixel_t;    // vec4 t per target pixel and sample (ray-cast passes)
+        VulkanBuffer pixel_t;    // vec4 t per target pixel and sample (ray-cast passes), or seed words per pixel
+        uint64_t seeds_of_request = 0;  // device_sobol: the request whose seed words pixel_t holds (0: none)
         VkBufferView pixel_t_view = VK_NULL_HANDLE;  // it as texels
         bool in_flight = false;
         uint32_t first = 0, count = 0;
@@ -247,6 +252,8 @@ void VulkanRenderer::Impl::init() {
     layout = sample_layout(scene);
     check_renderable_scene(scene, sampler.get(), layout, options.light);
     t_stride = layout.dimensions > 4 ? 2 : 1;
+    device_sobol = options.device_sobol && sampler->is_sobol_sequence();
+    seed_stride = static_cast<uint32_t>((sobol_seed_words(layout.dimensions) + 3) / 4);
     stats.shadow_passes_per_light.assign(scene.lights.size(), 0);
     if (options.ring_size < 1 || options.max_samples_per_submission < 1 || options.shadow_resolution < 1) {
         throw std::invalid_argument("Vulkan renderer: ring size, samples per submission and shadow resolution must be >= 1");
@@ -627,11 +634,13 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
         if (slot.readback.size() < entries * 16) {
             slot.readback = VulkanBuffer(*ctx, entries * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
         }
-        if (slot.pixel_t.size() < entries * 16 * t_stride) {
-            check_texel_buffer("the pixels' samples of one submission", entries * t_stride);
+        const VkDeviceSize t_texels = device_sobol ? target.pixels() * seed_stride : entries * t_stride;
+        if (slot.pixel_t.size() < t_texels * 16) {
+            check_texel_buffer("the pixels' samples of one submission", t_texels);
             vkDestroyBufferView(ctx->device(), slot.pixel_t_view, nullptr);
             slot.pixel_t_view = VK_NULL_HANDLE;
-            slot.pixel_t = VulkanBuffer(*ctx, entries * 16 * t_stride, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+            slot.seeds_of_request = 0;
+            slot.pixel_t = VulkanBuffer(*ctx, t_texels * 16, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
             slot.pixel_t_view = texel_view(slot.pixel_t);
             changed = true;
         }
@@ -682,10 +691,25 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
     u.image = {lattice.width(), lattice.height(), static_cast<int32_t>(vertex_count / 3),
                static_cast<int32_t>(occluder_vertex_count / 3)};
     u.counts = {static_cast<int32_t>(scene.lights.size()), static_cast<int32_t>(scene.animated.size()), light,
-                static_cast<int32_t>(t_stride)};
+                static_cast<int32_t>(device_sobol ? seed_stride : t_stride)};
     u.dims = {layout.light, layout.lens, layout.time, layout.dimensions};
     u.shadow = {kShadowNear, 0.0f, 1.5f, static_cast<float>(options.shadow_resolution)};
     u.bvh = bvh_counts;
+    if (device_sobol) {
+        const SobolDirections& v = sobol_directions();
+        for (int n = 0; n < kSobolBits / 4; ++n) {
+            for (uint32_t nibble = 0; nibble < 16; ++nibble) {
+                std::array<uint32_t, kSobolDimensions> x{};
+                for (int b = 0; b < 4; ++b) {
+                    if ((nibble >> b) & 1u) {
+                        for (int d = 0; d < kSobolDimensions; ++d) x[static_cast<size_t>(d)] ^= v[d][4 * n + b];
+                    }
+                }
+                u.sobol_nibbles[16 * n + nibble] = {std::bit_cast<int32_t>(x[0]), std::bit_cast<int32_t>(x[1]),
+                                                    std::bit_cast<int32_t>(x[2]), std::bit_cast<int32_t>(x[3])};
+            }
+        }
+    }
     std::memcpy(uniforms.mapped(), &u, sizeof(u));
     uniforms.flush();
 }
@@ -741,6 +765,7 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                           (scene.textures.empty() ? 0 : HAB_FLAG_TEXTURES) |
                           (scene.animated.empty() ? 0 : HAB_FLAG_MOTION) |
                           (options.raycast_brute_force ? HAB_FLAG_BRUTE_FORCE : 0) |
+                          (raycast && device_sobol ? HAB_FLAG_DEVICE_SOBOL : 0) |
                           static_cast<int32_t>(options.debug_flags);
     const size_t target_pixels = target.pixels();
     const uint32_t attachments = attachments_of(kind);
@@ -762,7 +787,9 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
         gpu::PassConstants pc{};
         pc.target = {static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y), target.stride,
                      static_cast<int32_t>(target.region_width)};
-        pc.control = {static_cast<int32_t>(target.region_height), flags, static_cast<int32_t>(b * target_pixels), 0};
+        pc.control = {static_cast<int32_t>(target.region_height), flags,
+                      static_cast<int32_t>(device_sobol ? 0 : b * target_pixels), 0};
+        if (raycast) pc.control.w = std::bit_cast<int32_t>(i);
         pc.eye = vec4_of(scene.camera.eye, 0.0);
         if (!raycast) {
             double lens_x = 0.0, lens_y = 0.0;
@@ -879,6 +906,19 @@ void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& targ
             streams.push_back(per_pixel ? pixel_stream(a * target.stride, b * target.stride) : 0);
         }
     }
+    // With device_sobol, each shaded pixel's seed words instead, once per request: the shader
+    // computes every sample from them.
+    std::vector<uint32_t> seeds;
+    const uint64_t serial = ++requests;
+    if (raycast && device_sobol) {
+        const size_t words = size_t{4} * seed_stride;
+        const auto used = static_cast<size_t>(sobol_seed_words(dims));
+        seeds.assign(target.pixels() * words, 0u);
+        for (size_t j = 0; j < shaded_targets.size(); ++j) {
+            sobol_stream_seeds(sampler->seed(), streams[j], dims,
+                               std::span<uint32_t>(seeds.data() + shaded_targets[j] * words, used));
+        }
+    }
 
     try {
         for (uint32_t first = request.first_sample; first < request.end_sample;) {
@@ -888,7 +928,13 @@ void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& targ
             if (slot.in_flight) decode(slot, wait_for(slot));
             slot.first = first;
             slot.count = count;
-            if (raycast) {
+            if (raycast && device_sobol) {
+                if (slot.seeds_of_request != serial) {
+                    std::memcpy(slot.pixel_t.mapped(), seeds.data(), seeds.size() * sizeof(uint32_t));
+                    slot.pixel_t.flush();
+                    slot.seeds_of_request = serial;
+                }
+            } else if (raycast) {
                 auto* t = static_cast<float*>(slot.pixel_t.mapped());
                 for (uint32_t b = 0; b < count; ++b) {
                     const uint32_t i = first + b;

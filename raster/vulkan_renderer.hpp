@@ -50,6 +50,10 @@ struct VulkanRendererOptions {
     uint32_t max_samples_per_submission = 16;
     bool raycast_shared_stream = false;  // shared stream through the ray-cast pass too (tests)
     bool raycast_brute_force = false;    // ray-cast pass: every triangle per ray instead of the BVH (tests)
+    // Ray-cast pass with the Sobol sampler: each pixel's t_i computed in the shader from its seed
+    // words (hw_model/sampler_sobol.hpp), the same bits as the host's; false: uploaded per
+    // sample from the host sampler, as for the other samplers (tests, bench_raycast).
+    bool device_sobol = true;
     uint32_t debug_flags = 0;            // HAB_FLAG_DEBUG_T / HAB_FLAG_DEBUG_NAN (tests)
     int light = -1;  // shade(): -1 all lights; j: only light j's integral (its emitters seen directly too)
 };

@@ -26,6 +26,8 @@ int triangle_count() { return scene.image.z; }
 int light_dimension() { return scene.dims.x; }   // the first of two; -1 when absent
 int lens_dimension() { return scene.dims.y; }    // the first of two; -1 when absent
 int time_dimension() { return scene.dims.z; }    // -1 when absent
+int sample_dimensions() { return scene.dims.w; }  // d
+uint sobol_nibble(int k, int d) { return uint(scene.sobol_nibbles[k][d]); }  // of Sobol' dimension d
 float shadow_near() { return scene.shadow.x; }
 float shadow_bias_texels() { return scene.shadow.z; }
 float shadow_resolution() { return scene.shadow.w; }
@@ -37,6 +39,7 @@ ivec2 region_origin() { return pc.target.xy; }
 int film_stride() { return pc.target.z; }  // padded pixels per target pixel
 int region_width() { return pc.target.w; }
 int first_t_entry() { return pc.control.z; }  // the pass's first entry in the per-pixel t buffer
+uint pass_sample_index() { return uint(pc.control.w); }  // ray-cast passes: i
 vec2 pass_light_sample() { return pc.pass_sample.xy; }  // t_i[2], t_i[3]
 float pass_time() { return pc.pass_sample.z; }          // tau
 vec2 pass_film_offset() { return vec2(pc.pass_sample.w, pc.eye.w); }  // t_i[0], t_i[1]

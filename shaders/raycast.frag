@@ -1,11 +1,13 @@
 #version 460
 // Ray-cast pass: each target pixel has its own t_i (the per-pixel stream: one sequence per
-// pixel, uploaded from the host sampler), so no single projection jitter serves the pass. The
+// pixel: uploaded from the host sampler, or computed here from the pixel's seed words for the Sobol
+// sampler), so no single projection jitter serves the pass. The
 // view ray (from the pixel's lens point, through its focus-plane point) and the shadow rays are
 // traced against the same triangle list the raster pass draws, animated objects at the pixel's
 // own time tau (the same object_pose as the raster pass's vertex shader).
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "sobol.glsl"
 
 layout(location = 0) out vec4 out_radiance_depth;
 
@@ -33,10 +35,18 @@ int bvh_entry_triangle(int k) { return int(texelFetch(bvh_triangles, 3 * k).w); 
 vec4 vertex_texel(int i, int m) { return uintBitsToFloat(texelFetch(vertex_words, 5 * i + m)); }
 ivec4 vertex_info(int i) { return ivec4(texelFetch(vertex_words, 5 * i + 4)); }
 
+// t_i[k] of this pixel: computed from its seed words at `entry` (HAB_FLAG_DEVICE_SOBOL), or
+// read from its uploaded samples at `entry`.
+uint seed_word(int entry, int w) { return texelFetch(pixel_t, entry + w / 4)[w % 4]; }
 float sample_t(int entry, int k) {
+    if (pass_has(HAB_FLAG_DEVICE_SOBOL)) {
+        int groups = (sample_dimensions() + 3) / 4;
+        return sobol_coordinate(pass_sample_index(), k, seed_word(entry, k / 4), seed_word(entry, groups + k));
+    }
     vec4 v = pixel_samples(entry + k / 4);
     return v[k % 4];
 }
+float sample_t_or_0(int entry, int k) { return k < sample_dimensions() ? sample_t(entry, k) : 0.0; }
 
 void triangle_corners(int tri, out vec3 p0, out vec3 p1, out vec3 p2) {
     p0 = vertex_texel(3 * tri, 0).xyz;
@@ -215,11 +225,13 @@ void main() {
     ivec2 target_pixel = ivec2(gl_FragCoord.xy);
     if (masked_out(target_pixel)) discard;
     int entry = (first_t_entry() + region_index(target_pixel)) * t_entry_stride();
-    vec4 t = pixel_samples(entry);
     if (pass_has(HAB_FLAG_DEBUG_T)) {
-        out_radiance_depth = t;
+        int k = pass_has(HAB_FLAG_DEBUG_T_HIGH) ? 4 : 0;
+        out_radiance_depth = vec4(sample_t_or_0(entry, k), sample_t_or_0(entry, k + 1), sample_t_or_0(entry, k + 2),
+                                  sample_t_or_0(entry, k + 3));
         return;
     }
+    vec2 t = vec2(sample_t(entry, 0), sample_t(entry, 1));
     if (pass_has(HAB_FLAG_MOTION)) {
         float tau = sample_t(entry, time_dimension());
         for (int k = 0; k < object_count(); ++k) {

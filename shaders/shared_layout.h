@@ -13,6 +13,7 @@
 #define HAB_MAX_LIGHT_SAMPLES 32  // light samples of all lights together per primary sample (shadow cubes)
 #define HAB_MAX_OBJECTS 16     // animated rigid objects of a scene
 #define HAB_MAX_TEXTURES 16    // textures of a scene
+#define HAB_SOBOL_BITS 32      // direction numbers per Sobol' dimension (hw_model/sampler_sobol.hpp)
 #define HAB_BVH_MAX_DEPTH 48   // levels below the BVH's root (raster/bvh.hpp); the ray-cast pass's stack holds 50
 
 #ifdef __cplusplus
@@ -72,6 +73,10 @@ struct SceneUniforms {
     Light lights[HAB_MAX_LIGHTS];
     Object objects[HAB_MAX_OBJECTS];
     ivec4 textures[HAB_MAX_TEXTURES];  // first float in the texel buffer, width, height, 0
+    // HAB_FLAG_DEVICE_SOBOL: [16 n + v] = the XOR of the direction numbers v_(4n+b+1) of the set
+    // bits b of v, for Sobol' dimensions 0..3 (x..w; the words' bits): the generator matrices
+    // times an index, one nibble of it at a time (shaders/sobol.glsl).
+    ivec4 sobol_nibbles[HAB_SOBOL_BITS / 4 * 16];
 };
 
 // Per pass: target pixel (a, b) of a lattice level's target is the view ray of film point
@@ -85,6 +90,7 @@ struct PassConstants {
     vec4 eye;              // raster passes: this pass's point on the lens (the eye without a lens), w = t1 (= t_i[1])
     ivec4 target;          // region x, region y, stride, region width; shadow passes: light, light sample, face, 0
     ivec4 control;         // region height, HAB_FLAG_* bits, first entry in the per-pixel t buffer, shadow layer
+                           // (shadow passes) or sample index i (ray-cast passes, the word's bits)
 };
 
 #define HAB_FLAG_MASK 1       // pixel list: shade only region pixels whose mask entry is non-zero
@@ -94,12 +100,16 @@ struct PassConstants {
 #define HAB_FLAG_TEXTURES 16  // the scene has textures
 #define HAB_FLAG_MOTION 32    // the scene has animated objects
 #define HAB_FLAG_BRUTE_FORCE 64  // ray-cast pass: test every triangle instead of traversing the BVH (tests)
+#define HAB_FLAG_DEVICE_SOBOL 128  // ray-cast pass: the per-pixel t buffer holds each pixel's Sobol' seed words
+                                   // (hw_model/sampler_sobol.hpp), the shader computes t_i (shaders/sobol.glsl)
+#define HAB_FLAG_DEBUG_T_HIGH 256  // with HAB_FLAG_DEBUG_T: write t_4..t_7 (0 beyond d) instead (tests)
 
 #ifdef __cplusplus
 static_assert(sizeof(Vertex) == 80);
 static_assert(sizeof(Light) == 96);
 static_assert(sizeof(Object) == 80);
-static_assert(sizeof(SceneUniforms) == 10 * 16 + HAB_MAX_LIGHTS * 96 + HAB_MAX_OBJECTS * 80 + HAB_MAX_TEXTURES * 16);
+static_assert(sizeof(SceneUniforms) ==
+              10 * 16 + HAB_MAX_LIGHTS * 96 + HAB_MAX_OBJECTS * 80 + HAB_MAX_TEXTURES * 16 + HAB_SOBOL_BITS * 4 * 16);
 static_assert(sizeof(SceneUniforms) <= 16384);  // maxUniformBufferRange is at least 16 KiB
 static_assert(sizeof(PassConstants) == 128);     // maxPushConstantsSize is at least 128 bytes
 static_assert(HAB_MAX_LIGHT_SAMPLES <= 256);  // shadow layers: maxImageArrayLayers is at least 256

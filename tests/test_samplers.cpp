@@ -3,6 +3,7 @@
 // (range, determinism, stratification, net structure, quadrature error, decorrelation).
 #include "hw_model/sampler.hpp"
 #include "hw_model/sampler_kinds.hpp"
+#include "hw_model/sampler_sobol.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -618,4 +619,33 @@ TEST_CASE("prefixes of any length are quadratures", "[sampler]") {
         CHECK(exceeds(*hab::make_sampler(kind, 6, 2)) == 0);
     }
     CHECK(exceeds(*hab::make_sampler(SamplerKind::random, 6, 2)) > 10);
+}
+
+TEST_CASE("sobol split into stream seed words and a 32-bit coordinate is the sampler", "[sampler][sobol]") {
+    using namespace hab;
+    // The device form (hw_model/sampler_sobol.hpp, shaders/sobol.glsl) must give the same bits.
+    for (const int dims : {1, 4, 5, 7, 9}) {
+        const auto s = make_sampler(SamplerKind::sobol, 42, dims);
+        std::vector<uint32_t> words(static_cast<size_t>(sobol_seed_words(dims)));
+        const int groups = sobol_seed_words(dims) - dims;
+        REQUIRE(groups == (dims + 3) / 4);
+        for (const uint64_t stream : {uint64_t{0}, pixel_stream(0, 0), pixel_stream(513, 77), ~uint64_t{0}}) {
+            sobol_stream_seeds(42, stream, dims, words);
+            for (const uint32_t i : {0u, 1u, 2u, 3u, 255u, 256u, 65537u, 0x7fffffffu, 0xfffffffeu, 0xffffffffu}) {
+                for (int d = 0; d < dims; ++d) {
+                    INFO("dims " << dims << " stream " << stream << " index " << i << " dimension " << d);
+                    const float split = sobol_coordinate(i, d, words[static_cast<size_t>(d / 4)],
+                                                         words[static_cast<size_t>(groups + d)]);
+                    CHECK(std::bit_cast<uint32_t>(split) == std::bit_cast<uint32_t>(s->sample(i, d, stream)));
+                }
+            }
+        }
+    }
+    // Dimension 0's generator matrix is the bit reversal (van der Corput).
+    for (int j = 0; j < kSobolBits; ++j) CHECK(sobol_directions()[0][static_cast<size_t>(j)] == 1u << (31 - j));
+    CHECK(make_sampler(SamplerKind::sobol, 1, 4)->is_sobol_sequence());
+    CHECK_FALSE(make_sampler(SamplerKind::halton, 1, 4)->is_sobol_sequence());
+    CHECK_FALSE(make_sampler(SamplerKind::random, 1, 4)->is_sobol_sequence());
+    std::vector<uint32_t> short_words(4);
+    CHECK_THROWS_AS(sobol_stream_seeds(1, 0, 4, short_words), std::invalid_argument);
 }

@@ -783,3 +783,81 @@ TEST_CASE("effects: hab render --hierarchy: per light by default with several li
     require_validation_clean(two);
     require_validation_clean(one);
 }
+
+namespace {
+
+// t_4..t_7 of the ray-cast pass's samples (HAB_FLAG_DEBUG_T_HIGH) or t_0..t_3, for one request.
+ShadeResult debug_t(const TriangleScene& scene, bool device_sobol, bool shared_stream, bool high, const Lattice& lattice,
+                    const PixelSet& set, uint32_t first, uint32_t end) {
+    VulkanRendererOptions o = test_options();
+    o.device_sobol = device_sobol;
+    o.raycast_shared_stream = shared_stream;
+    o.debug_flags = HAB_FLAG_DEBUG_T | (high ? HAB_FLAG_DEBUG_T_HIGH : 0);
+    VulkanRenderer r(scene, sobol(11, scene.info.sample_dimensions), o);
+    ShadeResult out = shade(r, lattice, set, first, end, shared_stream ? SampleStream::shared : SampleStream::per_pixel);
+    require_validation_clean(r);
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("effects: Sobol samples computed in the ray-cast shader are the host sampler's, every dimension") {
+    // Seven dimensions (film, light, lens, time: two groups of Sobol' dimensions), per-pixel and
+    // shared streams, a lattice level and a pixel list, indices at both ends of the 32-bit range.
+    const TriangleScene scene = cornell_everything();
+    const int dims = scene.info.sample_dimensions;
+    REQUIRE(dims == 7);
+    const auto host = sobol(11, dims);
+    const Lattice lattice(20, 12, 2);
+    struct Request {
+        PixelSet set;
+        uint32_t first, end;
+    };
+    const std::vector<Request> requests = {{PixelSet::lattice_level(1), 4, 9},
+                                           {PixelSet::list({{20, 12}, {0, 0}, {7, 3}}), 0xfffffffbu, 0xffffffffu}};
+    for (const bool device : {true, false}) {
+        for (const bool shared_stream : {false, true}) {
+            for (const Request& q : requests) {
+                const ShadeResult low = debug_t(scene, device, shared_stream, false, lattice, q.set, q.first, q.end);
+                const ShadeResult high = debug_t(scene, device, shared_stream, true, lattice, q.set, q.first, q.end);
+                REQUIRE(low.pixels == high.pixels);
+                REQUIRE(!low.pixels.empty());
+                size_t wrong = 0;
+                for (size_t k = 0; k < low.pixels.size(); ++k) {
+                    const Pixel p = low.pixels[k];
+                    const uint64_t stream = shared_stream ? 0 : pixel_stream(p.x, p.y);
+                    for (uint32_t i = q.first; i < q.end; ++i) {
+                        const size_t e = low.index(k, i);
+                        const float got[8] = {low.radiance[e][0],  low.radiance[e][1],  low.radiance[e][2],  low.depth[e],
+                                              high.radiance[e][0], high.radiance[e][1], high.radiance[e][2], high.depth[e]};
+                        for (int d = 0; d < 8; ++d) {
+                            const float want = d < dims ? host->sample(i, d, stream) : 0.0f;
+                            if (std::memcmp(&got[d], &want, sizeof(float)) != 0) ++wrong;
+                        }
+                    }
+                }
+                INFO((device ? "device" : "uploaded") << (shared_stream ? ", shared stream" : ", per-pixel streams")
+                                                      << ", samples from " << q.first);
+                CHECK(wrong == 0);
+            }
+        }
+    }
+}
+
+TEST_CASE("effects: the ray-cast pass renders the same bits with Sobol samples computed or uploaded") {
+    const Lattice lattice(24, 16, 1);
+    for (const TriangleScene& scene : {make_cornell_box(), cornell_everything()}) {
+        std::vector<ShadeResult> results;
+        for (const bool device : {true, false}) {
+            VulkanRendererOptions o = test_options();
+            o.device_sobol = device;
+            VulkanRenderer r(scene, sobol(5, scene.info.sample_dimensions), o);
+            results.push_back(shade(r, lattice, PixelSet::lattice_level(1), 0, 6, SampleStream::per_pixel));
+            results.push_back(shade(r, lattice, PixelSet::list({{3, 5}, {23, 15}}), 2, 5, SampleStream::per_pixel));
+            require_validation_clean(r);
+        }
+        INFO(scene.info.name);
+        CHECK(same_bits(results[0], results[2]));
+        CHECK(same_bits(results[1], results[3]));
+    }
+}

@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
     // next to the renderer's, and is subtracted by timing the renderer inside the controller).
     std::printf("scene %s, %dx%d, %g spp, levels 4, %s, default hardware configuration, fast-forward %s\n", scene.c_str(),
                 width, height, spp, schedule.c_str(), fast_forward ? "on" : "off");
-    double best_cps = 0, best_ratio = 1e300, best_sps = 0, best_cpu_ratio = 1e300;
+    double best_cps = 0, best_ratio = 1e300, best_sps = 0, best_cpu_ratio = 1e300, best_model_cpu_cps = 0;
     for (int r = 0; r < repeat; ++r) {
         CpuTimedRenderer timed(*renderer);
         ctl::Controller controller(timed, lattice, params, ctl::ControllerConfig{}, policy);
@@ -132,9 +132,10 @@ int main(int argc, char** argv) {
         best_sps = std::max(best_sps, sps);
         best_ratio = std::min(best_ratio, ratio);
         best_cpu_ratio = std::min(best_cpu_ratio, cpu_ratio);
+        best_model_cpu_cps = std::max(best_model_cpu_cps, static_cast<double>(result.cycles) / model_cpu);
     }
-    std::printf("best: simulated cycles/s %.4g, samples/s %.4g, model/renderer time %.3g (CPU time %.3g) (target: >= 1e7 "
-                "cycles/s, < 0.25)\n",
-                best_cps, best_sps, best_ratio, best_cpu_ratio);
+    std::printf("best: simulated cycles/s %.4g, samples/s %.4g, model/renderer time %.3g (CPU time %.3g), model cycles "
+                "per CPU second %.4g (issue 14's target: at least 2e7)\n",
+                best_cps, best_sps, best_ratio, best_cpu_ratio, best_model_cpu_cps);
     return 0;
 }

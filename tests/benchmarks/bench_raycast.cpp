@@ -2,7 +2,8 @@
 // `hab master` and the independent and adaptive baselines use, on the built-in Cornell box and
 // on a scene file, through the BVH and testing every triangle, side by side in one run, and the
 // pass with its shading cut short (HAB_FLAG_DEBUG_T: it only reads the pixel's samples), which
-// is the fixed cost of the pass and its per-pixel sample upload.
+// is the fixed cost of the pass and its per-pixel samples; each with the Sobol samples computed
+// in the shader (the default) and uploaded from the host (VulkanRendererOptions::device_sobol).
 //
 //   build/tests/benchmarks/bench_raycast [--size 256] [--passes 16] [--scene FILE.json] [--device N]
 #include <chrono>
@@ -65,10 +66,13 @@ int main(int argc, char** argv) {
         const char* name;
         bool brute_force;
         uint32_t debug_flags;
+        bool device_sobol = true;
     };
     double bvh_seconds = 0.0;
     for (const Variant v : {Variant{"bvh", false, 0}, Variant{"every triangle", true, 0},
-                            Variant{"samples only (HAB_FLAG_DEBUG_T)", false, HAB_FLAG_DEBUG_T}}) {
+                            Variant{"samples only (HAB_FLAG_DEBUG_T)", false, HAB_FLAG_DEBUG_T},
+                            Variant{"bvh, t_i uploaded from the host", false, 0, false},
+                            Variant{"samples only, uploaded", false, HAB_FLAG_DEBUG_T, false}}) {
         if (v.brute_force && scene.triangles.size() > 5000) {
             std::printf("  %-34s skipped: %zu triangles a ray would take minutes a pass\n", v.name, scene.triangles.size());
             continue;
@@ -77,6 +81,7 @@ int main(int argc, char** argv) {
         if (device >= 0) o.context.device = device;
         o.raycast_brute_force = v.brute_force;
         o.debug_flags = v.debug_flags;
+        o.device_sobol = v.device_sobol;
         VulkanRenderer r(scene, sampler, o);
         const double s = seconds_per_pass(r, lattice, passes);
         if (bvh_seconds == 0.0) bvh_seconds = s;
