@@ -111,9 +111,10 @@ struct Builder {
                 }
             }
         }
-        // SAH with a traversal cost of one triangle test: split when cheaper than the leaf.
+        // SAH, a traversal step costing options.traversal_cost triangle tests: split when cheaper
+        // than the leaf.
         const double leaf_cost = box.half_area() * static_cast<double>(count);
-        const double split_cost = box.half_area() + best_cost;
+        const double split_cost = options.traversal_cost * box.half_area() + best_cost;
         uint32_t* middle = nullptr;
         int axis = best_axis;
         if (best_axis >= 0 && (split_cost < leaf_cost || count > static_cast<size_t>(options.max_leaf_triangles))) {
@@ -204,9 +205,10 @@ void traverse(const Bvh& bvh, const BvhRay& ray, float t_min, Far far, Leaf leaf
 Bvh build_bvh(const std::vector<BvhTriangle>& triangles, const std::vector<uint32_t>& which,
               const BvhBuildOptions& options) {
     if (options.max_leaf_triangles < 1 || options.bins < 2 || options.max_depth < 0 ||
-        options.max_depth > HAB_BVH_MAX_DEPTH) {
-        throw std::invalid_argument("BVH: max_leaf_triangles >= 1, bins >= 2 and max_depth in [0, " +
-                                    std::to_string(HAB_BVH_MAX_DEPTH) + "] expected");
+        options.max_depth > HAB_BVH_MAX_DEPTH || !(options.traversal_cost > 0.0) ||
+        !std::isfinite(options.traversal_cost)) {
+        throw std::invalid_argument("BVH: max_leaf_triangles >= 1, bins >= 2, a finite traversal_cost > 0 and "
+                                    "max_depth in [0, " + std::to_string(HAB_BVH_MAX_DEPTH) + "] expected");
     }
     Builder builder{triangles, options, {}, {}, {}};
     builder.boxes.resize(triangles.size());

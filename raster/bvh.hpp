@@ -34,8 +34,13 @@ struct BvhNode {
 static_assert(sizeof(BvhNode) == 32);
 
 struct BvhBuildOptions {
-    int max_leaf_triangles = 4;   // a node with more is always split
+    // Measured on lavapipe (bench_raycast's BVH shapes, side by side): leaves of up to 16 with a
+    // traversal step of 2 triangle tests took 0.87 - 0.99x the time of up to 4 and 1 (Cornell
+    // box and dense mesh, 256x256): a step of a SIMD lane's traversal loop (two texel fetches,
+    // the stack) costs more than the SAH's classic one triangle test.
+    int max_leaf_triangles = 16;  // a node with more is always split
     int bins = 16;                // SAH candidate planes per axis: bins - 1
+    double traversal_cost = 2.0;  // SAH: a traversal step's cost in triangle tests
     int max_depth = HAB_BVH_MAX_DEPTH;  // levels below the root; the shader's stack holds max_depth + 2
 };
 

@@ -352,7 +352,7 @@ void VulkanRenderer::Impl::upload_bvh(const std::vector<gpu::Vertex>& data) {
         }
         (data[3 * k].info.y >= 0 ? animated_triangles : static_triangles).push_back(static_cast<uint32_t>(k));
     }
-    const Bvh bvh = build_bvh(corners, static_triangles);
+    const Bvh bvh = build_bvh(corners, static_triangles, options.bvh);
     std::vector<gpu::vec4> nodes;
     for (const BvhNode& n : bvh.nodes) {
         nodes.push_back({n.lo[0], n.lo[1], n.lo[2], std::bit_cast<float>(n.a)});

@@ -38,6 +38,7 @@
 
 #include "hw_model/renderer.hpp"
 #include "hw_model/sampler.hpp"
+#include "raster/bvh.hpp"
 #include "raster/vulkan_context.hpp"
 #include "raster/vulkan_scene.hpp"
 
@@ -54,6 +55,7 @@ struct VulkanRendererOptions {
     // words (hw_model/sampler_sobol.hpp), the same bits as the host's; false: uploaded per
     // sample from the host sampler, as for the other samplers (tests, bench_raycast).
     bool device_sobol = true;
+    BvhBuildOptions bvh;  // the ray-cast pass's BVH (its shape only: the hits are the same)
     uint32_t debug_flags = 0;            // HAB_FLAG_DEBUG_T / HAB_FLAG_DEBUG_NAN (tests)
     int light = -1;  // shade(): -1 all lights; j: only light j's integral (its emitters seen directly too)
 };

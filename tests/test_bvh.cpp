@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <cstdint>
 #include <numeric>
 #include <random>
@@ -168,7 +169,7 @@ TEST_CASE("BVH of 10^6 triangles: bounded depth and leaves, every triangle once,
     for (const uint32_t k : bvh.order) ++seen[k];
     CHECK(std::all_of(seen.begin(), seen.end(), [](uint32_t c) { return c == 1; }));
     for (const hab::BvhNode& n : bvh.nodes) {
-        if (n.count > 0) REQUIRE(n.count <= 4);
+        if (n.count > 0) REQUIRE(n.count <= hab::BvhBuildOptions{}.max_leaf_triangles);
     }
     for (int k = 0; k < 10; ++k) {  // (each brute-force ray tests all 10^6: seconds under the sanitizers)
         const BvhRay ray = random_ray(rng);
@@ -187,4 +188,9 @@ TEST_CASE("BVH refuses bad input", "[bvh]") {
     hab::BvhBuildOptions bad;
     bad.max_depth = HAB_BVH_MAX_DEPTH + 1;
     CHECK_THROWS_AS(hab::build_bvh({}, {}, bad), std::invalid_argument);
+    for (const double cost : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+        hab::BvhBuildOptions bad_cost;
+        bad_cost.traversal_cost = cost;
+        CHECK_THROWS_AS(hab::build_bvh({}, {}, bad_cost), std::invalid_argument);
+    }
 }

@@ -11,6 +11,8 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <vector>
+#include <algorithm>
 
 #include "hw_model/lattice.hpp"
 #include "hw_model/sampler.hpp"
@@ -87,6 +89,40 @@ int main(int argc, char** argv) {
         if (bvh_seconds == 0.0) bvh_seconds = s;
         std::printf("  %-34s %8.2f ms/pass  %7.3f M samples/s  %5.2fx the bvh's time  (%s)\n", v.name, 1e3 * s,
                     pixels / s / 1e6, s / bvh_seconds, r.context().device_info().name.c_str());
+    }
+
+    // BVH shapes (BvhBuildOptions: the largest leaf the SAH may keep, and the SAH's cost of a
+    // traversal step in triangle tests), the same hits: each renderer made once, the rounds
+    // alternating between them so that the machine's drift falls on all alike.
+    struct Shape {
+        int max_leaf;
+        double traversal_cost;
+    };
+    const std::vector<Shape> shapes = {{4, 1.0}, {8, 1.0}, {16, 1.0}, {16, 2.0}, {32, 2.0}};
+    std::vector<std::unique_ptr<VulkanRenderer>> renderers;
+    for (const Shape& shape : shapes) {
+        VulkanRendererOptions o;
+        if (device >= 0) o.context.device = device;
+        o.bvh.max_leaf_triangles = shape.max_leaf;
+        o.bvh.traversal_cost = shape.traversal_cost;
+        renderers.push_back(std::make_unique<VulkanRenderer>(scene, sampler, o));
+    }
+    constexpr int kRounds = 3;
+    std::vector<std::vector<double>> seconds(shapes.size());
+    for (int round = 0; round < kRounds; ++round) {
+        for (size_t k = 0; k < shapes.size(); ++k) seconds[k].push_back(seconds_per_pass(*renderers[k], lattice, passes));
+    }
+    std::printf("BVH shapes, %d alternating rounds (median, and the range):\n", kRounds);
+    double first_median = 0.0;
+    for (size_t k = 0; k < shapes.size(); ++k) {
+        std::vector<double>& t = seconds[k];
+        std::sort(t.begin(), t.end());
+        const double median = t[t.size() / 2];
+        if (k == 0) first_median = median;
+        std::printf("  leaves of at most %2d, traversal step = %.0f triangle tests  %8.2f ms/pass (%.2f - %.2f)  %5.2fx the "
+                    "first's time\n",
+                    shapes[k].max_leaf, shapes[k].traversal_cost, 1e3 * median, 1e3 * t.front(), 1e3 * t.back(),
+                    median / first_median);
     }
     return 0;
 }
