@@ -93,6 +93,20 @@ void begin_rendering(VkCommandBuffer cmd, std::span<const ColorAttachment> color
     vkCmdSetScissor(cmd, 0, 1, &region);
 }
 
+// Ray-cast passes: tiles per row of a rendering of `samples` samples, near square so that
+// neither side of the rendering outgrows the other.
+uint32_t raycast_tiles_per_row(uint32_t samples) {
+    uint32_t tiles_x = 1;
+    while (tiles_x * tiles_x < samples) ++tiles_x;
+    return tiles_x;
+}
+
+// The extent of a ray-cast rendering of `samples` samples of a region.
+VkExtent2D raycast_tiled_extent(uint32_t samples, uint32_t region_width, uint32_t region_height) {
+    const uint32_t tiles_x = raycast_tiles_per_row(samples);
+    return {tiles_x * region_width, (samples + tiles_x - 1) / tiles_x * region_height};
+}
+
 // What a target pass computes, and into how many colour attachments (RGBA32F each, read back
 // one after the other per pass).
 enum class PassKind {
@@ -223,7 +237,7 @@ struct VulkanRenderer::Impl {
     VkPipeline create_pipeline(const char* vert, const char* frag, uint32_t color_attachments, bool depth_test,
                                VkCompareOp depth_compare);
     void transition_shadow_initially();
-    void ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments);
+    void ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments, bool raycast);
     void update_slot_descriptors(Slot& slot);
     void upload_bvh(const std::vector<gpu::Vertex>& data);
     // A texel buffer (R32G32B32A32_SFLOAT) holding `texels_of`, and its view; refused beyond the device's limit.
@@ -238,6 +252,11 @@ struct VulkanRenderer::Impl {
     void set_camera(const Lattice& lattice, int light);
     void record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light);
     void record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, PassKind kind, int light);
+    // Barriers before a target rendering: the colour attachments and the depth attachment.
+    void attachments_for_rendering(VkCommandBuffer cmd, std::span<const VkImage> colour_images);
+    void record_raycast_tiles(const Slot& slot, const Target& target, int32_t flags, VkImage image,
+                              const ColorAttachment& attachment);
+
     // Renders samples [first, end) of the target in submissions of up to `batch` passes, calling
     // decode(slot, data) for each submission's readback, in submission order.
     template <class Decode>
@@ -603,11 +622,16 @@ void VulkanRenderer::Impl::transition_shadow_initially() {
     vk_check(vkResetFences(ctx->device(), 1, &slot.fence), "vkResetFences");
 }
 
-void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments) {
+void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments, bool raycast) {
     // Called with nothing in flight.
     // The attachments reach the region's far corner (the whole target for a lattice level); the
     // viewport is always the whole target's, and may extend beyond them.
-    const uint32_t need_w = target.region_x + target.region_width, need_h = target.region_y + target.region_height;
+    uint32_t need_w = target.region_x + target.region_width, need_h = target.region_y + target.region_height;
+    if (raycast) {  // the batch's tiles (record_raycast_tiles)
+        const VkExtent2D tiled = raycast_tiled_extent(batch, target.region_width, target.region_height);
+        need_w = std::max(need_w, tiled.width);
+        need_h = std::max(need_h, tiled.height);
+    }
     const auto color_image = [&](uint32_t w, uint32_t h) {
         return VulkanImage(*ctx, w, h, 1, kColorFormat, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
                            VK_IMAGE_ASPECT_COLOR_BIT);
@@ -750,6 +774,60 @@ void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::P
     stats.shadow_passes_per_light[static_cast<size_t>(light)] += static_cast<uint64_t>(k);
 }
 
+void VulkanRenderer::Impl::attachments_for_rendering(VkCommandBuffer cmd, std::span<const VkImage> colour_images) {
+    // Their old contents are not needed (every rendering clears them).
+    for (const VkImage image : colour_images) {
+        image_barrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE,
+                      VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                      VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
+    }
+    image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                  VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                  VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                  VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
+                  VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
+}
+
+void VulkanRenderer::Impl::record_raycast_tiles(const Slot& slot, const Target& target, int32_t flags, VkImage image,
+                                                const ColorAttachment& attachment) {
+    // The slot's samples as tiles of one rendering (shared_layout.h): the same fragments and
+    // values as one rendering per sample, and the readback in the same order (sample b's region
+    // at b · pixels), so that decoding is unchanged.
+    const VkCommandBuffer cmd = slot.cmd;
+    const uint32_t width = target.region_width, height = target.region_height;
+    const uint32_t tiles_x = raycast_tiles_per_row(slot.count);
+    const uint32_t tiles_y = (slot.count + tiles_x - 1) / tiles_x;
+    gpu::PassConstants pc{};
+    pc.target = {static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y), target.stride,
+                 static_cast<int32_t>(width)};
+    pc.control = {static_cast<int32_t>(height), flags, 0, std::bit_cast<int32_t>(slot.first)};
+    pc.eye = vec4_of(scene.camera.eye, 0.0);
+    pc.pass_sample = {static_cast<float>(tiles_x), static_cast<float>(slot.count), 0.0f, 0.0f};
+    attachments_for_rendering(cmd, std::span<const VkImage>(&image, 1));
+    const VkRect2D area{{0, 0}, {tiles_x * width, tiles_y * height}};
+    begin_rendering(cmd, std::span<const ColorAttachment>(&attachment, 1), depth.view(), area.extent, area);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, raycast_pipeline);
+    vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(pc),
+                       &pc);
+    vkCmdDraw(cmd, 3, 1, 0, 0);
+    vkCmdEndRendering(cmd);
+    image_barrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                  VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT,
+                  VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    std::vector<VkBufferImageCopy> copies(slot.count);
+    for (uint32_t b = 0; b < slot.count; ++b) {
+        VkBufferImageCopy& copy = copies[b];
+        copy.bufferOffset = static_cast<VkDeviceSize>(b) * target.pixels() * 16;
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageOffset = {static_cast<int32_t>(b % tiles_x * width), static_cast<int32_t>(b / tiles_x * height), 0};
+        copy.imageExtent = {width, height, 1};
+    }
+    vkCmdCopyImageToBuffer(cmd, image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.readback.buffer(), slot.count,
+                           copies.data());
+    stats.passes += slot.count;
+}
+
+
 void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, PassKind kind,
                                   int light) {
     const VkCommandBuffer cmd = slot.cmd;
@@ -782,14 +860,19 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
     if (attachments > 2) colors[2] = {extra_color[1].view(), {{0.0f, 0.0f, 0.0f, 0.0f}}};
     const uint64_t shared_stream = 0;
 
+    if (raycast) {
+        record_raycast_tiles(slot, target, flags, images[0], colors[0]);
+        memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
+                       VK_ACCESS_2_HOST_READ_BIT);
+        vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+        return;
+    }
     for (uint32_t b = 0; b < slot.count; ++b) {
         const uint32_t i = slot.first + b;
         gpu::PassConstants pc{};
         pc.target = {static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y), target.stride,
                      static_cast<int32_t>(target.region_width)};
-        pc.control = {static_cast<int32_t>(target.region_height), flags,
-                      static_cast<int32_t>(device_sobol ? 0 : b * target_pixels), 0};
-        if (raycast) pc.control.w = std::bit_cast<int32_t>(i);
+        pc.control = {static_cast<int32_t>(target.region_height), flags, 0, 0};
         pc.eye = vec4_of(scene.camera.eye, 0.0);
         if (!raycast) {
             double lens_x = 0.0, lens_y = 0.0;
@@ -828,16 +911,7 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                           VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
         }
 
-        for (uint32_t a = 0; a < attachments; ++a) {
-            image_barrier(cmd, images[a], VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE,
-                          VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                          VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
-        }
-        image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-                      VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                      VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-                      VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
-                      VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
+        attachments_for_rendering(cmd, std::span<const VkImage>(images, attachments));
         const VkRect2D region{{static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y)},
                               {target.region_width, target.region_height}};
         begin_rendering(cmd, std::span<const ColorAttachment>(colors.data(), attachments), depth.view(),
@@ -845,7 +919,7 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
         vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(pc), &pc);
-        vkCmdDraw(cmd, raycast ? 3 : vertex_count, 1, 0, 0);
+        vkCmdDraw(cmd, vertex_count, 1, 0, 0);
         vkCmdEndRendering(cmd);
         for (uint32_t a = 0; a < attachments; ++a) {
             image_barrier(cmd, images[a], VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
@@ -887,9 +961,20 @@ void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& targ
     const bool per_pixel = request.stream == SampleStream::per_pixel;
     const uint32_t attachments = attachments_of(kind);
     const VkDeviceSize pass_bytes = static_cast<VkDeviceSize>(target.pixels()) * 16 * attachments;
-    const uint32_t batch = static_cast<uint32_t>(std::clamp<VkDeviceSize>(
+    uint32_t batch = static_cast<uint32_t>(std::clamp<VkDeviceSize>(
         kMaxReadbackBytes / pass_bytes, 1, std::min(options.max_samples_per_submission, request.sample_count())));
-    ensure_capacity(target, batch, attachments);
+    if (raycast) {  // the batch's tiles within the device's image and framebuffer sides
+        const VkPhysicalDeviceLimits& limits = ctx->limits();
+        const uint32_t side = std::min({limits.maxImageDimension2D, limits.maxFramebufferWidth,
+                                        limits.maxFramebufferHeight, limits.maxViewportDimensions[0],
+                                        limits.maxViewportDimensions[1]});
+        while (batch > 1) {
+            const VkExtent2D tiled = raycast_tiled_extent(batch, target.region_width, target.region_height);
+            if (tiled.width <= side && tiled.height <= side) break;
+            batch = (batch + 1) / 2;
+        }
+    }
+    ensure_capacity(target, batch, attachments, raycast);
     set_camera(lattice, light);
     const int dims = sampler->dimensions();
     const int entry_floats = 4 * static_cast<int>(t_stride);

@@ -38,8 +38,10 @@ bool pass_has(int flag) { return (pc.control.y & flag) != 0; }  // HAB_FLAG_* of
 ivec2 region_origin() { return pc.target.xy; }
 int film_stride() { return pc.target.z; }  // padded pixels per target pixel
 int region_width() { return pc.target.w; }
-int first_t_entry() { return pc.control.z; }  // the pass's first entry in the per-pixel t buffer
-uint pass_sample_index() { return uint(pc.control.w); }  // ray-cast passes: i
+int region_height() { return pc.control.x; }
+uint first_tile_sample() { return uint(pc.control.w); }  // ray-cast passes: i of tile 0
+int tiles_per_row() { return int(pc.pass_sample.x); }   // ray-cast passes
+int tile_count() { return int(pc.pass_sample.y); }      // ray-cast passes
 vec2 pass_light_sample() { return pc.pass_sample.xy; }  // t_i[2], t_i[3]
 float pass_time() { return pc.pass_sample.z; }          // tau
 vec2 pass_film_offset() { return vec2(pc.pass_sample.w, pc.eye.w); }  // t_i[0], t_i[1]

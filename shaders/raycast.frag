@@ -37,11 +37,12 @@ ivec4 vertex_info(int i) { return ivec4(texelFetch(vertex_words, 5 * i + 4)); }
 
 // t_i[k] of this pixel: computed from its seed words at `entry` (HAB_FLAG_DEVICE_SOBOL), or
 // read from its uploaded samples at `entry`.
+uint g_sample_index;  // i of this fragment's tile
 uint seed_word(int entry, int w) { return texelFetch(pixel_t, entry + w / 4)[w % 4]; }
 float sample_t(int entry, int k) {
     if (pass_has(HAB_FLAG_DEVICE_SOBOL)) {
         int groups = (sample_dimensions() + 3) / 4;
-        return sobol_coordinate(pass_sample_index(), k, seed_word(entry, k / 4), seed_word(entry, groups + k));
+        return sobol_coordinate(g_sample_index, k, seed_word(entry, k / 4), seed_word(entry, groups + k));
     }
     vec4 v = pixel_samples(entry + k / 4);
     return v[k % 4];
@@ -222,9 +223,19 @@ float light_point_visibility(int l, int j, vec3 p, vec3 n, vec3 y) {
 #include "direct_lighting.glsl"
 
 void main() {
-    ivec2 target_pixel = ivec2(gl_FragCoord.xy);
+    // Tile k of the rendering is sample first_tile_sample() + k of the region.
+    ivec2 fragment = ivec2(gl_FragCoord.xy);
+    ivec2 region_size = ivec2(region_width(), region_height());
+    ivec2 tile_xy = fragment / region_size;
+    int tile = tile_xy.y * tiles_per_row() + tile_xy.x;
+    if (tile >= tile_count()) discard;
+    ivec2 target_pixel = region_origin() + (fragment - tile_xy * region_size);
     if (masked_out(target_pixel)) discard;
-    int entry = (first_t_entry() + region_index(target_pixel)) * t_entry_stride();
+    g_sample_index = first_tile_sample() + uint(tile);
+    // The pixel's seed words (one set for every sample), or its uploaded t_i of this sample.
+    int t_entry = pass_has(HAB_FLAG_DEVICE_SOBOL) ? region_index(target_pixel)
+                                                  : tile * region_size.x * region_size.y + region_index(target_pixel);
+    int entry = t_entry * t_entry_stride();
     if (pass_has(HAB_FLAG_DEBUG_T)) {
         int k = pass_has(HAB_FLAG_DEBUG_T_HIGH) ? 4 : 0;
         out_radiance_depth = vec4(sample_t_or_0(entry, k), sample_t_or_0(entry, k + 1), sample_t_or_0(entry, k + 2),

@@ -79,6 +79,9 @@ struct SceneUniforms {
     ivec4 sobol_nibbles[HAB_SOBOL_BITS / 4 * 16];
 };
 
+// A ray-cast pass renders a batch of samples at once, sample first + k as tile k of its
+// rendering (row-major, `tiles per row` to a row, each tile the region's size), so that a
+// small region still fills several of the rasterizer's bins (lavapipe: 64x64, one thread each).
 // Per pass: target pixel (a, b) of a lattice level's target is the view ray of film point
 // (a * stride + t0, b * stride + t1) of the W x H camera. The pass renders the region
 // (region x, region y) + [0, region width) x [0, region height) of it: the whole target for a
@@ -86,11 +89,12 @@ struct SceneUniforms {
 // projection never depends on the region.
 struct PassConstants {
     mat4 clip_from_world;  // raster passes: the jittered (and, with a lens, sheared) projection of this level
-    vec4 pass_sample;      // raster passes: light sample (t_i[2], t_i[3]), time tau, t0 (= t_i[0])
+    vec4 pass_sample;      // raster passes: light sample (t_i[2], t_i[3]), time tau, t0 (= t_i[0]);
+                           // ray-cast passes: tiles per row, tiles (the batch's samples), 0, 0
     vec4 eye;              // raster passes: this pass's point on the lens (the eye without a lens), w = t1 (= t_i[1])
     ivec4 target;          // region x, region y, stride, region width; shadow passes: light, light sample, face, 0
-    ivec4 control;         // region height, HAB_FLAG_* bits, first entry in the per-pixel t buffer, shadow layer
-                           // (shadow passes) or sample index i (ray-cast passes, the word's bits)
+    ivec4 control;         // region height, HAB_FLAG_* bits, 0, shadow layer (shadow passes) or the
+                           // first tile's sample index i (ray-cast passes, the word's bits)
 };
 
 #define HAB_FLAG_MASK 1       // pixel list: shade only region pixels whose mask entry is non-zero

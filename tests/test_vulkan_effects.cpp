@@ -861,3 +861,36 @@ TEST_CASE("effects: the ray-cast pass renders the same bits with Sobol samples c
         CHECK(same_bits(results[1], results[3]));
     }
 }
+
+TEST_CASE("effects: ray-cast samples rendered as tiles of one rendering equal one rendering per sample") {
+    // record_raycast_tiles: the submission's samples side by side (near-square rows, the last
+    // row partly empty for 5 and 7 samples); one sample per submission renders no tiles.
+    // 8192x1 makes 16 tiles wider than lavapipe's 16384-texel framebuffer: the batch halves.
+    struct Case {
+        TriangleScene scene;
+        Lattice lattice;
+        PixelSet set;
+    };
+    const std::vector<Case> cases = {
+        {make_cornell_box(), Lattice(24, 16, 1), PixelSet::lattice_level(1)},
+        {cornell_everything(), Lattice(24, 16, 1), PixelSet::list({{3, 5}, {23, 15}, {10, 0}})},
+        {make_cornell_box(), Lattice(8192, 1, 0), PixelSet::lattice_level(0)},
+    };
+    for (const Case& c : cases) {
+        for (const bool device : {true, false}) {
+            std::vector<ShadeResult> results;
+            for (const uint32_t per_submission : {1u, 5u, 7u, 16u}) {
+                VulkanRendererOptions o = test_options();
+                o.device_sobol = device;
+                o.max_samples_per_submission = per_submission;
+                VulkanRenderer r(c.scene, sobol(3, c.scene.info.sample_dimensions), o);
+                results.push_back(shade(r, c.lattice, c.set, 2, 18, SampleStream::per_pixel));
+                CHECK(r.stats().passes == 16);
+                require_validation_clean(r);
+            }
+            INFO(c.scene.info.name << " " << c.lattice.width() << "x" << c.lattice.height()
+                                   << (device ? ", samples computed" : ", samples uploaded"));
+            for (size_t k = 1; k < results.size(); ++k) CHECK(same_bits(results[0], results[k]));
+        }
+    }
+}

@@ -3,7 +3,9 @@
 // on a scene file, through the BVH and testing every triangle, side by side in one run, and the
 // pass with its shading cut short (HAB_FLAG_DEBUG_T: it only reads the pixel's samples), which
 // is the fixed cost of the pass and its per-pixel samples; each with the Sobol samples computed
-// in the shader (the default) and uploaded from the host (VulkanRendererOptions::device_sobol).
+// in the shader (the default) and uploaded from the host (VulkanRendererOptions::device_sobol),
+// and with one sample per rendering instead of 16 as tiles of one (small images: lavapipe bins
+// a rendering into 64x64 tiles, one thread each).
 //
 //   build/tests/benchmarks/bench_raycast [--size 256] [--passes 16] [--scene FILE.json] [--device N]
 #include <chrono>
@@ -69,12 +71,14 @@ int main(int argc, char** argv) {
         bool brute_force;
         uint32_t debug_flags;
         bool device_sobol = true;
+        uint32_t per_submission = 16;  // samples per submission: the tiles of one rendering
     };
     double bvh_seconds = 0.0;
     for (const Variant v : {Variant{"bvh", false, 0}, Variant{"every triangle", true, 0},
                             Variant{"samples only (HAB_FLAG_DEBUG_T)", false, HAB_FLAG_DEBUG_T},
                             Variant{"bvh, t_i uploaded from the host", false, 0, false},
-                            Variant{"samples only, uploaded", false, HAB_FLAG_DEBUG_T, false}}) {
+                            Variant{"samples only, uploaded", false, HAB_FLAG_DEBUG_T, false},
+                            Variant{"bvh, one sample per rendering", false, 0, true, 1}}) {
         if (v.brute_force && scene.triangles.size() > 5000) {
             std::printf("  %-34s skipped: %zu triangles a ray would take minutes a pass\n", v.name, scene.triangles.size());
             continue;
@@ -84,6 +88,7 @@ int main(int argc, char** argv) {
         o.raycast_brute_force = v.brute_force;
         o.debug_flags = v.debug_flags;
         o.device_sobol = v.device_sobol;
+        o.max_samples_per_submission = v.per_submission;
         VulkanRenderer r(scene, sampler, o);
         const double s = seconds_per_pass(r, lattice, passes);
         if (bvh_seconds == 0.0) bvh_seconds = s;
