@@ -107,6 +107,27 @@ VkExtent2D raycast_tiled_extent(uint32_t samples, uint32_t region_width, uint32_
     return {tiles_x * region_width, (samples + tiles_x - 1) / tiles_x * region_height};
 }
 
+// SceneUniforms::sobol_nibbles: [16 n + v] the XOR of the direction numbers of the set bits of
+// nibble n of an index equal to v, for the four Sobol' dimensions.
+static_assert(HAB_SOBOL_BITS == kSobolBits && kSobolDimensions == 4);  // x..w of an ivec4
+std::array<gpu::ivec4, HAB_SOBOL_BITS / 4 * 16> sobol_nibble_table() {
+    std::array<gpu::ivec4, HAB_SOBOL_BITS / 4 * 16> table{};
+    const SobolDirections& v = sobol_directions();
+    for (int n = 0; n < kSobolBits / 4; ++n) {
+        for (uint32_t nibble = 0; nibble < 16; ++nibble) {
+            std::array<uint32_t, kSobolDimensions> x{};
+            for (int b = 0; b < 4; ++b) {
+                if ((nibble >> b) & 1u) {
+                    for (size_t d = 0; d < x.size(); ++d) x[d] ^= v[d][static_cast<size_t>(4 * n + b)];
+                }
+            }
+            table[static_cast<size_t>(16 * n) + nibble] = {std::bit_cast<int32_t>(x[0]), std::bit_cast<int32_t>(x[1]),
+                                                          std::bit_cast<int32_t>(x[2]), std::bit_cast<int32_t>(x[3])};
+        }
+    }
+    return table;
+}
+
 // What a target pass computes, and into how many colour attachments (RGBA32F each, read back
 // one after the other per pass).
 enum class PassKind {
@@ -152,6 +173,7 @@ struct VulkanRenderer::Impl {
     bool device_sobol = false;         // HAB_FLAG_DEVICE_SOBOL: the buffer holds seed words per pixel instead
     uint32_t seed_stride = 1;          // then vec4s of seed words per target pixel
     uint64_t requests = 0;             // ray-cast requests so far (which one a slot's seed words are of)
+    std::array<gpu::ivec4, HAB_SOBOL_BITS / 4 * 16> sobol_nibbles{};  // SceneUniforms::sobol_nibbles
 
     std::unique_ptr<VulkanContext> ctx;  // first member with Vulkan objects: destroyed last
     VulkanBuffer vertices;
@@ -273,6 +295,7 @@ void VulkanRenderer::Impl::init() {
     t_stride = layout.dimensions > 4 ? 2 : 1;
     device_sobol = options.device_sobol && sampler->is_sobol_sequence();
     seed_stride = static_cast<uint32_t>((sobol_seed_words(layout.dimensions) + 3) / 4);
+    if (device_sobol) sobol_nibbles = sobol_nibble_table();
     stats.shadow_passes_per_light.assign(scene.lights.size(), 0);
     if (options.ring_size < 1 || options.max_samples_per_submission < 1 || options.shadow_resolution < 1) {
         throw std::invalid_argument("Vulkan renderer: ring size, samples per submission and shadow resolution must be >= 1");
@@ -624,8 +647,9 @@ void VulkanRenderer::Impl::transition_shadow_initially() {
 
 void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments, bool raycast) {
     // Called with nothing in flight.
-    // The attachments reach the region's far corner (the whole target for a lattice level); the
-    // viewport is always the whole target's, and may extend beyond them.
+    // The attachments reach the region's far corner (the whole target for a lattice level), and
+    // a ray-cast submission's tiles; a raster pass's viewport is always the whole target's, and
+    // may extend beyond them.
     uint32_t need_w = target.region_x + target.region_width, need_h = target.region_y + target.region_height;
     if (raycast) {  // the batch's tiles (record_raycast_tiles)
         const VkExtent2D tiled = raycast_tiled_extent(batch, target.region_width, target.region_height);
@@ -719,21 +743,7 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
     u.dims = {layout.light, layout.lens, layout.time, layout.dimensions};
     u.shadow = {kShadowNear, 0.0f, 1.5f, static_cast<float>(options.shadow_resolution)};
     u.bvh = bvh_counts;
-    if (device_sobol) {
-        const SobolDirections& v = sobol_directions();
-        for (int n = 0; n < kSobolBits / 4; ++n) {
-            for (uint32_t nibble = 0; nibble < 16; ++nibble) {
-                std::array<uint32_t, kSobolDimensions> x{};
-                for (int b = 0; b < 4; ++b) {
-                    if ((nibble >> b) & 1u) {
-                        for (int d = 0; d < kSobolDimensions; ++d) x[static_cast<size_t>(d)] ^= v[d][4 * n + b];
-                    }
-                }
-                u.sobol_nibbles[16 * n + nibble] = {std::bit_cast<int32_t>(x[0]), std::bit_cast<int32_t>(x[1]),
-                                                    std::bit_cast<int32_t>(x[2]), std::bit_cast<int32_t>(x[3])};
-            }
-        }
-    }
+    if (device_sobol) std::copy(std::begin(sobol_nibbles), std::end(sobol_nibbles), std::begin(u.sobol_nibbles));
     std::memcpy(uniforms.mapped(), &u, sizeof(u));
     uniforms.flush();
 }
@@ -827,7 +837,6 @@ void VulkanRenderer::Impl::record_raycast_tiles(const Slot& slot, const Target& 
     stats.passes += slot.count;
 }
 
-
 void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, PassKind kind,
                                   int light) {
     const VkCommandBuffer cmd = slot.cmd;
@@ -838,7 +847,7 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
     vk_check(vkBeginCommandBuffer(cmd, &begin), "vkBeginCommandBuffer");
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_layout, 0, 1, &slot.set, 0, nullptr);
     const bool primary = kind == PassKind::primary;
-    const bool shadow = has_light() && !raycast && !primary;  // a primary pass has no light
+    const bool shadow = has_light() && !primary;  // a primary pass has no light (ray-cast passes return first)
     const int32_t flags = (target.masked ? HAB_FLAG_MASK : 0) | (has_light() ? HAB_FLAG_LIGHT : 0) |
                           (scene.textures.empty() ? 0 : HAB_FLAG_TEXTURES) |
                           (scene.animated.empty() ? 0 : HAB_FLAG_MOTION) |
@@ -847,10 +856,9 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                           static_cast<int32_t>(options.debug_flags);
     const size_t target_pixels = target.pixels();
     const uint32_t attachments = attachments_of(kind);
-    const VkPipeline pipeline = raycast                            ? raycast_pipeline
-                                : kind == PassKind::primary        ? primary_pipeline
+    const VkPipeline pipeline = kind == PassKind::primary           ? primary_pipeline
                                 : kind == PassKind::shade_reflected ? raster_reflected_pipeline
-                                                                    : raster_pipeline;
+                                                                    : raster_pipeline;  // raster passes
     // A primary pass's "nothing here": depth +inf, object -1 (ALGORITHM.md §9).
     const float inf = std::numeric_limits<float>::infinity();
     std::array<ColorAttachment, 3> colors{};
@@ -874,24 +882,22 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                      static_cast<int32_t>(target.region_width)};
         pc.control = {static_cast<int32_t>(target.region_height), flags, 0, 0};
         pc.eye = vec4_of(scene.camera.eye, 0.0);
-        if (!raycast) {
-            double lens_x = 0.0, lens_y = 0.0;
-            if (layout.lens >= 0) {
-                const Vec2d disk = concentric_disk(sampler->sample(i, layout.lens, shared_stream),
-                                                   sampler->sample(i, layout.lens + 1, shared_stream));
-                lens_x = scene.camera.aperture_radius * disk[0];
-                lens_y = scene.camera.aperture_radius * disk[1];
-                Vec3f eye = scene.camera.eye;
-                for (int k = 0; k < 3; ++k) eye[k] += lens_x * scene.camera.right[k] + lens_y * scene.camera.up[k];
-                pc.eye = vec4_of(eye, 0.0);
-            }
-            const float t0 = sampler->sample(i, 0, shared_stream), t1 = sampler->sample(i, 1, shared_stream);
-            pc.clip_from_world = jittered_projection(scene.camera, tan, lattice, target, t0, t1, lens_x, lens_y);
-            // The film offset of the pass for the fragment shader's view ray (scene.frag).
-            pc.pass_sample.w = t0;
-            pc.eye.w = t1;
-            if (layout.time >= 0) pc.pass_sample.z = sampler->sample(i, layout.time, shared_stream);
+        double lens_x = 0.0, lens_y = 0.0;
+        if (layout.lens >= 0) {
+            const Vec2d disk = concentric_disk(sampler->sample(i, layout.lens, shared_stream),
+                                               sampler->sample(i, layout.lens + 1, shared_stream));
+            lens_x = scene.camera.aperture_radius * disk[0];
+            lens_y = scene.camera.aperture_radius * disk[1];
+            Vec3f eye = scene.camera.eye;
+            for (int k = 0; k < 3; ++k) eye[k] += lens_x * scene.camera.right[k] + lens_y * scene.camera.up[k];
+            pc.eye = vec4_of(eye, 0.0);
         }
+        const float t0 = sampler->sample(i, 0, shared_stream), t1 = sampler->sample(i, 1, shared_stream);
+        pc.clip_from_world = jittered_projection(scene.camera, tan, lattice, target, t0, t1, lens_x, lens_y);
+        // The film offset of the pass for the fragment shader's view ray (scene.frag).
+        pc.pass_sample.w = t0;
+        pc.eye.w = t1;
+        if (layout.time >= 0) pc.pass_sample.z = sampler->sample(i, layout.time, shared_stream);
         if (shadow) {
             pc.pass_sample.x = sampler->sample(i, layout.light, shared_stream);
             pc.pass_sample.y = sampler->sample(i, layout.light + 1, shared_stream);
