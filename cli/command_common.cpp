@@ -76,6 +76,29 @@ int resolved_shadow_resolution(const SceneInfo& scene, int given, int width, int
     return static_cast<int>(std::bit_ceil(side));
 }
 
+int resolved_coarse_shadow_resolution(const SceneInfo& scene, const std::string& given, int full) {
+    if (!is_vulkan_scene(scene)) {
+        if (!given.empty()) {
+            throw UsageError("--coarse-shadow-resolution: scene '" + scene.name +
+                             "' is an analytic scene; shadow maps are for the Vulkan scenes");
+        }
+        return 0;
+    }
+    if (given.empty()) return std::min(kDefaultCoarseShadowResolution, full);
+    if (given == "off") return 0;
+    char* end = nullptr;
+    const long v = std::strtol(given.c_str(), &end, 10);
+    if (end == given.c_str() || *end != '\0' || v < 1 || v > kMaxShadowResolution) {
+        throw UsageError(fmt::format("--coarse-shadow-resolution: expected 'off' or 1 to {} texels, got '{}'",
+                                     kMaxShadowResolution, given));
+    }
+    if (v > full) {
+        throw UsageError(fmt::format("--coarse-shadow-resolution: {} texels exceeds the full-resolution level's {} "
+                                     "(--shadow-resolution or its default)", v, full));
+    }
+    return static_cast<int>(v);
+}
+
 namespace {
 
 // What make_scene_renderer checks before it makes anything (the device and the splitting for
@@ -104,6 +127,7 @@ const SceneSource* checked_vulkan_scene(const SceneInfo& scene, const SceneRende
                                      given.shadow_resolution));
     }
     if (given.shadow_resolution > 0) options.shadow_resolution = static_cast<uint32_t>(given.shadow_resolution);
+    options.coarse_shadow_resolution = static_cast<uint32_t>(given.coarse_shadow_resolution);
     if (!device.empty()) {
         char* end = nullptr;
         const long index = std::strtol(device.c_str(), &end, 10);
@@ -135,7 +159,14 @@ int hierarchies_for(const std::string& hierarchy, int lights, const std::string&
 
 }  // namespace
 
-void add_shadow_resolution_option(CLI::App* command, int& value) {
+void add_shadow_resolution_option(CLI::App* command, int& value, std::string& coarse) {
+    command->add_option("--coarse-shadow-resolution", coarse,
+                        fmt::format("Vulkan scenes: a coarse lattice level (stride s pixels) gets shadow cube faces "
+                                    "of max(N, R / s) texels, R the --shadow-resolution; pixel lists and the "
+                                    "full-resolution level keep R; 'off': every pass R [default: {}]",
+                                    kDefaultCoarseShadowResolution == 0
+                                        ? std::string("off")
+                                        : std::to_string(kDefaultCoarseShadowResolution)));
     const CLI::Validator in_range(
         [](std::string& text) {
             char* end = nullptr;
@@ -234,10 +265,18 @@ std::vector<std::string> renderer_report(const Renderer& renderer) {
     std::vector<std::string> lines = {fmt::format("vulkan device: {} ({}, device {})", d.name, d.type, d.index),
             fmt::format("vulkan passes: {} ({} shadow cubes, {} submissions)", s.passes, s.shadow_passes,
                         s.submissions),
-            fmt::format("vulkan shadow cubes per light: {} (faces of {}x{} texels)",
+            fmt::format("vulkan shadow cubes per light: {} (faces of {}x{} texels{})",
                         fmt::join(s.shadow_passes_per_light, " "), vulkan->shadow_resolution(),
-                        vulkan->shadow_resolution()),
+                        vulkan->shadow_resolution(),
+                        s.shadow_passes_per_resolution.size() > 1 ? " at full resolution" : ""),
             fmt::format("non-finite samples replaced by 0: {}", s.nonfinite_samples)};
+    if (s.shadow_passes_per_resolution.size() > 1) {  // coarse levels' smaller cubes
+        std::string parts;
+        for (auto it = s.shadow_passes_per_resolution.rbegin(); it != s.shadow_passes_per_resolution.rend(); ++it) {
+            parts += fmt::format("{}{}x{}: {}", parts.empty() ? "" : ", ", it->first, it->first, it->second);
+        }
+        lines.insert(lines.begin() + 3, "vulkan shadow cubes per face resolution: " + parts);
+    }
     if (vulkan->context().validation_enabled()) {
         const std::vector<std::string> messages = vulkan->context().validation_messages();
         lines.push_back(fmt::format("vulkan validation messages: {}", messages.size()));

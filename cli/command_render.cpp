@@ -246,9 +246,16 @@ SceneRendererOptions scene_renderer_options(const RenderOptions& options, const 
         throw UsageError("--shadow-resolution: method '" + options.method +
                          "' casts shadow rays (each pixel its own samples); shadow maps serve hierarchical and accum");
     }
-    return {options.device, splitting_option_value(options.splitting_option, options.splitting),
-            shadow_maps ? resolved_shadow_resolution(plan.scene->info, options.shadow_resolution, plan.width, plan.height)
-                        : 0};
+    if (!options.coarse_shadow_resolution.empty() && !shadow_maps) {
+        throw UsageError("--coarse-shadow-resolution: method '" + options.method +
+                         "' casts shadow rays (each pixel its own samples); shadow maps serve hierarchical and accum");
+    }
+    const int full =
+        shadow_maps ? resolved_shadow_resolution(plan.scene->info, options.shadow_resolution, plan.width, plan.height)
+                    : 0;
+    const int coarse =
+        shadow_maps ? resolved_coarse_shadow_resolution(plan.scene->info, options.coarse_shadow_resolution, full) : 0;
+    return {options.device, splitting_option_value(options.splitting_option, options.splitting), full, coarse};
 }
 
 ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& plan, const Outcome& outcome) {
@@ -272,8 +279,12 @@ ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& 
         attributes.emplace_back("primary_spp", std::to_string(params.primary_spp));
     }
     if (options.splitting != 1) attributes.emplace_back("splitting", std::to_string(options.splitting));
-    if (const int shadow = scene_renderer_options(options, plan).shadow_resolution; shadow != 0) {
+    const SceneRendererOptions renderer_options = scene_renderer_options(options, plan);
+    if (const int shadow = renderer_options.shadow_resolution; shadow != 0) {
         attributes.emplace_back("shadow_resolution", std::to_string(shadow));
+    }
+    if (const int coarse = renderer_options.coarse_shadow_resolution; coarse != 0) {
+        attributes.emplace_back("coarse_shadow_resolution", std::to_string(coarse));
     }
     if (!options.hierarchy.empty()) attributes.emplace_back("hierarchy", options.hierarchy);
     attributes.emplace_back("width", std::to_string(plan.width));
@@ -310,7 +321,7 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& o) {
     o.splitting_option =
         command->add_option("--splitting", o.splitting,
                             "Vulkan scenes: stratified light samples per sample (splitting) [default: 1, or the scene file's]");
-    add_shadow_resolution_option(command, o.shadow_resolution);
+    add_shadow_resolution_option(command, o.shadow_resolution, o.coarse_shadow_resolution);
     command->add_option("--hierarchy", o.hierarchy,
                         "per-light (one hierarchy per area light, images summed: ALGORITHM.md 7) | single "
                         "[default: per-light when the scene has more than one light]");

@@ -161,8 +161,9 @@ SimPlan plan_sim(const SimOptions& o) {
 
 // The Vulkan renderer's options (the shadow maps at --shadow-resolution or its default).
 SceneRendererOptions scene_renderer_options(const SimOptions& options, const SimPlan& plan) {
-    return {options.device, 0,
-            resolved_shadow_resolution(plan.scene->info, options.shadow_resolution, plan.width, plan.height)};
+    const int full = resolved_shadow_resolution(plan.scene->info, options.shadow_resolution, plan.width, plan.height);
+    return {options.device, 0, full,
+            resolved_coarse_shadow_resolution(plan.scene->info, options.coarse_shadow_resolution, full)};
 }
 
 }  // namespace
@@ -180,7 +181,7 @@ CLI::App* add_sim_command(CLI::App& app, SimOptions& o) {
     o.width_option = command->add_option("--width", o.width, "Image width [default: the scene's]");
     o.height_option = command->add_option("--height", o.height, "Image height [default: the scene's]");
     command->add_option("--device", o.device, "Vulkan scenes: device index N, or 'list'");
-    add_shadow_resolution_option(command, o.shadow_resolution);
+    add_shadow_resolution_option(command, o.shadow_resolution, o.coarse_shadow_resolution);
     command->add_option("--out", o.out, "Output EXR (float32 RGB): the final image")->capture_default_str();
     command->add_option("--png", o.png, "Also write a tone-mapped sRGB PNG of the final image");
     command->add_option("--flags-png", o.flags_png, "Write the localization map as a PNG (the paper's figure 5 colours)");
@@ -232,6 +233,9 @@ int run_sim(const SimOptions& options) {
           {"seed", options.seed}}},
     };
     if (shadow_resolution != 0) configuration["run"]["shadow_resolution"] = shadow_resolution;  // Vulkan scenes
+    if (renderer_options.coarse_shadow_resolution != 0) {
+        configuration["run"]["coarse_shadow_resolution"] = renderer_options.coarse_shadow_resolution;
+    }
     const std::string hash = ctl::config_hash(configuration);
 
     ctl::Controller controller(*renderer, *plan.lattice, plan.params, plan.hardware, plan.schedule);
@@ -389,6 +393,9 @@ int run_sim(const SimOptions& options) {
         {"version", kHabVersion},
     });
     if (shadow_resolution != 0) attributes.emplace_back("shadow_resolution", std::to_string(shadow_resolution));
+    if (renderer_options.coarse_shadow_resolution != 0) {
+        attributes.emplace_back("coarse_shadow_resolution", std::to_string(renderer_options.coarse_shadow_resolution));
+    }
     write_exr(options.out, r.cropped(), attributes);
     if (!options.png.empty()) {
         write_png_tonemapped(options.png, r.cropped());

@@ -87,6 +87,7 @@ struct RenderOptions {
     int splitting = 1;   // Vulkan scenes: light samples per primary sample (stratified)
     CLI::Option* splitting_option = nullptr;  // given? (else the scene's own splitting)
     int shadow_resolution = 0;  // Vulkan scenes: 0 (not given) is the renderer's default
+    std::string coarse_shadow_resolution;  // Vulkan scenes: "off", a count; empty: the default
     std::string hierarchy;  // "per-light" | "single"; empty: per-light when the scene has several lights
     std::string png;        // empty: no tone-mapped PNG
     std::string flags_png;  // empty: no localization map (hierarchical only)
@@ -159,6 +160,7 @@ struct SimOptions {
     int height = 0;
     std::string device;
     int shadow_resolution = 0;  // as RenderOptions::shadow_resolution
+    std::string coarse_shadow_resolution;  // as RenderOptions::coarse_shadow_resolution
     std::string out = "hab-sim.exr";
     std::string png;        // empty: no tone-mapped PNG of the final image
     std::string flags_png;  // empty: no localization map
@@ -264,6 +266,8 @@ struct SceneRendererOptions {
     // --shadow-resolution: texels per side of a shadow cube face, 1 to kMaxShadowResolution;
     // 0: the renderer's default (VulkanRendererOptions::shadow_resolution).
     int shadow_resolution = 0;
+    // --coarse-shadow-resolution, resolved: VulkanRendererOptions::coarse_shadow_resolution (0: off).
+    int coarse_shadow_resolution = 0;
 };
 inline constexpr int kMaxShadowResolution = 4096;
 // What render and sim give the Vulkan renderer for --shadow-resolution: the value when given
@@ -272,6 +276,11 @@ inline constexpr int kMaxShadowResolution = 4096;
 // trade-off study in docs/results.md measured no RMSE gained beyond it); 0 for an analytic
 // scene when not given (no shadow maps).
 int resolved_shadow_resolution(const SceneInfo& scene, int given, int width, int height);
+// What they give it for --coarse-shadow-resolution: 0 for "off" and for an analytic scene, the
+// count when given, else kDefaultCoarseShadowResolution; never above `full` (the resolved
+// --shadow-resolution): a larger count is a usage error.
+inline constexpr int kDefaultCoarseShadowResolution = 0;
+int resolved_coarse_shadow_resolution(const SceneInfo& scene, const std::string& given, int full);
 // The scene's renderer: the CPU integrand of an analytic scene, or the Vulkan renderer.
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,
                                               const SceneRendererOptions& options = {});
@@ -286,7 +295,8 @@ int scene_lights(const SceneInfo& scene);
 int check_scene_renderer_options(const SceneInfo& scene, const SceneRendererOptions& options,
                                  const std::string& hierarchy);
 // --shadow-resolution on `command` into `value` (0 when not given).
-void add_shadow_resolution_option(CLI::App* command, int& value);
+// --coarse-shadow-resolution on it into `coarse` (empty when not given).
+void add_shadow_resolution_option(CLI::App* command, int& value, std::string& coarse);
 // Whether the Vulkan renderer draws the scene (the Cornell box, a scene file).
 bool is_vulkan_scene(const SceneInfo& scene);
 // Lines describing the renderer's own work (the Vulkan device, passes, NaN/Inf replaced); empty

@@ -153,6 +153,19 @@ std::vector<std::string> reconstruction_lines(const Reconstruction& r) {
     return lines;
 }
 
+namespace {
+
+// {"256": cubes, "64": cubes, ...}: the shadow cubes rendered per face resolution (texels a side).
+ordered_json shadow_cubes_per_resolution(const VulkanRenderStats& s) {
+    ordered_json out = ordered_json::object();
+    for (auto it = s.shadow_passes_per_resolution.rbegin(); it != s.shadow_passes_per_resolution.rend(); ++it) {
+        out[std::to_string(it->first)] = it->second;
+    }
+    return out;
+}
+
+}  // namespace
+
 ordered_json renderer_json(const Renderer& renderer) {
     const auto* vulkan = dynamic_cast<const VulkanRenderer*>(&renderer);
     if (vulkan == nullptr) return nullptr;
@@ -167,6 +180,7 @@ ordered_json renderer_json(const Renderer& renderer) {
             {"shadow_cubes_per_light", s.shadow_passes_per_light},
             {"submissions", s.submissions},
             {"shadow_resolution", vulkan->shadow_resolution()},
+            {"shadow_cubes_per_resolution", shadow_cubes_per_resolution(s)},
             {"nonfinite_samples", s.nonfinite_samples}};
 }
 

@@ -32,6 +32,7 @@ const std::vector<KeySpec>& grid_keys() {
         // "controller": the hierarchical method run through the cycle-level model (`hab sim`).
         {"splitting", {"hierarchical", "accum", "independent", "adaptive"}},
         {"shadow-resolution", {"hierarchical", "accum", "controller"}},  // the shared-stream methods
+        {"coarse-shadow-resolution", {"hierarchical", "controller"}},  // only their coarse levels
         {"alpha", {"hierarchical", "controller"}},
         {"levels", {"hierarchical", "controller"}},
         {"nfail", {"hierarchical", "controller"}},

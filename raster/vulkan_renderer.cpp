@@ -56,13 +56,18 @@ struct ColorAttachment {
     VkClearColorValue clear{};
 };
 
+// How a rendering starts its depth attachment: cleared to a value, or loaded (a pixel list's
+// depth mask, written by a copy just before).
+enum class DepthStart { clear, load };
+
 // Begins dynamic rendering into the colour attachments (cleared, kept; none for a depth-only
-// pass) and one depth attachment (cleared to `depth_clear`, kept only when `keep_depth`) over
-// `region`, with the viewport covering `extent` (the whole target: it fixes the window
-// coordinates, hence the rasterization) and the scissor `region` (fragments outside it are
-// never shaded).
+// pass) and one depth attachment (cleared to `depth_clear` or loaded, kept only when
+// `keep_depth`) over `region`, with the viewport covering `extent` (the whole target: it fixes
+// the window coordinates, hence the rasterization) and the scissor `region` (fragments outside
+// it are never shaded).
 void begin_rendering(VkCommandBuffer cmd, std::span<const ColorAttachment> colors, VkImageView depth_view,
-                     VkExtent2D extent, VkRect2D region, float depth_clear = 1.0f, bool keep_depth = false) {
+                     VkExtent2D extent, VkRect2D region, float depth_clear = 1.0f, bool keep_depth = false,
+                     DepthStart depth_start = DepthStart::clear) {
     std::array<VkRenderingAttachmentInfo, 4> color_atts{};
     for (size_t k = 0; k < colors.size(); ++k) {
         VkRenderingAttachmentInfo& a = color_atts[k];
@@ -77,7 +82,7 @@ void begin_rendering(VkCommandBuffer cmd, std::span<const ColorAttachment> color
     depth_att.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
     depth_att.imageView = depth_view;
     depth_att.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-    depth_att.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    depth_att.loadOp = depth_start == DepthStart::load ? VK_ATTACHMENT_LOAD_OP_LOAD : VK_ATTACHMENT_LOAD_OP_CLEAR;
     depth_att.storeOp = keep_depth ? VK_ATTACHMENT_STORE_OP_STORE : VK_ATTACHMENT_STORE_OP_DONT_CARE;
     depth_att.clearValue.depthStencil = {depth_clear, 0};
     VkRenderingInfo rendering{};
@@ -169,6 +174,7 @@ struct VulkanRenderer::Impl {
     };
     std::vector<LightRange> light_ranges;
     uint32_t total_light_samples = 0;  // all lights' k together
+    uint32_t pass_shadow_resolution = 0;  // the current request's faces (shadow_resolution_of_stride)
     uint32_t t_stride = 1;             // vec4s per entry of the per-pixel t buffer
     bool device_sobol = false;         // HAB_FLAG_DEVICE_SOBOL: the buffer holds seed words per pixel instead
     uint32_t seed_stride = 1;          // then vec4s of seed words per target pixel
@@ -179,6 +185,12 @@ struct VulkanRenderer::Impl {
     VulkanBuffer vertices;
     VulkanBuffer uniforms;
     VulkanBuffer mask;
+    // A pixel list's raster passes start from this depth over the region: 1 (the clear value)
+    // at listed pixels, 0 elsewhere, so that no fragment of an unlisted pixel passes the depth
+    // test (LESS) and the rasterizer skips its shading (on lavapipe, a discard in the shader
+    // does not: the masked lanes run the whole shader). Listed pixels see exactly the cleared
+    // depth of a whole-level pass, hence the same bits.
+    VulkanBuffer depth_mask;
     VulkanBuffer texels;  // rgb floats of every texture, one after the other (a dummy when none)
     // The ray-cast pass's BVH over the static triangles (raster/bvh.hpp; dummies when empty).
     VulkanBuffer bvh_nodes;      // two vec4s per node
@@ -239,6 +251,7 @@ struct VulkanRenderer::Impl {
         color.reset();
         for (VulkanImage& image : extra_color) image.reset();
         mask.reset();
+        depth_mask.reset();
         texels.reset();
         for (VkBufferView v : {bvh_node_view, bvh_triangle_view, vertex_view}) {
             if (v != VK_NULL_HANDLE) vkDestroyBufferView(d, v, nullptr);
@@ -250,6 +263,12 @@ struct VulkanRenderer::Impl {
     }
 
     bool has_light() const { return !scene.lights.empty(); }
+    uint32_t shadow_resolution_of_stride(int stride) const {
+        const uint32_t full = options.shadow_resolution, coarse = options.coarse_shadow_resolution;
+        if (coarse == 0 || stride <= 1) return full;
+        const auto s = static_cast<uint32_t>(stride);
+        return std::max(coarse, (full + s - 1) / s);
+    }
     // One layer per light sample: its cube's faces side by side (shadow_face_tile).
     uint32_t shadow_layers() const { return std::max<uint32_t>(total_light_samples, 1); }
 
@@ -275,7 +294,10 @@ struct VulkanRenderer::Impl {
     void record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light);
     void record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, PassKind kind, int light);
     // Barriers before a target rendering: the colour attachments and the depth attachment.
-    void attachments_for_rendering(VkCommandBuffer cmd, std::span<const VkImage> colour_images);
+    // With `depth_mask` (a raster pass over a pixel list), the depth attachment's region is
+    // written from it (depth_mask below) instead of being cleared by the rendering.
+    void attachments_for_rendering(VkCommandBuffer cmd, std::span<const VkImage> colour_images,
+                                   const Target* depth_mask = nullptr);
     void record_raycast_tiles(const Slot& slot, const Target& target, int32_t flags, VkImage image,
                               const ColorAttachment& attachment);
 
@@ -299,6 +321,11 @@ void VulkanRenderer::Impl::init() {
     stats.shadow_passes_per_light.assign(scene.lights.size(), 0);
     if (options.ring_size < 1 || options.max_samples_per_submission < 1 || options.shadow_resolution < 1) {
         throw std::invalid_argument("Vulkan renderer: ring size, samples per submission and shadow resolution must be >= 1");
+    }
+    if (options.coarse_shadow_resolution > options.shadow_resolution) {
+        throw std::invalid_argument("Vulkan renderer: coarse shadow resolution " +
+                                    std::to_string(options.coarse_shadow_resolution) + " exceeds the shadow resolution " +
+                                    std::to_string(options.shadow_resolution) + " of the full-resolution level");
     }
     ctx = std::make_unique<VulkanContext>(options.context);
     const uint64_t atlas_width = uint64_t{HAB_SHADOW_TILES_X} * options.shadow_resolution;
@@ -663,7 +690,8 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
     if (color.width() < need_w || color.height() < need_h) {
         const uint32_t w = std::max(color.width(), need_w), h = std::max(color.height(), need_h);
         color = color_image(w, h);
-        depth = VulkanImage(*ctx, w, h, 1, kDepthFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
+        depth = VulkanImage(*ctx, w, h, 1, kDepthFormat,
+                            VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
                             VK_IMAGE_ASPECT_DEPTH_BIT);
         for (VulkanImage& image : extra_color) image.reset();  // made again at this size when needed
     }
@@ -698,6 +726,14 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
         auto* m = static_cast<uint32_t*>(mask.mapped());
         for (size_t k = 0; k < target.pixels(); ++k) m[k] = target.listed[k];
         mask.flush();
+        if (!raycast) {
+            if (depth_mask.size() < target.pixels() * sizeof(float)) {
+                depth_mask = VulkanBuffer(*ctx, target.pixels() * sizeof(float), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+            }
+            auto* z = static_cast<float*>(depth_mask.mapped());
+            for (size_t k = 0; k < target.pixels(); ++k) z[k] = target.listed[k] != 0 ? 1.0f : 0.0f;
+            depth_mask.flush();
+        }
     }
 }
 
@@ -741,7 +777,7 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
     u.counts = {static_cast<int32_t>(scene.lights.size()), static_cast<int32_t>(scene.animated.size()), light,
                 static_cast<int32_t>(device_sobol ? seed_stride : t_stride)};
     u.dims = {layout.light, layout.lens, layout.time, layout.dimensions};
-    u.shadow = {kShadowNear, 0.0f, 1.5f, static_cast<float>(options.shadow_resolution)};
+    u.shadow = {kShadowNear, 0.0f, 1.5f, static_cast<float>(pass_shadow_resolution)};
     u.bvh = bvh_counts;
     if (device_sobol) std::copy(std::begin(sobol_nibbles), std::end(sobol_nibbles), std::begin(u.sobol_nibbles));
     std::memcpy(uniforms.mapped(), &u, sizeof(u));
@@ -755,7 +791,8 @@ void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::P
     const LightRange& range = light_ranges[static_cast<size_t>(light)];
     const int k = scene.lights[static_cast<size_t>(light)].splitting();
     const uint32_t skip_first = 3 * range.first_triangle, skip_end = 3 * (range.first_triangle + range.triangles);
-    const uint32_t res = options.shadow_resolution;
+    // A coarse level's smaller faces are the same tiles of res texels in the atlas's corner.
+    const uint32_t res = pass_shadow_resolution;
     const VkExtent2D atlas{HAB_SHADOW_TILES_X * res, HAB_SHADOW_TILES_Y * res};
     for (int j = 0; j < k; ++j) {
         const uint32_t layer = range.first_sample + static_cast<uint32_t>(j);
@@ -781,15 +818,35 @@ void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::P
         vkCmdEndRendering(cmd);
     }
     stats.shadow_passes += static_cast<uint64_t>(k);
+    stats.shadow_passes_per_resolution[res] += static_cast<uint64_t>(k);
     stats.shadow_passes_per_light[static_cast<size_t>(light)] += static_cast<uint64_t>(k);
 }
 
-void VulkanRenderer::Impl::attachments_for_rendering(VkCommandBuffer cmd, std::span<const VkImage> colour_images) {
+void VulkanRenderer::Impl::attachments_for_rendering(VkCommandBuffer cmd, std::span<const VkImage> colour_images,
+                                                     const Target* depth_mask_of) {
     // Their old contents are not needed (every rendering clears them).
     for (const VkImage image : colour_images) {
         image_barrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE,
                       VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                       VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
+    }
+    if (depth_mask_of != nullptr) {
+        const Target& target = *depth_mask_of;
+        image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                      VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                      VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
+        VkBufferImageCopy copy{};
+        copy.bufferRowLength = target.region_width;
+        copy.imageSubresource = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 0, 1};
+        copy.imageOffset = {static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y), 0};
+        copy.imageExtent = {target.region_width, target.region_height, 1};
+        vkCmdCopyBufferToImage(cmd, depth_mask.buffer(), depth.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
+        image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT,
+                      VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                      VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                      VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
+                      VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
+        return;
     }
     image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                   VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
@@ -917,11 +974,12 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                           VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
         }
 
-        attachments_for_rendering(cmd, std::span<const VkImage>(images, attachments));
+        attachments_for_rendering(cmd, std::span<const VkImage>(images, attachments), target.masked ? &target : nullptr);
         const VkRect2D region{{static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y)},
                               {target.region_width, target.region_height}};
         begin_rendering(cmd, std::span<const ColorAttachment>(colors.data(), attachments), depth.view(),
-                        {target.width, target.height}, region);
+                        {target.width, target.height}, region, 1.0f, false,
+                        target.masked ? DepthStart::load : DepthStart::clear);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
         vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(pc), &pc);
@@ -981,6 +1039,7 @@ void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& targ
         }
     }
     ensure_capacity(target, batch, attachments, raycast);
+    pass_shadow_resolution = shadow_resolution_of_stride(target.stride);
     set_camera(lattice, light);
     const int dims = sampler->dimensions();
     const int entry_floats = 4 * static_cast<int>(t_stride);
@@ -1072,6 +1131,9 @@ VulkanRenderer::~VulkanRenderer() = default;
 
 const SceneInfo& VulkanRenderer::scene() const { return impl_->scene.info; }
 uint32_t VulkanRenderer::shadow_resolution() const { return impl_->options.shadow_resolution; }
+uint32_t VulkanRenderer::shadow_resolution_of_stride(int stride) const {
+    return impl_->shadow_resolution_of_stride(stride);
+}
 
 const VulkanRenderStats& VulkanRenderer::stats() const { return impl_->stats; }
 const VulkanContext& VulkanRenderer::context() const { return *impl_->ctx; }

@@ -33,6 +33,7 @@
 // of one are read back from persistently mapped buffers while the next ones render. NaN/Inf
 // radiance is replaced by 0 and counted (stats().nonfinite_samples).
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -47,6 +48,11 @@ namespace hab {
 struct VulkanRendererOptions {
     VulkanContextOptions context;
     uint32_t shadow_resolution = 512;         // texels per side of each shadow cube face
+    // Coarse lattice levels' cubes: a level of stride s (padded pixels per target pixel) gets
+    // faces of max(coarse_shadow_resolution, ceil(shadow_resolution / s)) texels, so a face
+    // texel keeps spanning about what a pixel of that level does; pixel lists and the
+    // full-resolution level keep shadow_resolution. 0: every pass shadow_resolution.
+    uint32_t coarse_shadow_resolution = 0;
     uint32_t ring_size = 3;                   // submissions in flight
     uint32_t max_samples_per_submission = 16;
     bool raycast_shared_stream = false;  // shared stream through the ray-cast pass too (tests)
@@ -64,6 +70,7 @@ struct VulkanRenderStats {
     uint64_t passes = 0;          // target passes (one per sample and request)
     uint64_t primary_passes = 0;  // of them, primary passes (ALGORITHM.md §9: no light)
     uint64_t shadow_passes = 0;   // shadow cubes rendered
+    std::map<uint32_t, uint64_t> shadow_passes_per_resolution;  // the same per face resolution (texels a side)
     std::vector<uint64_t> shadow_passes_per_light;  // the same per light of the scene
     uint64_t submissions = 0;
     uint64_t shaded_samples = 0;  // requested pixels x samples: the work
@@ -92,7 +99,9 @@ public:
     int light_count() const;
 
     const VulkanRenderStats& stats() const;
-    uint32_t shadow_resolution() const;  // texels per side of a shadow cube face
+    uint32_t shadow_resolution() const;  // texels per side of a shadow cube face (the full-resolution level's)
+    // Texels per side of the faces of a pass over a target of `stride` padded pixels per pixel.
+    uint32_t shadow_resolution_of_stride(int stride) const;
     const VulkanContext& context() const;
 
 private:

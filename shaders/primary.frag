@@ -12,7 +12,7 @@ layout(location = 2) out vec4 out_emission;       // rgb L_e, w = 0
 
 void main() {
     ivec2 target_pixel = ivec2(gl_FragCoord.xy);
-    if (masked_out(target_pixel)) discard;
+    // No discard here: a pixel list masks its unlisted pixels by their depth (vulkan_renderer.cpp).
     vec3 p;
     vec2 uv;
     visible_surface(target_pixel, p, uv);

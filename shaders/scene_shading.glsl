@@ -36,7 +36,7 @@ float light_point_visibility(int l, int j, vec3 p, vec3 n, vec3 y) {
 
 void main() {
     ivec2 target_pixel = ivec2(gl_FragCoord.xy);
-    if (masked_out(target_pixel)) discard;
+    // No discard here: a pixel list masks its unlisted pixels by their depth (vulkan_renderer.cpp).
     vec3 p;
     vec2 uv;
     visible_surface(target_pixel, p, uv);

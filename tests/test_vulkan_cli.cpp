@@ -138,6 +138,57 @@ TEST_CASE("hab sim --shadow-resolution: in the resolved configuration, its hash 
     CHECK(read_text(box.path("a.exr")).find("hab.shadow_resolution\0string\0\x02\0\0\0""32"s) != std::string::npos);
 }
 
+TEST_CASE("hab render/sim --coarse-shadow-resolution: smaller cubes for coarse levels, recorded, bad values refused") {
+    const Sandbox box;
+    // 128x128: R = 128; levels 4 (strides 16..1): N = 16 gives 16, 16, 32, 64 and 128 texels.
+    const std::vector<std::string> base = {"render", "--scene", "cornell", "--width", "128", "--height", "128",
+                                           "--spp", "2"};
+    auto with = [&](std::vector<std::string> extra) {
+        std::vector<std::string> args = base;
+        args.insert(args.end(), extra.begin(), extra.end());
+        return box.hab(args);
+    };
+    const Run coarse = with({"--coarse-shadow-resolution", "16", "--out", "c.exr", "--report", "c.json"});
+    const Run off = with({"--coarse-shadow-resolution", "off", "--out", "o.exr", "--report", "o.json"});
+    INFO(coarse.out << coarse.err << off.out << off.err);
+    REQUIRE(coarse.exit_code == 0);
+    REQUIRE(off.exit_code == 0);
+    const nlohmann::json c = nlohmann::json::parse(read_text(box.path("c.json")));
+    const nlohmann::json o = nlohmann::json::parse(read_text(box.path("o.json")));
+    const nlohmann::json& per_resolution = c["renderer"]["shadow_cubes_per_resolution"];
+    CHECK(per_resolution.contains("128"));
+    CHECK(per_resolution.contains("16"));
+    CHECK_FALSE(per_resolution.contains("8"));
+    CHECK(o["renderer"]["shadow_cubes_per_resolution"].size() == 1);
+    CHECK(o["renderer"]["shadow_cubes_per_resolution"].contains("128"));
+    CHECK(c["renderer"]["shadow_cubes"] == o["renderer"]["shadow_cubes"]);  // the same passes, smaller cubes
+    CHECK(contains(coarse.out, "vulkan shadow cubes per face resolution: 128x128: "));
+    CHECK(contains(coarse.out, "vulkan validation messages: 0"));
+    using namespace std::string_literals;
+    CHECK(read_text(box.path("c.exr")).find("hab.coarse_shadow_resolution\0string\0\x02\0\0\0""16"s) != std::string::npos);
+    CHECK(read_text(box.path("o.exr")).find("hab.coarse_shadow_resolution") == std::string::npos);
+
+    const Run sim = box.hab({"sim", "--scene", "cornell", "--width", "32", "--height", "32", "--spp", "2",
+                             "--coarse-shadow-resolution", "32", "--stats", "s.json", "--out", "s.exr"});
+    REQUIRE(sim.exit_code == 0);
+    CHECK(nlohmann::json::parse(read_text(box.path("s.json")))["configuration"]["run"]["coarse_shadow_resolution"] == 32);
+
+    for (const std::string& bad : {"0", "-3", "64x", "4097", "129"}) {
+        const Run refused = with({"--coarse-shadow-resolution", bad, "--out", "bad.exr"});
+        INFO(bad << ": " << refused.err);
+        CHECK(refused.exit_code == 2);
+        CHECK(contains(refused.err, "--coarse-shadow-resolution"));
+        CHECK_FALSE(std::filesystem::exists(box.path("bad.exr")));
+    }
+    CHECK(contains(with({"--coarse-shadow-resolution", "129", "--out", "bad.exr"}).err, "exceeds the full-resolution level's 128"));
+    const Run rays = with({"--method", "independent", "--coarse-shadow-resolution", "16", "--out", "bad.exr"});
+    CHECK(rays.exit_code == 2);
+    CHECK(contains(rays.err, "casts shadow rays"));
+    const Run analytic = box.hab({"render", "--scene", "softshadow", "--coarse-shadow-resolution", "16", "--out", "bad.exr"});
+    CHECK(analytic.exit_code == 2);
+    CHECK(contains(analytic.err, "analytic scene"));
+}
+
 TEST_CASE("hab render/master --device: list, choose, refuse") {
     const Sandbox box;
     for (const char* command : {"render", "master"}) {

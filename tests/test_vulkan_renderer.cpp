@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -242,6 +243,46 @@ TEST_CASE("vulkan: a pixel-list pass equals the same pixels of a full pass bit f
         CHECK(bit_differences(lattice, firsts[n], full) == 0);
     }
     require_validation_clean(*r);
+}
+
+TEST_CASE("vulkan: a coarse level's smaller shadow cubes are exactly a renderer's at that resolution") {
+    // coarse_shadow_resolution 32 under 256: stride s gets max(32, 256 / s) texels a side. A
+    // coarse pass (its faces in a corner of the full-size atlas, after passes at other sizes)
+    // gives the bits of a renderer whose every cube has that size; pixel lists and the
+    // full-resolution level keep 256.
+    VulkanRendererOptions o = test_options();
+    o.coarse_shadow_resolution = 32;
+    auto r = cornell(o);
+    CHECK(r->shadow_resolution_of_stride(1) == 256);
+    CHECK(r->shadow_resolution_of_stride(2) == 128);
+    CHECK(r->shadow_resolution_of_stride(3) == 86);  // rounded up
+    CHECK(r->shadow_resolution_of_stride(8) == 32);
+    CHECK(r->shadow_resolution_of_stride(16) == 32);
+    const Lattice lattice(64, 48, 4);  // strides 16, 8, 4, 2, 1
+    const uint32_t first = 1, end = 4;
+    std::map<uint32_t, uint64_t> expected_cubes;
+    for (int level = lattice.levels(); level >= 0; --level) {  // the large atlas first
+        const int stride = 1 << (lattice.levels() - level);
+        const uint32_t res = r->shadow_resolution_of_stride(stride);
+        const ShadeResult coarse = shade(*r, lattice, PixelSet::lattice_level(level), first, end);
+        expected_cubes[res] += end - first;
+        VulkanRendererOptions at = test_options();
+        at.shadow_resolution = res;
+        auto reference = cornell(at);
+        const ShadeResult exact = shade(*reference, lattice, PixelSet::lattice_level(level), first, end);
+        INFO("level " << level << ", faces of " << res << " texels");
+        CHECK(same_bits(coarse, exact));
+        require_validation_clean(*reference);
+    }
+    CHECK(r->stats().shadow_passes_per_resolution == expected_cubes);
+    // A pixel list is of the full-resolution level: 256.
+    const ShadeResult list = shade(*r, lattice, PixelSet::list({{3, 5}, {40, 30}}), first, end);
+    CHECK(r->stats().shadow_passes_per_resolution.at(256) == expected_cubes.at(256) + (end - first));
+    require_validation_clean(*r);
+    // Larger than the full-resolution level's: refused.
+    VulkanRendererOptions bad = test_options();
+    bad.coarse_shadow_resolution = 512;
+    CHECK_THROWS_WITH(cornell(bad), Catch::Contains("coarse shadow resolution 512 exceeds the shadow resolution 256"));
 }
 
 TEST_CASE("vulkan: results are bit-identical run to run") {

@@ -105,6 +105,25 @@ int main(int argc, char** argv) {
                         lattice.level_height(level), t * 1e3, pixels / t / 1e6, t_unlit * 1e3, t / share,
                         t / (share + fixed_trivial), t_unlit / (share + fixed_trivial));
         }
+        // Pixel lists (the failsafe samples): a pass costs its region (the list's bounding box)
+        // or its listed pixels? Every k-th pixel of the full-resolution target, so that the
+        // bounding box is always (nearly) the whole image.
+        {
+            const double t_full = seconds_per_pass(r, lattice, full_set, passes);
+            std::printf("\npixel lists over the whole image (bounding box %dx%d): ms/pass, against %.3f ms "
+                        "for the whole level\n",
+                        lattice.padded_width(), lattice.padded_height(), t_full * 1e3);
+            for (const int every : {4096, 256, 32, 8, 2}) {
+                std::vector<Pixel> list;
+                for (int k = 0; k < lattice.padded_pixels(); k += every) {
+                    list.push_back(Pixel{k % lattice.padded_width(), k / lattice.padded_width()});
+                }
+                list.push_back(Pixel{lattice.padded_width() - 1, lattice.padded_height() - 1});
+                const double t = seconds_per_pass(r, lattice, PixelSet::list(list), passes);
+                std::printf("  every %4d-th pixel (%6zu listed, %5.1f%%): %8.3f ms\n", every, list.size(),
+                            100.0 * static_cast<double>(list.size()) / full_pixels, t * 1e3);
+            }
+        }
         // The effects' per-pass cost: the full-resolution pass of the Cornell box with a thin lens,
         // with the small box moving, with both (the pass's own lens point, projection and pose).
         {
