@@ -84,7 +84,8 @@ int resolved_coarse_shadow_resolution(const SceneInfo& scene, const std::string&
         }
         return 0;
     }
-    if (given.empty()) return std::min(kDefaultCoarseShadowResolution, full);
+    // N >= R changes no level: "off", so that files and configurations say nothing of it.
+    if (given.empty()) return kDefaultCoarseShadowResolution >= full ? 0 : kDefaultCoarseShadowResolution;
     if (given == "off") return 0;
     char* end = nullptr;
     const long v = std::strtol(given.c_str(), &end, 10);
@@ -96,7 +97,7 @@ int resolved_coarse_shadow_resolution(const SceneInfo& scene, const std::string&
         throw UsageError(fmt::format("--coarse-shadow-resolution: {} texels exceeds the full-resolution level's {} "
                                      "(--shadow-resolution or its default)", v, full));
     }
-    return static_cast<int>(v);
+    return v >= full ? 0 : static_cast<int>(v);
 }
 
 namespace {

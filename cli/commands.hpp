@@ -277,9 +277,11 @@ inline constexpr int kMaxShadowResolution = 4096;
 // scene when not given (no shadow maps).
 int resolved_shadow_resolution(const SceneInfo& scene, int given, int width, int height);
 // What they give it for --coarse-shadow-resolution: 0 for "off" and for an analytic scene, the
-// count when given, else kDefaultCoarseShadowResolution; never above `full` (the resolved
-// --shadow-resolution): a larger count is a usage error.
-inline constexpr int kDefaultCoarseShadowResolution = 0;
+// count when given, else kDefaultCoarseShadowResolution; 0 too when it is `full` (the resolved
+// --shadow-resolution: no level would change); a larger count is a usage error. The default
+// is what docs/results.md ("Small passes at the price of their pixels") measured: 128 texels
+// cost at most 3% display RMSE at 64 spp and saved 10-30% of the hierarchy's wall time.
+inline constexpr int kDefaultCoarseShadowResolution = 128;
 int resolved_coarse_shadow_resolution(const SceneInfo& scene, const std::string& given, int full);
 // The scene's renderer: the CPU integrand of an analytic scene, or the Vulkan renderer.
 std::unique_ptr<Renderer> make_scene_renderer(const SceneInfo& scene, std::shared_ptr<const Sampler> sampler,

@@ -157,13 +157,17 @@ VulkanDeviceInfo describe(VkPhysicalDevice device, uint32_t index) {
         info.unsuitable_because = "Vulkan below 1.3";
         return info;
     }
+    VkPhysicalDeviceVulkan12Features f12{};
+    f12.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES;
     VkPhysicalDeviceVulkan13Features f13{};
     f13.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES;
+    f13.pNext = &f12;
     VkPhysicalDeviceFeatures2 features{};
     features.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
     features.pNext = &f13;
     vkGetPhysicalDeviceFeatures2(device, &features);
     if (!f13.dynamicRendering) info.unsuitable_because = "no dynamic rendering";
+    else if (!f12.shaderOutputLayer) info.unsuitable_because = "no shaderOutputLayer (layered shadow passes)";
     else if (!features.features.shaderClipDistance) info.unsuitable_because = "no shader clip distance";
     else if (!f13.synchronization2) info.unsuitable_because = "no synchronization2";
     else if (graphics_family(device) < 0) info.unsuitable_because = "no graphics queue";
@@ -266,8 +270,12 @@ VulkanContext::VulkanContext(const VulkanContextOptions& options) {
         queue_info.queueFamilyIndex = queue_family_;
         queue_info.queueCount = 1;
         queue_info.pQueuePriorities = &priority;
+        VkPhysicalDeviceVulkan12Features f12{};
+        f12.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES;
+        f12.shaderOutputLayer = VK_TRUE;  // the shadow pass renders a batch's cubes into their layers at once
         VkPhysicalDeviceVulkan13Features f13{};
         f13.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES;
+        f13.pNext = &f12;
         f13.dynamicRendering = VK_TRUE;
         f13.synchronization2 = VK_TRUE;
         VkPhysicalDeviceFeatures2 features{};

@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <span>
@@ -30,6 +31,9 @@ constexpr VkFormat kColorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
 constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
 constexpr VkDeviceSize kMaxReadbackBytes = VkDeviceSize{32} << 20;  // per ring slot
 constexpr float kShadowNear = 1e-3f;
+// The shadow atlas holds the cubes of up to this many bytes of a submission's samples (at least
+// one sample's, which may be more: init refuses only beyond half the machine's memory).
+constexpr uint64_t kShadowAtlasBudget = uint64_t{256} << 20;
 
 gpu::vec4 vec4_of(const Vec3f& v, double w) {
     return {static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]), static_cast<float>(w)};
@@ -67,7 +71,7 @@ enum class DepthStart { clear, load };
 // it are never shaded).
 void begin_rendering(VkCommandBuffer cmd, std::span<const ColorAttachment> colors, VkImageView depth_view,
                      VkExtent2D extent, VkRect2D region, float depth_clear = 1.0f, bool keep_depth = false,
-                     DepthStart depth_start = DepthStart::clear) {
+                     DepthStart depth_start = DepthStart::clear, uint32_t layers = 1) {
     std::array<VkRenderingAttachmentInfo, 4> color_atts{};
     for (size_t k = 0; k < colors.size(); ++k) {
         VkRenderingAttachmentInfo& a = color_atts[k];
@@ -88,7 +92,7 @@ void begin_rendering(VkCommandBuffer cmd, std::span<const ColorAttachment> color
     VkRenderingInfo rendering{};
     rendering.sType = VK_STRUCTURE_TYPE_RENDERING_INFO;
     rendering.renderArea = region;
-    rendering.layerCount = 1;
+    rendering.layerCount = layers;
     rendering.colorAttachmentCount = static_cast<uint32_t>(colors.size());
     rendering.pColorAttachments = colors.empty() ? nullptr : color_atts.data();
     rendering.pDepthAttachment = &depth_att;
@@ -175,6 +179,10 @@ struct VulkanRenderer::Impl {
     std::vector<LightRange> light_ranges;
     uint32_t total_light_samples = 0;  // all lights' k together
     uint32_t pass_shadow_resolution = 0;  // the current request's faces (shadow_resolution_of_stride)
+    // Samples of one submission whose cubes the atlas holds at once: sample b's light samples in
+    // layers b · K + (light's first sample) + j, K = total_light_samples, all rendered in one
+    // layered rendering before the submission's target passes.
+    uint32_t shadow_batch = 1;
     uint32_t t_stride = 1;             // vec4s per entry of the per-pixel t buffer
     bool device_sobol = false;         // HAB_FLAG_DEVICE_SOBOL: the buffer holds seed words per pixel instead
     uint32_t seed_stride = 1;          // then vec4s of seed words per target pixel
@@ -269,8 +277,8 @@ struct VulkanRenderer::Impl {
         const auto s = static_cast<uint32_t>(stride);
         return std::max(coarse, (full + s - 1) / s);
     }
-    // One layer per light sample: its cube's faces side by side (shadow_face_tile).
-    uint32_t shadow_layers() const { return std::max<uint32_t>(total_light_samples, 1); }
+    // One layer per light sample of each of shadow_batch samples: its cube's faces side by side.
+    uint32_t shadow_layers() const { return std::max<uint32_t>(total_light_samples, 1) * shadow_batch; }
 
     void init();
     void upload_scene();
@@ -291,13 +299,14 @@ struct VulkanRenderer::Impl {
     void check_device_limit(const char* what, uint64_t amount, uint64_t limit, const char* units) const;
     void check_storage_buffer(const char* what, uint64_t bytes) const;
     void set_camera(const Lattice& lattice, int light);
-    void record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light);
+    // The shadow cubes of every pass of `passes` (pass b's in layers b · K + ...), one rendering.
+    void record_shadow_cubes(VkCommandBuffer cmd, std::span<const gpu::PassConstants> passes, int light);
     void record(Slot& slot, const Lattice& lattice, const Target& target, bool raycast, PassKind kind, int light);
     // Barriers before a target rendering: the colour attachments and the depth attachment.
     // With `depth_mask` (a raster pass over a pixel list), the depth attachment's region is
     // written from it (depth_mask below) instead of being cleared by the rendering.
     void attachments_for_rendering(VkCommandBuffer cmd, std::span<const VkImage> colour_images,
-                                   const Target* depth_mask = nullptr);
+                                   const Target* depth_mask = nullptr, uint32_t layers = 1);
     void record_raycast_tiles(const Slot& slot, const Target& target, int32_t flags, VkImage image,
                               const ColorAttachment& attachment);
 
@@ -355,6 +364,15 @@ void VulkanRenderer::Impl::init() {
                 std::to_string(total_light_samples_of(scene)) + " light samples per pass), more than half of this "
                 "machine's " + std::to_string(physical_memory_bytes() >> 20) + " MiB");
         }
+    }
+    if (has_light()) {
+        const uint64_t k = std::max<uint64_t>(total_light_samples_of(scene), 1);
+        const uint64_t sample_bytes = uint64_t{HAB_SHADOW_TILES_Y} * atlas_width * options.shadow_resolution * 4 * k;
+        const uint64_t layer_limit =
+            std::min(ctx->limits().maxImageArrayLayers, ctx->limits().maxFramebufferLayers) / k;
+        shadow_batch = static_cast<uint32_t>(std::clamp<uint64_t>(
+            std::min({kShadowAtlasBudget / sample_bytes, layer_limit, uint64_t{options.max_samples_per_submission}}), 1,
+            options.max_samples_per_submission));
     }
     upload_scene();
     create_pipelines();
@@ -683,21 +701,26 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
         need_w = std::max(need_w, tiled.width);
         need_h = std::max(need_h, tiled.height);
     }
-    const auto color_image = [&](uint32_t w, uint32_t h) {
-        return VulkanImage(*ctx, w, h, 1, kColorFormat, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
-                           VK_IMAGE_ASPECT_COLOR_BIT);
+    // A raster submission's passes are layers of one rendering (record).
+    const uint32_t need_layers = raycast ? 1 : batch;
+    const auto color_image = [&](uint32_t w, uint32_t h, uint32_t layers) {
+        return VulkanImage(*ctx, w, h, layers, kColorFormat,
+                           VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
     };
-    if (color.width() < need_w || color.height() < need_h) {
+    if (color.width() < need_w || color.height() < need_h || color.layers() < need_layers) {
         const uint32_t w = std::max(color.width(), need_w), h = std::max(color.height(), need_h);
-        color = color_image(w, h);
-        depth = VulkanImage(*ctx, w, h, 1, kDepthFormat,
+        const uint32_t layers = std::max(color.layers(), need_layers);
+        color = color_image(w, h, layers);
+        depth = VulkanImage(*ctx, w, h, layers, kDepthFormat,
                             VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
                             VK_IMAGE_ASPECT_DEPTH_BIT);
         for (VulkanImage& image : extra_color) image.reset();  // made again at this size when needed
     }
     for (uint32_t a = 1; a < attachments; ++a) {
         VulkanImage& image = extra_color[a - 1];
-        if (image.width() != color.width() || image.height() != color.height()) image = color_image(color.width(), color.height());
+        if (image.width() != color.width() || image.height() != color.height() || image.layers() != color.layers()) {
+            image = color_image(color.width(), color.height(), color.layers());
+        }
     }
     const VkDeviceSize entries = static_cast<VkDeviceSize>(target.pixels()) * batch * attachments;
     bool mask_changed = false;
@@ -784,71 +807,90 @@ void VulkanRenderer::Impl::set_camera(const Lattice& lattice, int light) {
     uniforms.flush();
 }
 
-void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, const gpu::PassConstants& pc, int light) {
-    // Each of the light's k light samples: one depth-only dynamic rendering into its layer
-    // (first_sample + j) of the shadow atlas, one draw per face in front of the light
-    // (range.faces) into the face's tile; everything but the light's own emitter occludes.
-    const LightRange& range = light_ranges[static_cast<size_t>(light)];
-    const int k = scene.lights[static_cast<size_t>(light)].splitting();
-    const uint32_t skip_first = 3 * range.first_triangle, skip_end = 3 * (range.first_triangle + range.triangles);
+void VulkanRenderer::Impl::record_shadow_cubes(VkCommandBuffer cmd, std::span<const gpu::PassConstants> passes,
+                                               int light) {
+    // One layered, depth-only dynamic rendering: every light sample j of every selected light of
+    // every pass b into its layer (b · K + the light's first sample + j) of the shadow atlas, one
+    // draw per face in front of the light (range.faces) into the face's tile (shadow.vert writes
+    // gl_Layer); everything but the light's own emitter occludes. Each layer's draws are those of
+    // a rendering of its own, in the same order, so the depths are the same bits.
+    const uint32_t per_sample = std::max<uint32_t>(total_light_samples, 1);
     // A coarse level's smaller faces are the same tiles of res texels in the atlas's corner.
     const uint32_t res = pass_shadow_resolution;
     const VkExtent2D atlas{HAB_SHADOW_TILES_X * res, HAB_SHADOW_TILES_Y * res};
-    for (int j = 0; j < k; ++j) {
-        const uint32_t layer = range.first_sample + static_cast<uint32_t>(j);
-        begin_rendering(cmd, {}, shadow_depth.layer_view(layer), atlas, {{0, 0}, atlas}, 0.0f, true);
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, shadow_pipeline);
-        for (int face = 0; face < HAB_SHADOW_FACES; ++face) {
-            if ((range.faces >> face & 1) == 0) continue;
-            const VkRect2D tile{{static_cast<int32_t>((face % HAB_SHADOW_TILES_X) * res),
-                                 static_cast<int32_t>((face / HAB_SHADOW_TILES_X) * res)},
-                                {res, res}};
-            const VkViewport viewport{static_cast<float>(tile.offset.x), static_cast<float>(tile.offset.y),
-                                      static_cast<float>(res), static_cast<float>(res), 0.0f, 1.0f};
-            vkCmdSetViewport(cmd, 0, 1, &viewport);
-            vkCmdSetScissor(cmd, 0, 1, &tile);
-            gpu::PassConstants face_pc = pc;
-            face_pc.target = {light, j, face, 0};
-            face_pc.control.w = static_cast<int32_t>(layer);
-            vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
-                               sizeof(face_pc), &face_pc);
-            if (skip_first > 0) vkCmdDraw(cmd, skip_first, 1, 0, 0);
-            if (skip_end < vertex_count) vkCmdDraw(cmd, vertex_count - skip_end, 1, skip_end, 0);
+    begin_rendering(cmd, {}, shadow_depth.view(), atlas, {{0, 0}, atlas}, 0.0f, true, DepthStart::clear,
+                    static_cast<uint32_t>(passes.size()) * per_sample);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, shadow_pipeline);
+    for (int face = 0; face < HAB_SHADOW_FACES; ++face) {
+        const VkRect2D tile{{static_cast<int32_t>((face % HAB_SHADOW_TILES_X) * res),
+                             static_cast<int32_t>((face / HAB_SHADOW_TILES_X) * res)},
+                            {res, res}};
+        const VkViewport viewport{static_cast<float>(tile.offset.x), static_cast<float>(tile.offset.y),
+                                  static_cast<float>(res), static_cast<float>(res), 0.0f, 1.0f};
+        vkCmdSetViewport(cmd, 0, 1, &viewport);
+        vkCmdSetScissor(cmd, 0, 1, &tile);
+        for (size_t b = 0; b < passes.size(); ++b) {
+            for (int l = 0; l < static_cast<int>(scene.lights.size()); ++l) {
+                if (light >= 0 && light != l) continue;
+                const LightRange& range = light_ranges[static_cast<size_t>(l)];
+                if ((range.faces >> face & 1) == 0) continue;
+                const uint32_t skip_first = 3 * range.first_triangle;
+                const uint32_t skip_end = 3 * (range.first_triangle + range.triangles);
+                for (int j = 0; j < scene.lights[static_cast<size_t>(l)].splitting(); ++j) {
+                    gpu::PassConstants face_pc = passes[b];
+                    face_pc.target = {l, j, face, 0};
+                    face_pc.control.w =
+                        static_cast<int32_t>(static_cast<uint32_t>(b) * per_sample + range.first_sample + j);
+                    vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+                                       0, sizeof(face_pc), &face_pc);
+                    if (skip_first > 0) vkCmdDraw(cmd, skip_first, 1, 0, 0);
+                    if (skip_end < vertex_count) vkCmdDraw(cmd, vertex_count - skip_end, 1, skip_end, 0);
+                }
+            }
         }
-        vkCmdEndRendering(cmd);
     }
-    stats.shadow_passes += static_cast<uint64_t>(k);
-    stats.shadow_passes_per_resolution[res] += static_cast<uint64_t>(k);
-    stats.shadow_passes_per_light[static_cast<size_t>(light)] += static_cast<uint64_t>(k);
+    vkCmdEndRendering(cmd);
+    ++stats.shadow_renderings;
+    for (int l = 0; l < static_cast<int>(scene.lights.size()); ++l) {
+        if (light >= 0 && light != l) continue;
+        const auto cubes = static_cast<uint64_t>(scene.lights[static_cast<size_t>(l)].splitting()) * passes.size();
+        stats.shadow_passes += cubes;
+        stats.shadow_passes_per_light[static_cast<size_t>(l)] += cubes;
+        stats.shadow_passes_per_resolution[res] += cubes;
+    }
 }
 
 void VulkanRenderer::Impl::attachments_for_rendering(VkCommandBuffer cmd, std::span<const VkImage> colour_images,
-                                                     const Target* depth_mask_of) {
-    // Their old contents are not needed (every rendering clears them).
+                                                     const Target* depth_mask_of, uint32_t layers) {
+    // Their old contents are not needed (every rendering clears them). Layers [0, layers).
     for (const VkImage image : colour_images) {
-        image_barrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE,
+        image_barrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, layers, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE,
                       VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                       VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL);
     }
     if (depth_mask_of != nullptr) {
         const Target& target = *depth_mask_of;
-        image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+        image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, layers, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
                       VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL);
-        VkBufferImageCopy copy{};
-        copy.bufferRowLength = target.region_width;
-        copy.imageSubresource = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 0, 1};
-        copy.imageOffset = {static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y), 0};
-        copy.imageExtent = {target.region_width, target.region_height, 1};
-        vkCmdCopyBufferToImage(cmd, depth_mask.buffer(), depth.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
-        image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_COPY_BIT,
+        std::vector<VkBufferImageCopy> copies(layers);  // the one mask into every layer
+        for (uint32_t layer = 0; layer < layers; ++layer) {
+            VkBufferImageCopy& copy = copies[layer];
+            copy.bufferRowLength = target.region_width;
+            copy.imageSubresource = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, layer, 1};
+            copy.imageOffset = {static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y), 0};
+            copy.imageExtent = {target.region_width, target.region_height, 1};
+        }
+        vkCmdCopyBufferToImage(cmd, depth_mask.buffer(), depth.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, layers,
+                               copies.data());
+        image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, layers, VK_PIPELINE_STAGE_2_COPY_BIT,
                       VK_ACCESS_2_TRANSFER_WRITE_BIT,
                       VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
         return;
     }
-    image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, 1, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+    image_barrier(cmd, depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, layers, VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                   VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
                   VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                   VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
@@ -932,9 +974,11 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
         vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
         return;
     }
+    // Every pass's constants first: a group's shadow cubes are rendered before its passes.
+    std::vector<gpu::PassConstants> passes(slot.count);
     for (uint32_t b = 0; b < slot.count; ++b) {
         const uint32_t i = slot.first + b;
-        gpu::PassConstants pc{};
+        gpu::PassConstants& pc = passes[b];
         pc.target = {static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y), target.stride,
                      static_cast<int32_t>(target.region_width)};
         pc.control = {static_cast<int32_t>(target.region_height), flags, 0, 0};
@@ -958,49 +1002,74 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
         if (shadow) {
             pc.pass_sample.x = sampler->sample(i, layout.light, shared_stream);
             pc.pass_sample.y = sampler->sample(i, layout.light + 1, shared_stream);
-
-            // Kept (not UNDEFINED): the faces not rendered keep their initial "no occluder".
+        }
+    }
+    // The submission's passes in groups (each its own without options.batch_renderings):
+    // the group's shadow cubes in one layered rendering (pass b - first's light samples from layer
+    // (b - first) · K on), then its passes as layers of one rendering (pass b - first into layer
+    // b - first: scene.vert writes gl_Layer). Each layer's rasterization and arithmetic are those
+    // of a rendering of its own, so grouping changes no bit.
+    const uint32_t per_sample = std::max<uint32_t>(total_light_samples, 1);
+    uint32_t group = options.batch_renderings ? slot.count : 1;
+    if (shadow) {  // a group's cubes within options.shadow_group_bytes
+        const uint64_t cube_bytes = uint64_t{HAB_SHADOW_FACES} * pass_shadow_resolution * pass_shadow_resolution * 4;
+        group = static_cast<uint32_t>(
+            std::clamp<uint64_t>(options.shadow_group_bytes / (cube_bytes * per_sample), 1, group));
+    }
+    const VkRect2D region{{static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y)},
+                          {target.region_width, target.region_height}};
+    for (uint32_t first = 0; first < slot.count; first += group) {
+        const uint32_t layers = std::min(group, slot.count - first);
+        const std::span<const gpu::PassConstants> members = std::span<const gpu::PassConstants>(passes).subspan(first, layers);
+        if (shadow) {
             image_barrier(cmd, shadow_depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, shadow_layers(),
                           VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
                           VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                           VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT,
                           VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL);
-            for (int j = 0; j < static_cast<int>(scene.lights.size()); ++j) {
-                if (light < 0 || light == j) record_shadow_cubes(cmd, pc, j);
-            }
+            record_shadow_cubes(cmd, members, light);
             image_barrier(cmd, shadow_depth.image(), VK_IMAGE_ASPECT_DEPTH_BIT, shadow_layers(),
                           VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
                           VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT,
                           VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
         }
-
-        attachments_for_rendering(cmd, std::span<const VkImage>(images, attachments), target.masked ? &target : nullptr);
-        const VkRect2D region{{static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y)},
-                              {target.region_width, target.region_height}};
+        attachments_for_rendering(cmd, std::span<const VkImage>(images, attachments), target.masked ? &target : nullptr,
+                                  layers);
         begin_rendering(cmd, std::span<const ColorAttachment>(colors.data(), attachments), depth.view(),
                         {target.width, target.height}, region, 1.0f, false,
-                        target.masked ? DepthStart::load : DepthStart::clear);
+                        target.masked ? DepthStart::load : DepthStart::clear, layers);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
-        vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
-                           sizeof(pc), &pc);
-        vkCmdDraw(cmd, vertex_count, 1, 0, 0);
-        vkCmdEndRendering(cmd);
-        for (uint32_t a = 0; a < attachments; ++a) {
-            image_barrier(cmd, images[a], VK_IMAGE_ASPECT_COLOR_BIT, 1, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                          VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
-                          VK_ACCESS_2_TRANSFER_READ_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                          VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-            // Pass b's attachment a: the region's pixels at ((b · attachments) + a) · pixels.
-            VkBufferImageCopy copy{};
-            copy.bufferOffset = (static_cast<VkDeviceSize>(b) * attachments + a) * target_pixels * 16;
-            copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-            copy.imageOffset = {region.offset.x, region.offset.y, 0};
-            copy.imageExtent = {target.region_width, target.region_height, 1};
-            vkCmdCopyImageToBuffer(cmd, images[a], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.readback.buffer(), 1, &copy);
+        for (uint32_t b = first; b < first + layers; ++b) {
+            gpu::PassConstants pc = passes[b];
+            pc.control.z = static_cast<int32_t>(b - first);                                // its layer
+            pc.control.w = shadow ? static_cast<int32_t>((b - first) * per_sample) : 0;  // its cubes' first layer
+            vkCmdPushConstants(cmd, pipeline_layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                               sizeof(pc), &pc);
+            vkCmdDraw(cmd, vertex_count, 1, 0, 0);
         }
-        ++stats.passes;
-        if (primary) ++stats.primary_passes;
+        vkCmdEndRendering(cmd);
+        std::vector<VkBufferImageCopy> copies(layers);
+        for (uint32_t a = 0; a < attachments; ++a) {
+            image_barrier(cmd, images[a], VK_IMAGE_ASPECT_COLOR_BIT, layers,
+                          VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                          VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT,
+                          VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+            // Pass b's attachment a: the region's pixels at ((b · attachments) + a) · pixels.
+            for (uint32_t b = first; b < first + layers; ++b) {
+                VkBufferImageCopy& copy = copies[b - first];
+                copy = VkBufferImageCopy{};
+                copy.bufferOffset = (static_cast<VkDeviceSize>(b) * attachments + a) * target_pixels * 16;
+                copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, b - first, 1};
+                copy.imageOffset = {region.offset.x, region.offset.y, 0};
+                copy.imageExtent = {target.region_width, target.region_height, 1};
+            }
+            vkCmdCopyImageToBuffer(cmd, images[a], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.readback.buffer(), layers,
+                                   copies.data());
+        }
+        ++stats.target_renderings;
     }
+    stats.passes += slot.count;
+    if (primary) stats.primary_passes += slot.count;
     memory_barrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
                    VK_ACCESS_2_HOST_READ_BIT);
     vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
@@ -1027,6 +1096,8 @@ void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& targ
     const VkDeviceSize pass_bytes = static_cast<VkDeviceSize>(target.pixels()) * 16 * attachments;
     uint32_t batch = static_cast<uint32_t>(std::clamp<VkDeviceSize>(
         kMaxReadbackBytes / pass_bytes, 1, std::min(options.max_samples_per_submission, request.sample_count())));
+    if (!raycast && kind != PassKind::primary && has_light()) batch = std::min(batch, shadow_batch);  // the atlas's layers
+    if (!raycast) batch = std::min(batch, ctx->limits().maxFramebufferLayers);  // a submission's passes are layers
     if (raycast) {  // the batch's tiles within the device's image and framebuffer sides
         const VkPhysicalDeviceLimits& limits = ctx->limits();
         const uint32_t side = std::min({limits.maxImageDimension2D, limits.maxFramebufferWidth,

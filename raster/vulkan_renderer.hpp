@@ -6,9 +6,10 @@
 // ((a, b)·stride + (t_i[0], t_i[1])) of the unpadded W x H camera (the padding widens the
 // frustum). A pixel list is a part of the full-resolution (level m) pass: the same target,
 // projection, viewport and pass constants (lens point, time, light samples), the render area
-// and scissor its bounding box (only that is cleared, shaded and read back) and a mask buffer
-// over the box (unlisted fragments are discarded before any shading; only listed pixels are
-// work). So pixel-list passes are bit-identical to whole-level passes: a listed pixel has the
+// and scissor its bounding box (only that is cleared, shaded and read back) and a depth mask
+// over the box (unlisted pixels start at depth 0, so no fragment of theirs passes the depth test
+// and none is shaded; only listed pixels are work). So pixel-list passes are bit-identical to
+// whole-level passes: a listed pixel has the
 // very rasterization and arithmetic of the whole pass, whatever the list. The rasterization
 // only picks the triangle a pixel sees; the fragment shader takes the surface point (and uv)
 // where the pixel's own view ray meets that triangle's plane, so a lattice-level pass gives the
@@ -30,7 +31,9 @@
 // pixel's own lens and time samples.
 //
 // Passes go out in a ring of submissions (several samples each, one fence each); the results
-// of one are read back from persistently mapped buffers while the next ones render. NaN/Inf
+// of one are read back from persistently mapped buffers while the next ones render. A
+// submission's raster passes are layers of one rendering, and their shadow cubes layers of
+// another (batch_renderings; the same bits as one rendering each). NaN/Inf
 // radiance is replaced by 0 and counted (stats().nonfinite_samples).
 #include <cstdint>
 #include <map>
@@ -55,6 +58,15 @@ struct VulkanRendererOptions {
     uint32_t coarse_shadow_resolution = 0;
     uint32_t ring_size = 3;                   // submissions in flight
     uint32_t max_samples_per_submission = 16;
+    // A submission's target passes in groups, each group's passes as layers of one rendering and
+    // their shadow cubes as layers of another (the same bits); false: one rendering per pass and
+    // per pass's cubes (benchmarks, tests).
+    bool batch_renderings = true;
+    // A group's shadow cubes take at most this many bytes (one pass's at least): on lavapipe a
+    // group whose cubes leave the CPU's L2 cache is slower than one rendering per pass
+    // (bench_vulkan: 16 cubes of 64^2 faces, 1.5 MiB, 0.27 against 0.34 ms a pass at level 0;
+    // of 128^2, 6 MiB, 1.71 against 1.17 ms). A GPU would take larger groups.
+    uint64_t shadow_group_bytes = uint64_t{2} << 20;
     bool raycast_shared_stream = false;  // shared stream through the ray-cast pass too (tests)
     bool raycast_brute_force = false;    // ray-cast pass: every triangle per ray instead of the BVH (tests)
     // Ray-cast pass with the Sobol sampler: each pixel's t_i computed in the shader from its seed
@@ -70,9 +82,11 @@ struct VulkanRenderStats {
     uint64_t passes = 0;          // target passes (one per sample and request)
     uint64_t primary_passes = 0;  // of them, primary passes (ALGORITHM.md §9: no light)
     uint64_t shadow_passes = 0;   // shadow cubes rendered
+    uint64_t shadow_renderings = 0;  // renderings they took (a submission's cubes share one, layered)
     std::map<uint32_t, uint64_t> shadow_passes_per_resolution;  // the same per face resolution (texels a side)
     std::vector<uint64_t> shadow_passes_per_light;  // the same per light of the scene
     uint64_t submissions = 0;
+    uint64_t target_renderings = 0;  // renderings the raster passes took (a submission's passes share one)
     uint64_t shaded_samples = 0;  // requested pixels x samples: the work
     uint64_t nonfinite_samples = 0;  // samples whose radiance or depth was NaN/Inf, replaced by 0
 };

@@ -49,6 +49,11 @@ vec2 pass_film_offset() { return vec2(pc.pass_sample.w, pc.eye.w); }  // t_i[0],
 int shadow_pass_light() { return pc.target.x; }
 int shadow_pass_sample() { return pc.target.y; }
 int shadow_pass_face() { return pc.target.z; }
+int shadow_pass_layer() { return pc.control.w; }
+int target_layer() { return pc.control.z; }  // raster passes: the layer of the submission's rendering
+// Raster passes: the shadow atlas layer of this pass's first light sample (light l's sample j
+// is in layer shadow_layer_base() + the light's first sample + j).
+int shadow_layer_base() { return pc.control.w; }
 
 // The shadow cube of a light point: face f looks along +axis (f even) or -axis (f odd), axis
 // f / 2, with a 90 degree frustum. Lookups select the face by the major axis of the direction,

@@ -3,6 +3,7 @@
 // animated objects at this pass's time tau. The rasterization only decides which triangle a
 // pixel sees; scene.frag computes the point from the pixel's view ray.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_ARB_shader_viewport_layer_array : require
 #include "common.glsl"
 
 layout(location = 0) out vec3 out_position;
@@ -49,4 +50,5 @@ void main() {
     out_uv01 = vec4(vertices[first].uv.xy, vertices[first + 1].uv.xy);
     out_uv2 = vertices[first + 2].uv.xy;
     gl_Position = pc.clip_from_world * vec4(p, 1.0);
+    gl_Layer = target_layer();  // a submission's passes are layers of one rendering
 }

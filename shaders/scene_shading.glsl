@@ -29,7 +29,7 @@ float light_visibility(vec3 p, vec3 n, vec3 y, int layer) {
 
 // Light sample j of light l: its layer of the shadow atlas (the light's first sample's, plus j).
 float light_point_visibility(int l, int j, vec3 p, vec3 n, vec3 y) {
-    return light_visibility(p, n, y, scene.lights[l].info.z + j);
+    return light_visibility(p, n, y, shadow_layer_base() + scene.lights[l].info.z + j);
 }
 
 #include "direct_lighting.glsl"

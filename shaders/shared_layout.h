@@ -93,8 +93,10 @@ struct PassConstants {
                            // ray-cast passes: tiles per row, tiles (the batch's samples), 0, 0
     vec4 eye;              // raster passes: this pass's point on the lens (the eye without a lens), w = t1 (= t_i[1])
     ivec4 target;          // region x, region y, stride, region width; shadow passes: light, light sample, face, 0
-    ivec4 control;         // region height, HAB_FLAG_* bits, 0, shadow layer (shadow passes) or the
-                           // first tile's sample index i (ray-cast passes, the word's bits)
+    ivec4 control;         // region height, HAB_FLAG_* bits, the pass's layer of its rendering (raster
+                           // passes; else 0), and: the layer rendered (shadow passes),
+                           // the layer of the pass's first light sample (raster passes), or the first
+                           // tile's sample index i (ray-cast passes, the word's bits)
 };
 
 #define HAB_FLAG_MASK 1       // pixel list: shade only region pixels whose mask entry is non-zero

@@ -894,3 +894,70 @@ TEST_CASE("effects: ray-cast samples rendered as tiles of one rendering equal on
         }
     }
 }
+
+TEST_CASE("effects: a submission's passes and shadow cubes as layers of one rendering each equal one rendering per pass") {
+    // VulkanRendererOptions::batch_renderings: a submission's shadow cubes in one layered
+    // rendering (every pass's light samples in their own layers of the atlas), then its passes
+    // as layers of one rendering; off, or 1 sample per submission: one rendering per pass and
+    // per pass's cubes. Every level and a pixel list, the Cornell box, textures, DoF, motion, two
+    // lights with splitting, and a coarse level's smaller cubes.
+    TriangleScene split = cornell_two_lights();
+    split.lights[0].splitting_u = 2;
+    split.lights[0].splitting_v = 2;
+    split.info.name = "two lights, one split 2x2";
+    struct Case {
+        const char* name;
+        TriangleScene scene;
+    };
+    const std::vector<Case> cases = {{"cornell", make_cornell_box()}, {"texture", cornell_textured()},
+                                     {"dof", cornell_lens()},         {"motion", cornell_moving()},
+                                     {"split two lights", split},     {"all four", cornell_everything()}};
+    const Lattice lattice(32, 24, 2);  // padded 33 x 25; strides 4, 2, 1
+    std::vector<PixelSet> sets;
+    for (int level = 0; level <= lattice.levels(); ++level) sets.push_back(PixelSet::lattice_level(level));
+    sets.push_back(PixelSet::list({{3, 5}, {31, 23}, {10, 0}, {11, 0}}));
+    for (const Case& c : cases) {
+        for (const uint32_t coarse : {0u, 32u}) {
+            std::vector<std::vector<ShadeResult>> results;
+            std::vector<uint64_t> renderings;
+            uint64_t light_samples = 0;
+            for (const QuadLight& l : c.scene.lights) light_samples += static_cast<uint64_t>(l.splitting());
+            const uint64_t full_cubes_bytes = light_samples * 6 * 256 * 256 * 4;  // one pass's at 256^2 faces
+            struct Run {
+                uint32_t per_submission;
+                bool batched;
+                uint64_t group_bytes;
+                uint64_t renderings_per_request;  // of the 8 samples (coarse 0)
+            };
+            const uint64_t unlimited = uint64_t{1} << 40;
+            for (const Run& run : {Run{1, true, unlimited, 8}, Run{3, true, unlimited, 3}, Run{16, true, unlimited, 1},
+                                   Run{16, false, unlimited, 8}, Run{16, true, 2 * full_cubes_bytes, 4},
+                                   Run{16, true, full_cubes_bytes / 2, 8}}) {
+                VulkanRendererOptions o = test_options();
+                o.max_samples_per_submission = run.per_submission;
+                o.batch_renderings = run.batched;
+                o.shadow_group_bytes = run.group_bytes;
+                o.coarse_shadow_resolution = coarse;
+                VulkanRenderer r(c.scene, sobol(5, c.scene.info.sample_dimensions), o);
+                results.emplace_back();
+                for (const PixelSet& set : sets) results.back().push_back(shade(r, lattice, set, 1, 9));
+                const uint64_t passes_with_cubes = 8 * sets.size();
+                if (coarse == 0) {  // (smaller cubes make larger groups within the bytes)
+                    CHECK(r.stats().shadow_renderings == sets.size() * run.renderings_per_request);
+                }
+                CHECK(r.stats().target_renderings == r.stats().shadow_renderings);  // a group each
+                CHECK(r.stats().passes == passes_with_cubes);
+                CHECK(r.stats().shadow_passes == passes_with_cubes * light_samples);
+                renderings.push_back(r.stats().shadow_renderings);
+                require_validation_clean(r);
+            }
+            for (size_t k = 1; k < results.size(); ++k) {
+                for (size_t n = 0; n < sets.size(); ++n) {
+                    INFO(c.name << ", coarse cubes " << coarse << ", run " << k << ", request " << n);
+                    CHECK(same_bits(results[0][n], results[k][n]));
+                }
+            }
+            CHECK(renderings[2] < renderings[0]);
+        }
+    }
+}

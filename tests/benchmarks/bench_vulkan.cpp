@@ -1,9 +1,12 @@
 // Throughput of the Vulkan renderer (prints figures; not a test): shaded samples per second for
 // full-resolution passes and for each lattice level at 512x512, the fixed cost of a pass, and
 // the ratio to a trivial full-screen pass of the same size (the device's fill rate for this
-// pipeline). Shared-stream raster passes, the built-in Cornell box.
+// pipeline). Shared-stream raster passes, the built-in Cornell box. Each figure side by side:
+// a submission's passes and cubes as layers of one rendering each (batched, the default) and
+// one rendering per pass (VulkanRendererOptions::batch_renderings = false).
 //
-//   build/tests/benchmarks/bench_vulkan [--size 512] [--levels 4] [--passes 32] [--shadow 512] [--device N]
+//   build/tests/benchmarks/bench_vulkan [--size 512] [--levels 4] [--passes 32] [--shadow 512]
+//                                       [--coarse N (coarse levels' cubes; 0 off)] [--device N]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -49,7 +52,7 @@ TriangleScene trivial_scene() {
 
 int main(int argc, char** argv) {
     int size = 512, levels = 4, device = -1;
-    uint32_t passes = 32, shadow = 512;
+    uint32_t passes = 32, shadow = 512, coarse = 0;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];
         const long value = std::strtol(argv[i + 1], nullptr, 10);
@@ -57,6 +60,7 @@ int main(int argc, char** argv) {
         else if (key == "--levels") levels = static_cast<int>(value);
         else if (key == "--passes") passes = static_cast<uint32_t>(value);
         else if (key == "--shadow") shadow = static_cast<uint32_t>(value);
+        else if (key == "--coarse") coarse = static_cast<uint32_t>(value);
         else if (key == "--device") device = static_cast<int>(value);
         else {
             std::fprintf(stderr, "bench_vulkan: unknown option %s\n", argv[i]);
@@ -67,8 +71,12 @@ int main(int argc, char** argv) {
         VulkanRendererOptions options;
         options.context.device = device;
         options.shadow_resolution = shadow;
+        options.coarse_shadow_resolution = coarse;
+        VulkanRendererOptions single_options = options;
+        single_options.batch_renderings = false;
         const TriangleScene cornell = make_cornell_box();
         VulkanRenderer r(cornell, make_sampler(SamplerKind::sobol, 1, 4), options);
+        VulkanRenderer r_single(cornell, make_sampler(SamplerKind::sobol, 1, 4), single_options);
         TriangleScene unlit = cornell;
         unlit.lights.clear();
         for (SceneTriangle& t : unlit.triangles) t.emitter = false;
@@ -77,41 +85,47 @@ int main(int argc, char** argv) {
         VulkanRenderer trivial(trivial_scene(), make_sampler(SamplerKind::sobol, 1, 2), options);
         const Lattice lattice(size, size, levels);
         std::printf("device: %s\n", r.context().device_info().name.c_str());
-        std::printf("image %dx%d, levels %d (padded %dx%d), shadow cube faces %u^2, %u passes per figure\n\n", size,
-                    size, levels, lattice.padded_width(), lattice.padded_height(), shadow, passes);
+        std::printf("image %dx%d, levels %d (padded %dx%d), shadow cube faces %u^2 (coarse levels: %s), %u passes per "
+                    "figure, up to %u per submission\n\n",
+                    size, size, levels, lattice.padded_width(), lattice.padded_height(), shadow,
+                    coarse == 0 ? "the same" : ("at least " + std::to_string(coarse) + "^2").c_str(), passes,
+                    options.max_samples_per_submission);
 
         const PixelSet one = PixelSet::list({Pixel{size / 2, size / 2}});
         const double fixed = seconds_per_pass(r, lattice, one, passes);
+        const double fixed_single = seconds_per_pass(r_single, lattice, one, passes);
         const double fixed_unlit = seconds_per_pass(r_unlit, lattice, one, passes);
         const double fixed_trivial = seconds_per_pass(trivial, lattice, one, passes);
-        std::printf("fixed cost per pass (a 1-pixel list): %.3f ms with the shadow cube, %.3f ms without light, "
-                    "%.3f ms trivial\n",
-                    fixed * 1e3, fixed_unlit * 1e3, fixed_trivial * 1e3);
+        std::printf("fixed cost per pass (a 1-pixel list): %.3f ms with the shadow cube (%.3f ms one rendering per "
+                    "pass), %.3f ms without light, %.3f ms trivial\n",
+                    fixed * 1e3, fixed_single * 1e3, fixed_unlit * 1e3, fixed_trivial * 1e3);
         const PixelSet full_set = PixelSet::lattice_level(levels);
         const double t_trivial = seconds_per_pass(trivial, lattice, full_set, passes);
         const double full_pixels = static_cast<double>(lattice.padded_pixels());
         std::printf("trivial full-screen pass %dx%d: %.3f ms, %.1f Mpixel/s (the fill rate)\n\n",
                     lattice.padded_width(), lattice.padded_height(), t_trivial * 1e3, full_pixels / t_trivial / 1e6);
 
-        std::printf("%-6s %-10s %10s %12s %14s %12s %18s %18s\n", "level", "target", "ms/pass", "Msamples/s",
-                    "ms/pass unlit", "x trivial", "x (share + fixed)", "unlit x (s + f)");
+        std::printf("%-6s %-10s %6s %10s %12s %12s %14s %12s %18s %18s\n", "level", "target", "cube", "ms/pass",
+                    "1 rendering", "Msamples/s", "ms/pass unlit", "x trivial", "x (share + fixed)", "unlit x (s + f)");
         for (int level = 0; level <= levels; ++level) {
             const PixelSet set = PixelSet::lattice_level(level);
             const double t = seconds_per_pass(r, lattice, set, passes);
+            const double t_single = seconds_per_pass(r_single, lattice, set, passes);
             const double t_unlit = seconds_per_pass(r_unlit, lattice, set, passes);
             const double pixels = static_cast<double>(lattice.points(level));
             const double share = t_trivial * pixels / full_pixels;  // this level's share of the fill rate
-            std::printf("%-6d %4dx%-5d %10.3f %12.2f %14.3f %12.2f %18.2f %18.2f\n", level, lattice.level_width(level),
-                        lattice.level_height(level), t * 1e3, pixels / t / 1e6, t_unlit * 1e3, t / share,
-                        t / (share + fixed_trivial), t_unlit / (share + fixed_trivial));
+            std::printf("%-6d %4dx%-5d %6u %10.3f %12.3f %12.2f %14.3f %12.2f %18.2f %18.2f\n", level,
+                        lattice.level_width(level), lattice.level_height(level),
+                        r.shadow_resolution_of_stride(1 << (levels - level)), t * 1e3, t_single * 1e3, pixels / t / 1e6,
+                        t_unlit * 1e3, t / share, t / (share + fixed_trivial), t_unlit / (share + fixed_trivial));
         }
         // Pixel lists (the failsafe samples): a pass costs its region (the list's bounding box)
         // or its listed pixels? Every k-th pixel of the full-resolution target, so that the
         // bounding box is always (nearly) the whole image.
         {
             const double t_full = seconds_per_pass(r, lattice, full_set, passes);
-            std::printf("\npixel lists over the whole image (bounding box %dx%d): ms/pass, against %.3f ms "
-                        "for the whole level\n",
+            std::printf("\npixel lists over the whole image (bounding box %dx%d): ms/pass (one rendering per pass), "
+                        "against %.3f ms for the whole level\n",
                         lattice.padded_width(), lattice.padded_height(), t_full * 1e3);
             for (const int every : {4096, 256, 32, 8, 2}) {
                 std::vector<Pixel> list;
@@ -120,8 +134,9 @@ int main(int argc, char** argv) {
                 }
                 list.push_back(Pixel{lattice.padded_width() - 1, lattice.padded_height() - 1});
                 const double t = seconds_per_pass(r, lattice, PixelSet::list(list), passes);
-                std::printf("  every %4d-th pixel (%6zu listed, %5.1f%%): %8.3f ms\n", every, list.size(),
-                            100.0 * static_cast<double>(list.size()) / full_pixels, t * 1e3);
+                const double t_single = seconds_per_pass(r_single, lattice, PixelSet::list(list), passes);
+                std::printf("  every %4d-th pixel (%6zu listed, %5.1f%%): %8.3f ms (%.3f ms)\n", every, list.size(),
+                            100.0 * static_cast<double>(list.size()) / full_pixels, t * 1e3, t_single * 1e3);
             }
         }
         // The effects' per-pass cost: the full-resolution pass of the Cornell box with a thin lens,
@@ -145,7 +160,9 @@ int main(int argc, char** argv) {
             }
             std::printf("\n");
         }
-        std::printf("\n'x trivial': a pass over the level against its pixel share of the trivial full-screen pass;\n"
+        std::printf("\n'cube': texels a side of the level's shadow cube faces; '1 rendering': one rendering per pass\n"
+                    "and per pass's cubes instead of a submission's as layers of one each.\n"
+                    "'x trivial': a pass over the level against its pixel share of the trivial full-screen pass;\n"
                     "'x (share + fixed)': against that share plus the trivial pass's fixed cost; 'unlit': the\n"
                     "same scene without its light (no shadow pass).\n");
         if (!r.context().validation_messages().empty()) std::printf("validation messages!\n");
