@@ -30,6 +30,9 @@ namespace {
 constexpr VkFormat kColorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
 constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
 constexpr VkDeviceSize kMaxReadbackBytes = VkDeviceSize{32} << 20;  // per ring slot
+// A submission's layered target attachments together stay within this (one layer at least), and
+// an attachment is grown to cover earlier needs too only while it does.
+constexpr uint64_t kMaxTargetLayerBytes = uint64_t{128} << 20;
 constexpr float kShadowNear = 1e-3f;
 // The shadow atlas holds the cubes of up to this many bytes of a submission's samples (at least
 // one sample's, which may be more: init refuses only beyond half the machine's memory).
@@ -271,6 +274,24 @@ struct VulkanRenderer::Impl {
     }
 
     bool has_light() const { return !scene.lights.empty(); }
+    // Raster passes of a submission of `count` over `target` that share one rendering (and,
+    // with `shadow`, one rendering of their cubes, within options.shadow_group_bytes at the
+    // current request's face size), their target images within kMaxTargetLayerBytes: the
+    // layers the target images need.
+    uint32_t passes_per_rendering(uint32_t count, bool shadow, const Target& target, uint32_t attachments) const {
+        if (!options.batch_renderings) return 1;
+        uint64_t group = count;
+        if (shadow) {
+            const uint64_t cube_bytes = uint64_t{HAB_SHADOW_FACES} * pass_shadow_resolution * pass_shadow_resolution * 4;
+            group = std::min(group, options.shadow_group_bytes / (cube_bytes * std::max<uint32_t>(total_light_samples, 1)));
+        }
+        // The images reach the region's far corner.
+        const uint64_t layer_bytes = uint64_t{target.region_x + target.region_width} *
+                                     (target.region_y + target.region_height) * 16 * attachments;
+        group = std::min(group, kMaxTargetLayerBytes / layer_bytes);
+        return static_cast<uint32_t>(std::max<uint64_t>(group, 1));
+    }
+    uint32_t rendering_group = 1;  // passes_per_rendering of the current request's submissions
     uint32_t shadow_resolution_of_stride(int stride) const {
         const uint32_t full = options.shadow_resolution, coarse = options.coarse_shadow_resolution;
         if (coarse == 0 || stride <= 1) return full;
@@ -286,7 +307,8 @@ struct VulkanRenderer::Impl {
     VkPipeline create_pipeline(const char* vert, const char* frag, uint32_t color_attachments, bool depth_test,
                                VkCompareOp depth_compare);
     void transition_shadow_initially();
-    void ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments, bool raycast);
+    // `layers`: of the target images (1 for a ray-cast pass, whose batch is tiles instead).
+    void ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments, bool raycast, uint32_t layers);
     void update_slot_descriptors(Slot& slot);
     void upload_bvh(const std::vector<gpu::Vertex>& data);
     // A texel buffer (R32G32B32A32_SFLOAT) holding `texels_of`, and its view; refused beyond the device's limit.
@@ -690,7 +712,8 @@ void VulkanRenderer::Impl::transition_shadow_initially() {
     vk_check(vkResetFences(ctx->device(), 1, &slot.fence), "vkResetFences");
 }
 
-void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments, bool raycast) {
+void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch, uint32_t attachments, bool raycast,
+                                           uint32_t need_layers) {
     // Called with nothing in flight.
     // The attachments reach the region's far corner (the whole target for a lattice level), and
     // a ray-cast submission's tiles; a raster pass's viewport is always the whole target's, and
@@ -701,15 +724,20 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
         need_w = std::max(need_w, tiled.width);
         need_h = std::max(need_h, tiled.height);
     }
-    // A raster submission's passes are layers of one rendering (record).
-    const uint32_t need_layers = raycast ? 1 : batch;
     const auto color_image = [&](uint32_t w, uint32_t h, uint32_t layers) {
         return VulkanImage(*ctx, w, h, layers, kColorFormat,
                            VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
     };
     if (color.width() < need_w || color.height() < need_h || color.layers() < need_layers) {
-        const uint32_t w = std::max(color.width(), need_w), h = std::max(color.height(), need_h);
-        const uint32_t layers = std::max(color.layers(), need_layers);
+        // Grown to cover both the old and the new need, unless that would be large (a small
+        // target of many layers after a large one of few): then just the new need.
+        uint32_t w = std::max(color.width(), need_w), h = std::max(color.height(), need_h);
+        uint32_t layers = std::max(color.layers(), need_layers);
+        if (uint64_t{w} * h * layers * 16 > kMaxTargetLayerBytes) {
+            w = need_w;
+            h = need_h;
+            layers = need_layers;
+        }
         color = color_image(w, h, layers);
         depth = VulkanImage(*ctx, w, h, layers, kDepthFormat,
                             VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
@@ -722,6 +750,12 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
             image = color_image(color.width(), color.height(), color.layers());
         }
     }
+    uint64_t image_bytes = uint64_t{depth.width()} * depth.height() * depth.layers() * 4;
+    for (const VulkanImage* image : {&color, &extra_color[0], &extra_color[1]}) {
+        image_bytes += uint64_t{image->width()} * image->height() * image->layers() * 16;
+    }
+    stats.target_image_bytes = image_bytes;
+    stats.max_target_image_bytes = std::max(stats.max_target_image_bytes, image_bytes);
     const VkDeviceSize entries = static_cast<VkDeviceSize>(target.pixels()) * batch * attachments;
     bool mask_changed = false;
     if (mask.size() < target.pixels() * sizeof(uint32_t)) {
@@ -1010,12 +1044,7 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
     // b - first: scene.vert writes gl_Layer). Each layer's rasterization and arithmetic are those
     // of a rendering of its own, so grouping changes no bit.
     const uint32_t per_sample = std::max<uint32_t>(total_light_samples, 1);
-    uint32_t group = options.batch_renderings ? slot.count : 1;
-    if (shadow) {  // a group's cubes within options.shadow_group_bytes
-        const uint64_t cube_bytes = uint64_t{HAB_SHADOW_FACES} * pass_shadow_resolution * pass_shadow_resolution * 4;
-        group = static_cast<uint32_t>(
-            std::clamp<uint64_t>(options.shadow_group_bytes / (cube_bytes * per_sample), 1, group));
-    }
+    const uint32_t group = std::min(rendering_group, slot.count);
     const VkRect2D region{{static_cast<int32_t>(target.region_x), static_cast<int32_t>(target.region_y)},
                           {target.region_width, target.region_height}};
     for (uint32_t first = 0; first < slot.count; first += group) {
@@ -1109,8 +1138,10 @@ void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& targ
             batch = (batch + 1) / 2;
         }
     }
-    ensure_capacity(target, batch, attachments, raycast);
     pass_shadow_resolution = shadow_resolution_of_stride(target.stride);
+    const bool shadow = !raycast && kind != PassKind::primary && has_light();
+    rendering_group = raycast ? 1 : passes_per_rendering(batch, shadow, target, attachments);
+    ensure_capacity(target, batch, attachments, raycast, rendering_group);
     set_camera(lattice, light);
     const int dims = sampler->dimensions();
     const int entry_floats = 4 * static_cast<int>(t_stride);

@@ -87,6 +87,8 @@ struct VulkanRenderStats {
     std::vector<uint64_t> shadow_passes_per_light;  // the same per light of the scene
     uint64_t submissions = 0;
     uint64_t target_renderings = 0;  // renderings the raster passes took (a submission's passes share one)
+    uint64_t target_image_bytes = 0;      // the target attachments' texels now (colour and depth, every layer)
+    uint64_t max_target_image_bytes = 0;  // and at most so far
     uint64_t shaded_samples = 0;  // requested pixels x samples: the work
     uint64_t nonfinite_samples = 0;  // samples whose radiance or depth was NaN/Inf, replaced by 0
 };

@@ -285,6 +285,30 @@ TEST_CASE("vulkan: a coarse level's smaller shadow cubes are exactly a renderer'
     CHECK_THROWS_WITH(cornell(bad), Catch::Contains("coarse shadow resolution 512 exceeds the shadow resolution 256"));
 }
 
+TEST_CASE("vulkan: layered target images stay bounded when small targets of many layers follow large ones") {
+    // A submission's passes are layers of one rendering; its images reach the region's far
+    // corner. Without a light (no cubes to bound a group), a pixel list at the far corner of a
+    // 1024x1024 target would take 16 layers of the whole target: the group is cut so that the
+    // layered images stay within 128 MiB, and the values do not change.
+    TriangleScene scene = make_cornell_box();
+    scene.lights.clear();
+    for (SceneTriangle& t : scene.triangles) t.emitter = false;
+    scene.info.sample_dimensions = 2;
+    const Lattice lattice(1024, 1024, 5);  // padded 1025 x 1025, level 0 33 x 33
+    const PixelSet corner = PixelSet::list({{1024, 1024}, {1000, 1010}});
+    VulkanRendererOptions batched = test_options(), single = test_options();
+    single.batch_renderings = false;
+    VulkanRenderer a(scene, make_sampler(SamplerKind::sobol, 3, 2), batched);
+    VulkanRenderer b(scene, make_sampler(SamplerKind::sobol, 3, 2), single);
+    for (const PixelSet& set : {PixelSet::lattice_level(0), corner, PixelSet::lattice_level(0), corner}) {
+        CHECK(same_bits(shade(a, lattice, set, 0, 16), shade(b, lattice, set, 0, 16)));
+        CHECK(a.stats().target_image_bytes <= (uint64_t{128} << 20) + uint64_t{1025} * 1025 * 4 * 16);
+    }
+    CHECK(a.stats().max_target_image_bytes <= (uint64_t{128} << 20) + uint64_t{1025} * 1025 * 4 * 16);
+    CHECK(a.stats().target_renderings < b.stats().target_renderings);  // still grouped
+    require_validation_clean(a);
+}
+
 TEST_CASE("vulkan: results are bit-identical run to run") {
     const Lattice lattice(33, 33, 3);
     std::vector<ShadeResult> runs[2];
