@@ -4,7 +4,6 @@
 #include <array>
 #include <bit>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <span>
@@ -182,9 +181,8 @@ struct VulkanRenderer::Impl {
     std::vector<LightRange> light_ranges;
     uint32_t total_light_samples = 0;  // all lights' k together
     uint32_t pass_shadow_resolution = 0;  // the current request's faces (shadow_resolution_of_stride)
-    // Samples of one submission whose cubes the atlas holds at once: sample b's light samples in
-    // layers b · K + (light's first sample) + j, K = total_light_samples, all rendered in one
-    // layered rendering before the submission's target passes.
+    // Samples of one submission whose cubes the atlas holds at once: sample b of a group has its
+    // light samples in layers b · K + (light's first sample) + j, K = total_light_samples (record).
     uint32_t shadow_batch = 1;
     uint32_t t_stride = 1;             // vec4s per entry of the per-pixel t buffer
     bool device_sobol = false;         // HAB_FLAG_DEVICE_SOBOL: the buffer holds seed words per pixel instead
@@ -779,18 +777,17 @@ void VulkanRenderer::Impl::ensure_capacity(const Target& target, uint32_t batch,
         }
         if (changed) update_slot_descriptors(slot);
     }
-    if (target.masked) {
+    if (target.masked && raycast) {  // the ray-cast shader's mask
         auto* m = static_cast<uint32_t*>(mask.mapped());
         for (size_t k = 0; k < target.pixels(); ++k) m[k] = target.listed[k];
         mask.flush();
-        if (!raycast) {
-            if (depth_mask.size() < target.pixels() * sizeof(float)) {
-                depth_mask = VulkanBuffer(*ctx, target.pixels() * sizeof(float), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
-            }
-            auto* z = static_cast<float*>(depth_mask.mapped());
-            for (size_t k = 0; k < target.pixels(); ++k) z[k] = target.listed[k] != 0 ? 1.0f : 0.0f;
-            depth_mask.flush();
+    } else if (target.masked) {  // the raster passes' depth mask
+        if (depth_mask.size() < target.pixels() * sizeof(float)) {
+            depth_mask = VulkanBuffer(*ctx, target.pixels() * sizeof(float), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
         }
+        auto* z = static_cast<float*>(depth_mask.mapped());
+        for (size_t k = 0; k < target.pixels(); ++k) z[k] = target.listed[k] != 0 ? 1.0f : 0.0f;
+        depth_mask.flush();
     }
 }
 
@@ -981,7 +978,8 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_layout, 0, 1, &slot.set, 0, nullptr);
     const bool primary = kind == PassKind::primary;
     const bool shadow = has_light() && !primary;  // a primary pass has no light (ray-cast passes return first)
-    const int32_t flags = (target.masked ? HAB_FLAG_MASK : 0) | (has_light() ? HAB_FLAG_LIGHT : 0) |
+    // HAB_FLAG_MASK: the ray-cast shader's mask; a raster pass masks a pixel list by depth.
+    const int32_t flags = (target.masked && raycast ? HAB_FLAG_MASK : 0) | (has_light() ? HAB_FLAG_LIGHT : 0) |
                           (scene.textures.empty() ? 0 : HAB_FLAG_TEXTURES) |
                           (scene.animated.empty() ? 0 : HAB_FLAG_MOTION) |
                           (options.raycast_brute_force ? HAB_FLAG_BRUTE_FORCE : 0) |

@@ -99,7 +99,7 @@ struct PassConstants {
                            // tile's sample index i (ray-cast passes, the word's bits)
 };
 
-#define HAB_FLAG_MASK 1       // pixel list: shade only region pixels whose mask entry is non-zero
+#define HAB_FLAG_MASK 1       // ray-cast pixel list: shade only region pixels whose mask entry is non-zero
 #define HAB_FLAG_LIGHT 2      // the scene has at least one area light
 #define HAB_FLAG_DEBUG_T 4    // ray-cast pass: write t_0..t_3 of the pixel instead of radiance
 #define HAB_FLAG_DEBUG_NAN 8  // NaN radiance at surfaces seen by target pixels with odd a + b (tests)
