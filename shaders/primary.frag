@@ -12,7 +12,11 @@ layout(location = 2) out vec4 out_emission;       // rgb L_e, w = 0
 
 void main() {
     ivec2 target_pixel = ivec2(gl_FragCoord.xy);
-    // No discard here: a pixel list masks its unlisted pixels by their depth (vulkan_renderer.cpp).
+    // A pixel list masks its unlisted pixels by their depth (vulkan_renderer.cpp), and
+    // HAB_FLAG_MASK is never set for a raster pass, so this discard is never taken. It stays:
+    // without one, lavapipe (Mesa 22.3.6) leaks about 970 kB per process once a pixel list's
+    // primary pass has run (LeakSanitizer, 532 allocations inside libvulkan_lvp.so).
+    if (masked_out(target_pixel)) discard;
     vec3 p;
     vec2 uv;
     visible_surface(target_pixel, p, uv);
