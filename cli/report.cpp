@@ -181,6 +181,8 @@ ordered_json renderer_json(const Renderer& renderer) {
             {"submissions", s.submissions},
             {"shadow_resolution", vulkan->shadow_resolution()},
             {"shadow_cubes_per_resolution", shadow_cubes_per_resolution(s)},
+            {"shadow_atlas_bytes", s.shadow_atlas_bytes},
+            {"max_target_image_bytes", s.max_target_image_bytes},
             {"nonfinite_samples", s.nonfinite_samples}};
 }
 

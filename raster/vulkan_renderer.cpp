@@ -33,8 +33,9 @@ constexpr VkDeviceSize kMaxReadbackBytes = VkDeviceSize{32} << 20;  // per ring 
 // an attachment is grown to cover earlier needs too only while it does.
 constexpr uint64_t kMaxTargetLayerBytes = uint64_t{128} << 20;
 constexpr float kShadowNear = 1e-3f;
-// The shadow atlas holds the cubes of up to this many bytes of a submission's samples (at least
-// one sample's, which may be more: init refuses only beyond half the machine's memory).
+// The shadow atlas holds the cubes of one group of passes (passes_per_rendering), within this
+// many bytes at the full face size (at least one sample's, which may be more: init refuses only
+// beyond half the machine's memory).
 constexpr uint64_t kShadowAtlasBudget = uint64_t{256} << 20;
 
 gpu::vec4 vec4_of(const Vec3f& v, double w) {
@@ -181,8 +182,9 @@ struct VulkanRenderer::Impl {
     std::vector<LightRange> light_ranges;
     uint32_t total_light_samples = 0;  // all lights' k together
     uint32_t pass_shadow_resolution = 0;  // the current request's faces (shadow_resolution_of_stride)
-    // Samples of one submission whose cubes the atlas holds at once: sample b of a group has its
-    // light samples in layers b · K + (light's first sample) + j, K = total_light_samples (record).
+    // Samples whose cubes the atlas holds at once, those of one group of a submission's passes
+    // (passes_per_rendering): sample b of a group has its light samples in layers
+    // b · K + (light's first sample) + j, K = total_light_samples (record).
     uint32_t shadow_batch = 1;
     uint32_t t_stride = 1;             // vec4s per entry of the per-pixel t buffer
     bool device_sobol = false;         // HAB_FLAG_DEVICE_SOBOL: the buffer holds seed words per pixel instead
@@ -279,15 +281,21 @@ struct VulkanRenderer::Impl {
     uint32_t passes_per_rendering(uint32_t count, bool shadow, const Target& target, uint32_t attachments) const {
         if (!options.batch_renderings) return 1;
         uint64_t group = count;
-        if (shadow) {
-            const uint64_t cube_bytes = uint64_t{HAB_SHADOW_FACES} * pass_shadow_resolution * pass_shadow_resolution * 4;
-            group = std::min(group, options.shadow_group_bytes / (cube_bytes * std::max<uint32_t>(total_light_samples, 1)));
+        if (shadow) {  // within shadow_group_bytes at this request's faces, and within the atlas
+            group = std::min<uint64_t>(
+                {group, shadow_group_samples(pass_shadow_resolution, total_light_samples), shadow_batch});
         }
         // The images reach the region's far corner.
         const uint64_t layer_bytes = uint64_t{target.region_x + target.region_width} *
                                      (target.region_y + target.region_height) * 16 * attachments;
         group = std::min(group, kMaxTargetLayerBytes / layer_bytes);
         return static_cast<uint32_t>(std::max<uint64_t>(group, 1));
+    }
+    // Passes whose cubes (faces of `res` texels, `k` light samples a pass) fit in
+    // options.shadow_group_bytes (at least 1).
+    uint64_t shadow_group_samples(uint32_t res, uint64_t k) const {
+        const uint64_t cube_bytes = uint64_t{HAB_SHADOW_FACES} * res * res * 4;
+        return std::max<uint64_t>(options.shadow_group_bytes / (cube_bytes * std::max<uint64_t>(k, 1)), 1);
     }
     uint32_t rendering_group = 1;  // passes_per_rendering of the current request's submissions
     uint32_t shadow_resolution_of_stride(int stride) const {
@@ -390,9 +398,15 @@ void VulkanRenderer::Impl::init() {
         const uint64_t sample_bytes = uint64_t{HAB_SHADOW_TILES_Y} * atlas_width * options.shadow_resolution * 4 * k;
         const uint64_t layer_limit =
             std::min(ctx->limits().maxImageArrayLayers, ctx->limits().maxFramebufferLayers) / k;
+        // The atlas holds one group's cubes at a time (record renders a group's cubes, then its
+        // passes): the largest group is that of the smallest faces, the coarse levels'.
+        const uint32_t smallest_faces =
+            options.coarse_shadow_resolution != 0 ? options.coarse_shadow_resolution : options.shadow_resolution;
+        const uint64_t largest_group = options.batch_renderings ? shadow_group_samples(smallest_faces, k) : 1;
         shadow_batch = static_cast<uint32_t>(std::clamp<uint64_t>(
-            std::min({kShadowAtlasBudget / sample_bytes, layer_limit, uint64_t{options.max_samples_per_submission}}), 1,
-            options.max_samples_per_submission));
+            std::min({largest_group, kShadowAtlasBudget / sample_bytes, layer_limit,
+                      uint64_t{options.max_samples_per_submission}}),
+            1, options.max_samples_per_submission));
     }
     upload_scene();
     create_pipelines();
@@ -565,6 +579,8 @@ void VulkanRenderer::Impl::upload_scene() {
     vertices.flush();
     vertex_view = texel_view(vertices);
     uniforms = VulkanBuffer(*ctx, sizeof(gpu::SceneUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
+    stats.shadow_atlas_bytes = uint64_t{HAB_SHADOW_TILES_X} * options.shadow_resolution * HAB_SHADOW_TILES_Y *
+                               options.shadow_resolution * 4 * shadow_layers();
     shadow_depth = VulkanImage(*ctx, HAB_SHADOW_TILES_X * options.shadow_resolution,
                                HAB_SHADOW_TILES_Y * options.shadow_resolution, shadow_layers(), kDepthFormat,
                                VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT |
@@ -1123,7 +1139,6 @@ void VulkanRenderer::Impl::run_passes(const Lattice& lattice, const Target& targ
     const VkDeviceSize pass_bytes = static_cast<VkDeviceSize>(target.pixels()) * 16 * attachments;
     uint32_t batch = static_cast<uint32_t>(std::clamp<VkDeviceSize>(
         kMaxReadbackBytes / pass_bytes, 1, std::min(options.max_samples_per_submission, request.sample_count())));
-    if (!raycast && kind != PassKind::primary && has_light()) batch = std::min(batch, shadow_batch);  // the atlas's layers
     if (!raycast) batch = std::min(batch, ctx->limits().maxFramebufferLayers);  // a submission's passes are layers
     if (raycast) {  // the batch's tiles within the device's image and framebuffer sides
         const VkPhysicalDeviceLimits& limits = ctx->limits();

@@ -85,6 +85,7 @@ struct VulkanRenderStats {
     uint64_t shadow_renderings = 0;  // renderings they took (a submission's cubes share one, layered)
     std::map<uint32_t, uint64_t> shadow_passes_per_resolution;  // the same per face resolution (texels a side)
     std::vector<uint64_t> shadow_passes_per_light;  // the same per light of the scene
+    uint64_t shadow_atlas_bytes = 0;  // the shadow maps' texels (the cubes of one group of passes)
     uint64_t submissions = 0;
     uint64_t target_renderings = 0;  // renderings the raster passes took (a submission's passes share one)
     uint64_t target_image_bytes = 0;      // the target attachments' texels now (colour and depth, every layer)

@@ -162,6 +162,12 @@ TEST_CASE("hab render/sim --coarse-shadow-resolution: smaller cubes for coarse l
     CHECK(o["renderer"]["shadow_cubes_per_resolution"].size() == 1);
     CHECK(o["renderer"]["shadow_cubes_per_resolution"].contains("128"));
     CHECK(c["renderer"]["shadow_cubes"] == o["renderer"]["shadow_cubes"]);  // the same passes, smaller cubes
+    // The atlas holds one group's cubes at 128^2 faces (384 KiB a pass): 5 passes within the 2 MiB
+    // of a group without coarse cubes, a submission's 16 with faces of 16 texels.
+    const uint64_t cube_128 = uint64_t{6} * 128 * 128 * 4;
+    CHECK(o["renderer"]["shadow_atlas_bytes"] == 5 * cube_128);
+    CHECK(c["renderer"]["shadow_atlas_bytes"] == 16 * cube_128);
+    CHECK(o["renderer"]["max_target_image_bytes"].get<uint64_t>() >= uint64_t{129} * 129 * 20);  // colour and depth
     CHECK(contains(coarse.out, "vulkan shadow cubes per face resolution: 128x128: "));
     CHECK(contains(coarse.out, "vulkan validation messages: 0"));
     using namespace std::string_literals;

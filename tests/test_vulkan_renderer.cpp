@@ -309,6 +309,34 @@ TEST_CASE("vulkan: layered target images stay bounded when small targets of many
     require_validation_clean(a);
 }
 
+TEST_CASE("vulkan: the shadow atlas holds one group's cubes, and a submission is not cut to it") {
+    // record renders a group's cubes, then its passes, so the atlas needs one group's layers:
+    // at faces of 256 texels (1.5 MiB a cube) a group of the 2 MiB budget is one pass; with
+    // coarse faces of 64 texels (96 KiB) it is a whole submission of 16. Faces of 1024 texels
+    // (24 MiB a cube) used to cut a submission to 10 passes (the 256 MiB atlas budget); now
+    // the submission keeps 16 passes, one group each, and the bits do not change.
+    const uint64_t cube_256 = uint64_t{6} * 256 * 256 * 4;
+    VulkanRendererOptions full = test_options(), coarse = test_options(), single = test_options();
+    coarse.coarse_shadow_resolution = 64;
+    single.batch_renderings = false;
+    single.coarse_shadow_resolution = 64;
+    CHECK(cornell(full)->stats().shadow_atlas_bytes == cube_256);
+    CHECK(cornell(coarse)->stats().shadow_atlas_bytes == 16 * cube_256);
+    CHECK(cornell(single)->stats().shadow_atlas_bytes == cube_256);
+
+    VulkanRendererOptions large = test_options(), large_single = test_options();
+    large.shadow_resolution = large_single.shadow_resolution = 1024;
+    large_single.batch_renderings = false;
+    auto a = cornell(large), b = cornell(large_single);
+    CHECK(a->stats().shadow_atlas_bytes == uint64_t{6} * 1024 * 1024 * 4);
+    const Lattice lattice(16, 16, 2);
+    const ShadeResult grouped = shade(*a, lattice, PixelSet::lattice_level(1), 0, 16);
+    CHECK(a->stats().submissions == 1);
+    CHECK(a->stats().shadow_renderings == 16);
+    CHECK(same_bits(grouped, shade(*b, lattice, PixelSet::lattice_level(1), 0, 16)));
+    require_validation_clean(*a);
+}
+
 TEST_CASE("vulkan: results are bit-identical run to run") {
     const Lattice lattice(33, 33, 3);
     std::vector<ShadeResult> runs[2];
