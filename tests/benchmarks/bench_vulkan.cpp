@@ -7,6 +7,7 @@
 //
 //   build/tests/benchmarks/bench_vulkan [--size 512] [--levels 4] [--passes 32] [--shadow 512]
 //                                       [--coarse N (coarse levels' cubes; 0 off)] [--device N]
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -33,6 +34,27 @@ double seconds_per_pass(VulkanRenderer& r, const Lattice& lattice, const PixelSe
     return std::chrono::duration<double>(Clock::now() - start).count() / passes;
 }
 
+// Seconds per pass of each renderer on the same request shape: the median of `rounds`
+// measurements, taken in turns (round k starts with renderer k mod n), so that the machine's
+// drift and noise fall on every column alike.
+std::vector<double> side_by_side(const std::vector<VulkanRenderer*>& renderers, const Lattice& lattice,
+                                 const PixelSet& set, uint32_t passes, int rounds) {
+    const size_t n = renderers.size();
+    std::vector<std::vector<double>> times(n);
+    for (int round = 0; round < rounds; ++round) {
+        for (size_t k = 0; k < n; ++k) {
+            const size_t which = (k + static_cast<size_t>(round)) % n;
+            times[which].push_back(seconds_per_pass(*renderers[which], lattice, set, passes));
+        }
+    }
+    std::vector<double> medians;
+    for (std::vector<double>& t : times) {
+        std::sort(t.begin(), t.end());
+        medians.push_back(t[t.size() / 2]);
+    }
+    return medians;
+}
+
 // A quad filling the view at the back wall's depth, no light: the cheapest full-screen pass
 // the same raster pipeline can draw (no shadow pass, no lighting).
 TriangleScene trivial_scene() {
@@ -51,7 +73,7 @@ TriangleScene trivial_scene() {
 }  // namespace
 
 int main(int argc, char** argv) {
-    int size = 512, levels = 4, device = -1;
+    int size = 512, levels = 4, device = -1, rounds = 3;
     uint32_t passes = 32, shadow = 512, coarse = 0;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];
@@ -62,6 +84,7 @@ int main(int argc, char** argv) {
         else if (key == "--shadow") shadow = static_cast<uint32_t>(value);
         else if (key == "--coarse") coarse = static_cast<uint32_t>(value);
         else if (key == "--device") device = static_cast<int>(value);
+        else if (key == "--rounds") rounds = static_cast<int>(std::max(1L, value));
         else {
             std::fprintf(stderr, "bench_vulkan: unknown option %s\n", argv[i]);
             return 2;
@@ -86,21 +109,21 @@ int main(int argc, char** argv) {
         const Lattice lattice(size, size, levels);
         std::printf("device: %s\n", r.context().device_info().name.c_str());
         std::printf("image %dx%d, levels %d (padded %dx%d), shadow cube faces %u^2 (coarse levels: %s), %u passes per "
-                    "figure, up to %u per submission\n\n",
+                    "figure, up to %u per submission;\neach figure the median of %d rounds (--rounds), taken in turns with "
+                    "the other columns of its row\n\n",
                     size, size, levels, lattice.padded_width(), lattice.padded_height(), shadow,
                     coarse == 0 ? "the same" : ("at least " + std::to_string(coarse) + "^2").c_str(), passes,
-                    options.max_samples_per_submission);
+                    options.max_samples_per_submission, rounds);
 
         const PixelSet one = PixelSet::list({Pixel{size / 2, size / 2}});
-        const double fixed = seconds_per_pass(r, lattice, one, passes);
-        const double fixed_single = seconds_per_pass(r_single, lattice, one, passes);
-        const double fixed_unlit = seconds_per_pass(r_unlit, lattice, one, passes);
-        const double fixed_trivial = seconds_per_pass(trivial, lattice, one, passes);
+        const std::vector<double> fixed_costs = side_by_side({&r, &r_single, &r_unlit, &trivial}, lattice, one, passes, rounds);
+        const double fixed = fixed_costs[0], fixed_single = fixed_costs[1], fixed_unlit = fixed_costs[2],
+                     fixed_trivial = fixed_costs[3];
         std::printf("fixed cost per pass (a 1-pixel list): %.3f ms with the shadow cube (%.3f ms one rendering per "
                     "pass), %.3f ms without light, %.3f ms trivial\n",
                     fixed * 1e3, fixed_single * 1e3, fixed_unlit * 1e3, fixed_trivial * 1e3);
         const PixelSet full_set = PixelSet::lattice_level(levels);
-        const double t_trivial = seconds_per_pass(trivial, lattice, full_set, passes);
+        const double t_trivial = side_by_side({&trivial}, lattice, full_set, passes, rounds)[0];
         const double full_pixels = static_cast<double>(lattice.padded_pixels());
         std::printf("trivial full-screen pass %dx%d: %.3f ms, %.1f Mpixel/s (the fill rate)\n\n",
                     lattice.padded_width(), lattice.padded_height(), t_trivial * 1e3, full_pixels / t_trivial / 1e6);
@@ -109,9 +132,8 @@ int main(int argc, char** argv) {
                     "1 rendering", "Msamples/s", "ms/pass unlit", "x trivial", "x (share + fixed)", "unlit x (s + f)");
         for (int level = 0; level <= levels; ++level) {
             const PixelSet set = PixelSet::lattice_level(level);
-            const double t = seconds_per_pass(r, lattice, set, passes);
-            const double t_single = seconds_per_pass(r_single, lattice, set, passes);
-            const double t_unlit = seconds_per_pass(r_unlit, lattice, set, passes);
+            const std::vector<double> row = side_by_side({&r, &r_single, &r_unlit}, lattice, set, passes, rounds);
+            const double t = row[0], t_single = row[1], t_unlit = row[2];
             const double pixels = static_cast<double>(lattice.points(level));
             const double share = t_trivial * pixels / full_pixels;  // this level's share of the fill rate
             std::printf("%-6d %4dx%-5d %6u %10.3f %12.3f %12.2f %14.3f %12.2f %18.2f %18.2f\n", level,
@@ -123,7 +145,7 @@ int main(int argc, char** argv) {
         // or its listed pixels? Every k-th pixel of the full-resolution target, so that the
         // bounding box is always (nearly) the whole image.
         {
-            const double t_full = seconds_per_pass(r, lattice, full_set, passes);
+            const double t_full = side_by_side({&r}, lattice, full_set, passes, rounds)[0];
             std::printf("\npixel lists over the whole image (bounding box %dx%d): ms/pass (one rendering per pass), "
                         "against %.3f ms for the whole level\n",
                         lattice.padded_width(), lattice.padded_height(), t_full * 1e3);
@@ -133,8 +155,8 @@ int main(int argc, char** argv) {
                     list.push_back(Pixel{k % lattice.padded_width(), k / lattice.padded_width()});
                 }
                 list.push_back(Pixel{lattice.padded_width() - 1, lattice.padded_height() - 1});
-                const double t = seconds_per_pass(r, lattice, PixelSet::list(list), passes);
-                const double t_single = seconds_per_pass(r_single, lattice, PixelSet::list(list), passes);
+                const std::vector<double> row = side_by_side({&r, &r_single}, lattice, PixelSet::list(list), passes, rounds);
+                const double t = row[0], t_single = row[1];
                 std::printf("  every %4d-th pixel (%6zu listed, %5.1f%%): %8.3f ms (%.3f ms)\n", every, list.size(),
                             100.0 * static_cast<double>(list.size()) / full_pixels, t * 1e3, t_single * 1e3);
             }
