@@ -7,6 +7,7 @@
 //
 //   build/tests/benchmarks/bench_vulkan [--size 512] [--levels 4] [--passes 32] [--shadow 512]
 //                                       [--coarse N (coarse levels' cubes; 0 off)] [--device N]
+//                                       [--rounds 3 (measurements per figure, their median)]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "hw_model/lattice.hpp"
 #include "hw_model/sampler.hpp"
