@@ -64,10 +64,15 @@ std::vector<std::string> memory_energy_lines(const nlohmann::json& stats, const 
                                     micro("energy_pj.total"), micro("energy_pj.dram.total"), micro("energy_pj.dram.activate"),
                                     micro("energy_pj.dram.read"), micro("energy_pj.dram.write"),
                                     micro("energy_pj.dram.refresh"), micro("energy_pj.dram.background"),
-                                    memory.sram.bytes > 0 ? ", level store " + micro("energy_pj.sram.total") : "", by_client));
-    } else if (memory.sram.bytes > 0) {
-        lines.push_back(fmt::format("energy: level store {} uJ (the flat memory has no energy model; memory.kind \"dram\" does)",
-                                    micro("energy_pj.sram.total")));
+                                    (memory.sram.bytes > 0 ? ", level store " + micro("energy_pj.sram.total") : "") +
+                                        (memory.cache.bytes > 0 ? ", record cache " + micro("energy_pj.cache.total") : ""),
+                                    by_client));
+    } else if (memory.sram.bytes > 0 || memory.cache.bytes > 0) {
+        lines.push_back(fmt::format("energy: {}{} uJ (the flat memory has no energy model; memory.kind \"dram\" does)",
+                                    memory.sram.bytes > 0 ? "level store " + micro("energy_pj.sram.total") : "",
+                                    memory.cache.bytes > 0 ? std::string(memory.sram.bytes > 0 ? ", " : "") +
+                                                                 "record cache " + micro("energy_pj.cache.total")
+                                                           : ""));
     }
     return lines;
 }
@@ -347,9 +352,24 @@ int run_sim(const SimOptions& options) {
                            static_cast<double>(std::max<uint64_t>(1, on_chip + stat("memory.reads") + stat("memory.writes"))));
         }
     }
+    if (plan.hardware.memory.cache.bytes > 0) {
+        const auto stat = [&](const char* key) { return result.stats.at(key).get<uint64_t>(); };
+        const uint64_t reads = stat("cache.read_hits") + stat("cache.read_misses");
+        fmt::print("record cache: {} bytes; line reads {:.1f}% hits ({} of {}), {} write hits, {} writes around it; "
+                   "{} fills, {} write-backs ({} at the end of the frame, {} cycles)\n",
+                   plan.hardware.memory.cache.bytes,
+                   100.0 * static_cast<double>(stat("cache.read_hits")) / static_cast<double>(std::max<uint64_t>(reads, 1)),
+                   stat("cache.read_hits"), reads, stat("cache.write_hits"), stat("cache.write_arounds"), stat("cache.fills"),
+                   stat("cache.writebacks") + stat("cache.flush_writebacks"), stat("cache.flush_writebacks"),
+                   result.cycles - stat("cycles.before_flush"));
+    }
     for (const std::string& line : memory_energy_lines(result.stats, plan.hardware.memory)) fmt::print("{}\n", line);
-    fmt::print("passes: {} ({} geometry submissions)\n", result.stats.at("renderer.passes").get<uint64_t>(),
-               result.stats.at("renderer.geometry_submissions").get<uint64_t>());
+    fmt::print("passes: {} ({} geometry submissions{})\n", result.stats.at("renderer.passes").get<uint64_t>(),
+               result.stats.at("renderer.geometry_submissions").get<uint64_t>(),
+               plan.hardware.renderer_port.order == "tile"
+                   ? fmt::format(", {} tiles of {} points", result.stats.at("renderer.tiles").get<uint64_t>(),
+                                 plan.hardware.renderer_port.tile_points)
+                   : std::string());
     for (const std::string& line : renderer_report(*scene_renderer)) fmt::print("{}\n", line);
     fmt::print("wall time: {:.3g} s ({:.3g} s in the renderer, {:.3g} s in the model)\n", result.wall_seconds,
                result.renderer_seconds, model_seconds);

@@ -201,3 +201,29 @@ TEST_CASE("a final scan-out frame longer than the watchdog is movement, not a ha
     const std::string cycles = sim.out.substr(sim.out.find("cycles: "));
     CHECK(contains(cycles, "with the final scan-out frame"));
 }
+
+TEST_CASE("hab sim with a record cache and tile order prints them and writes the same image", "[controller][cli][cache]") {
+    Sandbox box;
+    box.write("dram.json", R"({"memory": {"kind": "dram"}})");
+    box.write("cached.json",
+              R"({"memory": {"kind": "dram", "cache": {"bytes": 8192}}, "renderer_port": {"order": "tile", "tile_points": 8}})");
+    const Run plain = box.hab(with(kTiny, {"--hw", "dram.json", "--out", "plain.exr"}));
+    const Run cached = box.hab(with(kTiny, {"--hw", "cached.json", "--stats", "stats.json", "--out", "cached.exr"}));
+    INFO(cached.out << cached.err);
+    REQUIRE(plain.exit_code == 0);
+    REQUIRE(cached.exit_code == 0);
+    CHECK(contains(cached.out, "record cache: 8192 bytes; line reads "));
+    CHECK(contains(cached.out, "tiles of 8 points"));
+    CHECK(contains(cached.out, ", record cache "));  // its energy in the energy line
+    CHECK(!contains(plain.out, "record cache"));
+    CHECK(hab::read_exr(box.path("cached.exr")) == hab::read_exr(box.path("plain.exr")));
+    const nlohmann::json stats = nlohmann::json::parse(read_text(box.work / "stats.json"));
+    CHECK(stats.at("configuration").at("hardware").at("memory").at("cache").at("bytes") == 8192);
+    CHECK(stats.at("stats").at("cache.read_hits").get<uint64_t>() > 0);
+    // A cache that is not a whole number of sets is refused naming the key, and nothing is written.
+    box.write("bad.json", R"({"memory": {"cache": {"bytes": 1000}}})");
+    const Run bad = box.hab(with(kTiny, {"--hw", "bad.json", "--out", "bad.exr"}));
+    CHECK(bad.exit_code != 0);
+    CHECK(contains(bad.err, "memory.cache.bytes"));
+    CHECK(!fs::exists(box.work / "bad.exr"));
+}

@@ -162,6 +162,7 @@ struct Case {
     bool geometry = false;     // criterion 4 (ALGORITHM.md §9)
     bool demodulate = false;   // §10
     const char* dram = nullptr;  // a DRAM preset for the memory (refreshing often), else the flat memory
+    bool tiled_cache = false;    // a small record cache and the tile-ordered renderer port
 };
 
 std::unique_ptr<Renderer> make_renderer(const std::string& scene) {
@@ -176,7 +177,7 @@ const std::vector<Case>& cases();
 std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy policy) {
     INFO((c.dram != nullptr ? c.dram : "flat") << " memory, " << c.scene << " " << c.width << "x" << c.height << " m=" << c.levels << " spp=" << c.spp << " alpha=" << c.alpha
                  << " nfail=" << c.n_fail << " propagate=" << c.propagate << " geometry=" << c.geometry
-                 << " demodulate=" << c.demodulate << " schedule=" << to_string(policy));
+                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " schedule=" << to_string(policy));
     auto renderer = make_renderer(c.scene);
     const Lattice lattice(c.width, c.height, c.levels);
     HierarchicalParams params;
@@ -201,6 +202,14 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
         config.memory.dram.t_refi = 3 * config.memory.dram.t_rfc;
         config.memory.sram.bytes = 30000;  // and a level store of the coarse levels
         if (std::string(c.dram) == "hbm2") config.memory.record_order = "level";  // their per-pixel records too
+    }
+    if (c.tiled_cache) {  // the order across points and the memory's timing change, the values must not
+        config.memory.cache.bytes = 4096;
+        config.memory.cache.ways = 2;
+        config.memory.cache.writeback_buffer = 8;
+        config.renderer_port.order = "tile";
+        config.renderer_port.tile_points = 4;
+        config.renderer_port.tile_samples = 3;
     }
     Controller controller(*renderer, lattice, params, config, policy);
     Differences lockstep;
@@ -339,6 +348,10 @@ const std::vector<Case>& cases() {
         {"softshadow", 33, 33, 4, 2.5, 1.0, 4, false, true, false},
         {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true, "hbm2"},
         {"noisy", 29, 17, 3, 6.0, 0.3, 6, true, false, false, "lpddr4-3200"},
+        // a record cache and tile order, on the flat memory and on a DRAM with a level store
+        {"noisy", 50, 23, 3, 4.0, 0.3, 8, false, false, false, nullptr, true},
+        {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true, "lpddr4-3200", true},
+        {"noisy-geometry", 33, 17, 4, 0.7, 0.3, 3, true, true, false, nullptr, true},
     };
     return all;
 }

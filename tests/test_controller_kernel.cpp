@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <map>
+#include <set>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,10 +14,13 @@
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/pyramid_memory.hpp"
 #include "hw_model/controller/renderer_port.hpp"
+#include "tests/memory_client.hpp"
 #include "tests/support.hpp"
 #include "hw_model/controller/simulator.hpp"
 
 using namespace hab::ctl;
+using hab::test::all_done;
+using hab::test::MemoryClient;
 
 namespace {
 
@@ -119,45 +123,6 @@ public:
 private:
     Link<int>& in_;
     int expected_;
-};
-
-bool all_done(const Simulator& sim) {
-    for (const auto& u : sim.units()) {
-        if (!u->done()) return false;
-    }
-    return true;
-}
-
-// A memory client: issues the given requests as fast as the link takes them and records the
-// cycle each response became visible.
-class MemoryClient : public Unit {
-public:
-    MemoryClient(std::string name, Link<MemRequest>& out, Link<MemResponse>& in, std::vector<MemRequest> requests)
-        : Unit(std::move(name)), out_(out), in_(in), requests_(std::move(requests)) {
-        produces(out_);
-        consumes(in_);
-    }
-    void tick(uint64_t cycle) override {
-        while (in_.can_pop()) {
-            in_.pop();
-            response_cycles.push_back(cycle);
-        }
-        if (next_ < requests_.size() && out_.can_push()) {
-            out_.push(requests_[next_++]);
-            issue_cycles.push_back(cycle);
-        }
-        set_state(done() ? UnitState::idle : UnitState::busy);
-    }
-    std::string waiting_on() const override { return "responses"; }
-    bool done() const override { return response_cycles.size() == requests_.size(); }
-    std::vector<uint64_t> issue_cycles;
-    std::vector<uint64_t> response_cycles;
-
-private:
-    Link<MemRequest>& out_;
-    Link<MemResponse>& in_;
-    std::vector<MemRequest> requests_;
-    size_t next_ = 0;
 };
 
 struct MemoryBench {
@@ -561,6 +526,71 @@ private:
 };
 
 }  // namespace
+
+TEST_CASE("tile order: a group's submissions set up first, then its fragments tile by tile, a point's samples in order",
+          "[controller][timing][tile]") {
+    auto renderer = hab::test::integrand_renderer([](const hab::SampleContext&) { return hab::test::grey(0.5); });
+    const hab::Lattice lattice(17, 9, 2);
+    struct Pass {
+        const char* name;
+        hab::PixelSet pixels;
+        int stride;  // of the pass's target, in pixels
+    };
+    const std::vector<Pass> passes = {
+        {"level 2 (full resolution)", hab::PixelSet::lattice_level(2), 1},
+        {"level 1 (stride 2)", hab::PixelSet::lattice_level(1), 2},
+        {"a pixel list", hab::PixelSet::list({{16, 8}, {0, 0}, {5, 1}, {4, 4}, {3, 3}, {9, 0}, {8, 7}}), 1},
+    };
+    for (const Pass& pass : passes) {
+        for (const uint32_t rate : {1u, 3u}) {
+            INFO(pass.name << ", rate " << rate);
+            RendererPortConfig config{rate, 5};
+            config.order = "tile";
+            config.tile_points = 4;
+            config.tile_samples = 3;  // samples 0-7: groups of 3, 3 and 2
+            const size_t points = pass.pixels.whole_level ? static_cast<size_t>(lattice.points(pass.pixels.level))
+                                                          : pass.pixels.pixels.size();
+            Simulator sim;
+            auto& requests = sim.add_link<PassRequest>("passes", LinkParams{1, 1, 2});
+            auto& fragments = sim.add_link<Fragment>("fragments", LinkParams{1, rate, 64});
+            sim.add_unit<OnePass>(requests, PassRequest{0, PassKind::estimation, 2, 0, 8, pass.pixels});
+            sim.add_unit<RendererPort>("port", config, *renderer, lattice, requests, fragments, nullptr, false,
+                                       StatsScope(sim.stats(), "renderer"));
+            auto& sink = sim.add_unit<FragmentSink>(fragments, 8 * points);
+            sim.run([&] { return all_done(sim); }, 100000);
+            const auto& f = sink.fragments;
+            REQUIRE(f.size() == 8 * points);
+            // Every (point, sample) once; a point's samples in index order.
+            std::map<std::pair<int, int>, std::vector<uint32_t>> per_point;
+            for (const Fragment& x : f) per_point[{x.pixel.x, x.pixel.y}].push_back(x.sample);
+            CHECK(per_point.size() == points);
+            for (const auto& [pixel, samples] : per_point) CHECK(samples == std::vector<uint32_t>{0, 1, 2, 3, 4, 5, 6, 7});
+            // Within a group the tiles come one after the other, never back; a group ends before the next.
+            const int side = 4 * pass.stride;
+            const auto group = [](uint32_t sample) { return sample / 3; };
+            std::set<std::pair<uint32_t, long>> tiles_seen;
+            for (size_t k = 1; k < f.size(); ++k) {
+                const long tile = (f[k].pixel.y / side) * 1000 + f[k].pixel.x / side;
+                const long before = (f[k - 1].pixel.y / side) * 1000 + f[k - 1].pixel.x / side;
+                CHECK(group(f[k].sample) >= group(f[k - 1].sample));
+                if (group(f[k].sample) == group(f[k - 1].sample) && tile != before) {
+                    CHECK(tiles_seen.insert({group(f[k].sample), before}).second);  // left for good
+                }
+            }
+            for (size_t k = 0; k + 1 < f.size(); ++k) CHECK(!f[k].last_of_pass);
+            CHECK(f.back().last_of_pass);
+            // Per group: its submissions' setup, then ceil(points x samples / rate) cycles.
+            std::set<long> tiles;
+            for (const Fragment& x : f) tiles.insert((x.pixel.y / side) * 1000 + x.pixel.x / side);
+            CHECK(sim.stats().get("renderer.tiles") == 3 * tiles.size());
+            CHECK(sim.stats().get("renderer.geometry_submissions") == 8);
+            CHECK(sim.stats().get("renderer.setup_cycles") == 8 * 5);
+            uint64_t cycles = 0;
+            for (const uint64_t samples : {3u, 3u, 2u}) cycles += samples * 5 + (samples * points + rate - 1) / rate;
+            CHECK(sink.cycles.back() == 1 + cycles - 1 + 1);  // seen at cycle 1; last push, plus the link's latency
+        }
+    }
+}
 
 TEST_CASE("the renderer port streams fragments_per_cycle after submission_setup_cycles per submission",
           "[controller][timing]") {

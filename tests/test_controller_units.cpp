@@ -361,6 +361,10 @@ TEST_CASE("every key of the resolved configuration is declared once, with a row 
     all.memory.record_depth_words = false;
     all.memory.record_min_max = false;
     all.memory.record_order = "level";
+    all.memory.cache.bytes = 4096;
+    all.renderer_port.order = "tile";
+    all.renderer_port.tile_points = 8;
+    all.renderer_port.tile_samples = 4;
     const nlohmann::json resolved = to_json(all);
     std::set<std::string> written;
     leaf_keys(resolved, "", written);
@@ -375,6 +379,7 @@ TEST_CASE("every key of the resolved configuration is declared once, with a row 
     std::set<std::string> defaults;
     leaf_keys(to_json(ControllerConfig{}), "", defaults);
     for (const char* key : {"memory.kind", "memory.dram.preset", "memory.sram.bytes", "memory.record_order",
+                            "memory.cache.bytes", "renderer_port.order", "renderer_port.tile_points",
                             "word_format.integer_bits"}) {
         CHECK(defaults.count(key) == 0);
     }
@@ -654,6 +659,14 @@ TEST_CASE("fast-forward skips quiet cycles exactly as ticking them would", "[con
         c.memory.sram.ports = 1;
         c.memory.sram.banks = 2;
         cases.push_back({"level store", 45, 31, 3, 5.0, 0.3, SchedulePolicy::level_major, c});
+        c.memory.cache.bytes = 2048;  // and a record cache evicting all the time, fed tile by tile
+        c.memory.cache.ways = 2;
+        c.memory.cache.mshrs = 4;
+        c.memory.cache.writeback_buffer = 3;
+        c.renderer_port.order = "tile";
+        c.renderer_port.tile_points = 5;
+        c.renderer_port.tile_samples = 2;
+        cases.push_back({"record cache, tile order", 45, 31, 3, 5.0, 0.3, SchedulePolicy::sample_major, c});
     }
     for (const Case& k : cases) {
         INFO(k.name);

@@ -9,6 +9,7 @@
 #include "hw_model/controller/memory_energy.hpp"
 #include "hw_model/controller/memory_router.hpp"
 #include "hw_model/controller/pyramid_memory.hpp"
+#include "hw_model/controller/record_cache.hpp"
 #include "hw_model/controller/sram_memory.hpp"
 #include "hw_model/controller/refiner.hpp"
 #include "hw_model/controller/renderer_port.hpp"
@@ -168,6 +169,21 @@ struct Controller::Impl {
             sim.add_unit<SramMemory>("level_store", config.memory.sram, sram_clients, StatsScope(stats, kLevelStoreScope));
             clients = memory_clients;
         }
+        if (config.memory.cache.bytes > 0) {
+            // The record cache: every access bound for the pyramid memory passes through it.
+            std::vector<RecordCache::Client> cache_clients;
+            std::vector<PyramidMemory::Client> memory_clients;
+            for (const PyramidMemory::Client& c : clients) {
+                RecordCache::Client k{c.name, c.requests, c.responses,
+                                      &sim.add_link<MemRequest>(c.name + ".cache_misses", lc.memory_requests),
+                                      &sim.add_link<MemResponse>(c.name + ".cache_fills", lc.memory_responses)};
+                cache_clients.push_back(k);
+                memory_clients.push_back({c.name, k.to_memory, k.from_memory});
+            }
+            cache = &sim.add_unit<RecordCache>("record_cache", config.memory.cache, cache_clients,
+                                               StatsScope(stats, kRecordCacheScope));
+            clients = memory_clients;
+        }
         sim.add_unit<PyramidMemory>("pyramid_memory", config.memory, clients, StatsScope(stats, kPyramidMemoryScope),
                                     config.clock_mhz);
         stats.add_counter(std::string(kPyramidMemoryScope) + ".footprint_bytes") = store.footprint_bytes();
@@ -184,6 +200,7 @@ struct Controller::Impl {
     PyramidStore store;
     PassScheduler* scheduler = nullptr;
     ScanOut* scan_out = nullptr;
+    RecordCache* cache = nullptr;
     std::vector<std::string> client_names;  // the memories' clients
     bool ran = false;
 };
@@ -211,13 +228,21 @@ ControllerResult Controller::run() {
         if (on_frame) on_frame(frame, level, cycle);
     };
     const auto start = Clock::now();
-    const uint64_t cycles = s.sim.run([&] {
+    const auto all_done = [&] {
         if (!s.scheduler->finished() || !s.scan_out->done()) return false;
         for (const auto& unit : s.sim.units()) {
             if (!unit->done()) return false;
         }
         return true;
-    });
+    };
+    uint64_t cycles = s.sim.run(all_done);
+    if (s.cache != nullptr) {
+        // The frame ends with the record cache's dirty lines written back to the memory.
+        s.sim.stats().add_counter("cycles.before_flush") = cycles;
+        s.cache->begin_flush();
+        s.sim.rouse(*s.cache);
+        cycles = s.sim.run(all_done);
+    }
     const double wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
     const Lattice& lattice = s.lattice;
     // Reconstruction has no default constructor (its Lattice); every other member is set below,

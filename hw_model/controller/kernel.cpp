@@ -181,6 +181,13 @@ void Simulator::wake(Unit& unit, uint64_t c) {
     unit.wake_ = 0;
 }
 
+void Simulator::rouse(Unit& unit) {
+    if (unit.sleeping_) wake(unit, cycle_);
+    unit.asleep_ = false;
+    unit.wake_ = 0;
+    all_quiet_ = false;
+}
+
 void Simulator::step() {
     if (!started_) start();
     step_cycle();

@@ -39,6 +39,11 @@ SramEnergyFigures sram_energy_figures(const SramConfig& c) {
     return {c.read_pj_per_bit > 0 ? c.read_pj_per_bit : derived, c.write_pj_per_bit > 0 ? c.write_pj_per_bit : derived};
 }
 
+SramEnergyFigures cache_energy_figures(const CacheConfig& c) {
+    const double derived = sram_pj_per_bit(c.bytes);
+    return {c.read_pj_per_bit > 0 ? c.read_pj_per_bit : derived, c.write_pj_per_bit > 0 ? c.write_pj_per_bit : derived};
+}
+
 void add_memory_figures(const MemoryConfig& memory, double clock_mhz, uint64_t cycles, const std::vector<std::string>& clients,
                         StatsRegistry& stats) {
     const auto get = [&](const std::string& name) { return static_cast<double>(stats.get(name)); };
@@ -59,6 +64,22 @@ void add_memory_figures(const MemoryConfig& memory, double clock_mhz, uint64_t c
         for (size_t c = 0; c < clients.size(); ++c) {
             by_client[c] += 8 * (get(s + clients[c] + ".read_bytes") * f.read_pj_per_bit +
                                  get(s + clients[c] + ".write_bytes") * f.write_pj_per_bit);
+        }
+    }
+    if (memory.cache.bytes > 0) {
+        const std::string k = std::string(kRecordCacheScope) + ".";
+        stats.add_counter(k + "bytes_read") = stats.get(k + "read_bytes");
+        stats.add_counter(k + "bytes_written") = stats.get(k + "write_bytes");
+        const SramEnergyFigures f = cache_energy_figures(memory.cache);
+        const double read = 8 * get(k + "read_bytes") * f.read_pj_per_bit;
+        const double write = 8 * get(k + "write_bytes") * f.write_pj_per_bit;
+        sram_total += read + write;
+        stats.add_figure("energy_pj.cache.read", read);
+        stats.add_figure("energy_pj.cache.write", write);
+        stats.add_figure("energy_pj.cache.total", read + write);
+        for (size_t c = 0; c < clients.size(); ++c) {
+            by_client[c] += 8 * (get(k + clients[c] + ".read_bytes") * f.read_pj_per_bit +
+                                 get(k + clients[c] + ".write_bytes") * f.write_pj_per_bit);
         }
     }
     if (memory.kind != "dram") return;

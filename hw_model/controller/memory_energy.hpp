@@ -42,18 +42,21 @@ struct SramEnergyFigures {
 };
 // The configured figures; a figure of 0 takes sram_pj_per_bit(bytes).
 SramEnergyFigures sram_energy_figures(const SramConfig& config);
+SramEnergyFigures cache_energy_figures(const CacheConfig& config);  // the record cache's, alike
 
 // The statistics scopes the controller wires its memories with: PyramidMemory's counters are
 // "memory.<name>", the level store's "sram.<name>" (the figures below read them).
 inline constexpr const char* kPyramidMemoryScope = "memory";
 inline constexpr const char* kLevelStoreScope = "sram";
+inline constexpr const char* kRecordCacheScope = "cache";
 
 // Adds the derived statistics of a run of `cycles` controller cycles: for a DRAM,
 // dram.bytes_read / dram.bytes_written, dram.row_hit_rate, dram.bandwidth_utilisation and
 // energy_pj.dram.{activate,read,write,refresh,background,total}; for a level store,
 // sram.bytes_read / sram.bytes_written and energy_pj.sram.{read,write,total}; with a DRAM,
-// energy_pj.total and per client energy_pj.by_client.<client> (its own accesses: activates,
-// bursts, SRAM bits; refresh and background belong to no client). `clients` are the memory
+// with a record cache cache.bytes_read / cache.bytes_written and energy_pj.cache.{read,write,total};
+// with a DRAM, energy_pj.total and per client energy_pj.by_client.<client> (its own accesses:
+// activates, bursts, SRAM and cache bits; refresh and background belong to no client). `clients` are the memory
 // clients' names as the memories registered them.
 void add_memory_figures(const MemoryConfig& memory, double clock_mhz, uint64_t cycles, const std::vector<std::string>& clients,
                         StatsRegistry& stats);

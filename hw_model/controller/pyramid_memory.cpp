@@ -32,6 +32,14 @@ void declare_parameters(Parameters<MemoryConfig>& p) {
         .accepted_when([](const MemoryConfig& c) { return c.kind == "dram"; }, "only applies to \"kind\": \"dram\"")
         .written_when([](const MemoryConfig& c) { return c.kind == "dram"; });
     p.group("sram", &MemoryConfig::sram).written_when([](const MemoryConfig& c) { return c.sram.bytes > 0; });
+    p.group("cache", &MemoryConfig::cache).written_when([](const MemoryConfig& c) { return c.cache.bytes > 0; });
+    p.check([](ConfigReader& r, const MemoryConfig& c) {
+        try {
+            check_cache_config(c.cache);
+        } catch (const std::invalid_argument& error) {
+            r.fail(r.key_path("cache.bytes"), error.what());
+        }
+    });
     p.check([](ConfigReader& r, const MemoryConfig& c) {
         if (c.kind != "dram") return;
         try {

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "hw_model/controller/parameters.hpp"
+#include "hw_model/controller/record_cache.hpp"
 #include "hw_model/controller/sram_memory.hpp"
 #include "hw_model/controller/dram_timing.hpp"
 #include "hw_model/controller/messages.hpp"
@@ -39,6 +40,7 @@ struct MemoryConfig {
     std::string kind = "flat";
     DramConfig dram;
     SramConfig sram;
+    CacheConfig cache;  // the record cache above this memory (record_cache.hpp); 0 bytes: none
     // The record layout: false drops the 8 bytes of depth min/max each record carries from the
     // model's first layout (nothing reads them; criterion 4 reads the Z pyramid).
     bool record_depth_words = true;

@@ -57,6 +57,9 @@ public:
     uint64_t run(const std::function<bool()>& finished, uint64_t max_cycles = UINT64_MAX);
 
     uint64_t cycle() const { return cycle_; }  // cycles completed so far
+    // Ticks `unit` again from the next cycle on: for work given to it outside its links (the
+    // record cache's end-of-frame flush) while it was asleep or quiet.
+    void rouse(Unit& unit);
     const std::vector<std::unique_ptr<Unit>>& units() const { return units_; }
     const std::vector<std::unique_ptr<LinkBase>>& links() const { return links_; }
     // The watchdog's report: every unit's state and what it waits on, every non-empty link.

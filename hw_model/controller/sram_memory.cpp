@@ -52,49 +52,29 @@ SramMemory::SramMemory(std::string name, const SramConfig& config, std::vector<C
 }
 
 void SramMemory::tick(uint64_t cycle) {
-    bool worked = false, stalled = false;
-    while (!in_flight_.empty() && in_flight_.top().complete_cycle <= cycle) {
-        const InFlight& f = in_flight_.top();
-        Link<MemResponse>& out = *clients_[f.client].responses;
-        if (!out.can_push()) {
-            ++response_stall_cycles_;
-            stalled = true;
-            break;
-        }
-        out.push(f.response);
-        in_flight_.pop();
-        worked = true;
-    }
-    uint32_t started = 0;
-    const size_t n = clients_.size();
-    size_t first_unserved = next_client_;
-    bool advanced = false;
-    for (size_t k = 0, c = next_client_; k < n && started < config_.ports; ++k, c = c + 1 == n ? 0 : c + 1) {
+    bool stalled = false;
+    bool worked = in_flight_.deliver(cycle, [&](uint32_t c) -> Link<MemResponse>& { return *clients_[c].responses; }, stalled);
+    if (stalled) ++response_stall_cycles_;
+    next_client_ = serve_round_robin(next_client_, clients_.size(), config_.ports, [&](size_t c) {
         Link<MemRequest>& in = *clients_[c].requests;
-        if (!in.can_pop()) continue;
+        if (!in.can_pop()) return false;
         const uint32_t bank = bank_of(in.front().address);
         if (bank_free_[bank] > cycle) {
             ++bank_conflict_cycles_;
             stalled = true;
-            continue;
+            return false;
         }
         const MemRequest r = in.pop();
         const uint64_t beats = (uint64_t{std::max<uint32_t>(r.bytes, 1)} + config_.bytes_per_cycle - 1) / config_.bytes_per_cycle;
         bank_free_[bank] = cycle + beats;
-        in_flight_.push(InFlight{cycle + config_.latency_cycles + beats - 1, order_++, static_cast<uint32_t>(c),
-                                 MemResponse{r.op, r.tag}});
+        in_flight_.schedule(cycle + config_.latency_cycles + beats - 1, static_cast<uint32_t>(c), MemResponse{r.op, r.tag});
         (r.op == MemOp::read ? reads_ : writes_) += 1;
         (r.op == MemOp::read ? read_bytes_ : write_bytes_) += r.bytes;
         *(r.op == MemOp::read ? client_reads_ : client_writes_)[c] += 1;
         *(r.op == MemOp::read ? client_read_bytes_ : client_write_bytes_)[c] += r.bytes;
-        ++started;
         worked = true;
-        if (!advanced) {
-            first_unserved = c + 1 == n ? 0 : c + 1;
-            advanced = true;
-        }
-    }
-    next_client_ = first_unserved;
+        return true;
+    });
     set_state(worked ? UnitState::busy : stalled ? UnitState::stalled : in_flight_.empty() ? UnitState::idle : UnitState::busy);
 }
 
@@ -103,9 +83,9 @@ Unit::Quiet SramMemory::quiet(uint64_t from) {
     response_stall_ = false;
     blocked_heads_ = 0;
     if (!in_flight_.empty()) {
-        const InFlight& f = in_flight_.top();
-        if (f.complete_cycle > from) {
-            until = f.complete_cycle;
+        const DueResponses::Due& f = in_flight_.next();
+        if (f.cycle > from) {
+            until = f.cycle;
         } else if (!clients_[f.client].responses->full()) {
             return Quiet{from, state(), false};
         } else {
@@ -131,7 +111,7 @@ void SramMemory::skip(uint64_t cycles) {
 std::string SramMemory::waiting_on() const {
     if (in_flight_.empty()) return "requests from its clients";
     return std::to_string(in_flight_.size()) + " SRAM access(es) in flight, next completes at cycle " +
-           std::to_string(in_flight_.top().complete_cycle);
+           std::to_string(in_flight_.next().cycle);
 }
 
 }  // namespace hab::ctl

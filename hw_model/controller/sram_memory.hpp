@@ -9,10 +9,10 @@
 // Statistics under "sram.": reads, writes, read_bytes, write_bytes, bank_conflict_cycles, per
 // client sram.<client>.reads|writes.
 #include <cstdint>
-#include <queue>
 #include <string>
 #include <vector>
 
+#include "hw_model/controller/memory_ports.hpp"
 #include "hw_model/controller/parameters.hpp"
 #include "hw_model/controller/messages.hpp"
 #include "hw_model/controller/stats.hpp"
@@ -52,21 +52,11 @@ public:
     void skip(uint64_t cycles) override;
 
 private:
-    struct InFlight {
-        uint64_t complete_cycle;
-        uint64_t order;
-        uint32_t client;
-        MemResponse response;
-        bool operator>(const InFlight& o) const {
-            return complete_cycle != o.complete_cycle ? complete_cycle > o.complete_cycle : order > o.order;
-        }
-    };
     SramConfig config_;
     std::vector<Client> clients_;
     std::vector<uint64_t> bank_free_;
     size_t next_client_ = 0;
-    uint64_t order_ = 0;
-    std::priority_queue<InFlight, std::vector<InFlight>, std::greater<InFlight>> in_flight_;
+    DueResponses in_flight_;
     uint64_t blocked_heads_ = 0;  // in the quiet stretch: heads waiting for their banks
     bool response_stall_ = false;
     uint64_t& reads_;
