@@ -454,6 +454,11 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
                       "Criterion 4: localize where the Z pyramid of the primary passes sees an object edge, a crease "
                       "or a depth step (ALGORITHM.md 9) [default: on for the hierarchical method, off with --paper]");
     command->add_flag("--no-geometry-criterion", o.geometry_off, "Criterion 4 off");
+    command->add_flag("--surface-predictor", o.surface_on,
+                      "Where criterion 4 fires, predict the point from its neighbours on its own surface (same object, "
+                      "normal within T_n, 1/z within T_z) instead of localizing it; needs the geometry criterion "
+                      "(hab's extension, docs/design.md) [default: off]");
+    command->add_flag("--no-surface-predictor", o.surface_off, "The surface predictor off");
     command->add_flag("--demodulate", o.demodulate_on,
                       "Run the hierarchy (or the accumulation buffer) on the reflected light D and output Le + albedo "
                       "* D where D is predicted (ALGORITHM.md 10) [default: on for the hierarchical method, off with "
@@ -472,6 +477,7 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
                                               bool hierarchical) {
     if (o.geometry_on && o.geometry_off) throw UsageError("--geometry-criterion and --no-geometry-criterion: give one");
     if (o.demodulate_on && o.demodulate_off) throw UsageError("--demodulate and --no-demodulate: give one");
+    if (o.surface_on && o.surface_off) throw UsageError("--surface-predictor and --no-surface-predictor: give one");
     for (const auto& [option, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--t1-scale", o.t1_scale},
                                         std::pair{"--t2-scale", o.t2_scale}}) {
         if (!std::isfinite(value) || value < 0.0) {
@@ -506,6 +512,11 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     const bool method_default = hierarchical && !o.paper;
     p.geometry_criterion = o.geometry_on || (method_default && !o.geometry_off);
     p.demodulate = o.demodulate_on || (method_default && !o.demodulate_off);
+    p.surface_predictor = o.surface_on;
+    if (p.surface_predictor && !p.geometry_criterion) {
+        throw UsageError("--surface-predictor: needs the geometry criterion (it acts where criterion 4 fires), which is "
+                         "off here (--no-geometry-criterion, --paper or a method without it)");
+    }
     p.primary_spp = static_cast<uint32_t>(primary_spp);
     p.normal_threshold = o.normal_threshold;
     p.depth_threshold = o.depth_threshold;

@@ -375,8 +375,8 @@ int run_render(const RenderOptions& options) {
                    options.precision, p.alpha, p.n_fail, format_thresholds(p.thresholds), p.t1_scale, p.t2_scale,
                    p.radiance_bound, p.propagate_localization ? "on" : "off");
         if (p.geometry_criterion) {
-            fmt::print("geometry criterion: on (T_n {} degrees, T_z {}, N_g {})\n", format_number(p.normal_threshold),
-                       format_number(p.depth_threshold), p.primary_spp);
+            fmt::print("geometry criterion: on (T_n {} degrees, T_z {}, N_g {}{})\n", format_number(p.normal_threshold),
+                       format_number(p.depth_threshold), p.primary_spp, p.surface_predictor ? ", surface predictor" : "");
         }
         if (p.demodulate) fmt::print("demodulated: on (N_g {}, L_max on D)\n", p.primary_spp);
     } else if (plan.method == Method::adaptive) {

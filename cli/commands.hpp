@@ -65,6 +65,7 @@ struct HierarchicalOptions {
     // given (on for the hierarchical method unless --paper; off for the accumulation buffer).
     bool paper = false;
     bool geometry_on = false, geometry_off = false;
+    bool surface_on = false, surface_off = false;
     bool demodulate_on = false, demodulate_off = false;
     std::string primary_spp = "4";  // N_g: a count, or "Cx" for C times N
     double normal_threshold = 25.0;  // T_n, degrees

@@ -54,13 +54,14 @@ void add_hierarchical_attributes(ExrAttributes& a, const HierarchicalParams& p) 
         a.emplace_back("geometry_criterion", "on");
         a.emplace_back("tn", format_number(p.normal_threshold));
         a.emplace_back("tz", format_number(p.depth_threshold));
+        if (p.surface_predictor) a.emplace_back("surface_predictor", "on");
     }
     if (p.demodulate) a.emplace_back("demodulate", "on");
     if (p.primary_passes()) a.emplace_back("primary_spp", std::to_string(p.primary_spp));
 }
 
 ordered_json parameters_json(const HierarchicalParams& p) {
-    return {{"spp", p.spp},
+    ordered_json j = {{"spp", p.spp},
             {"alpha", p.alpha},
             {"levels", p.levels},
             {"n_fail", p.n_fail},
@@ -74,6 +75,8 @@ ordered_json parameters_json(const HierarchicalParams& p) {
             {"primary_spp", p.primary_passes() ? p.primary_spp : 0},
             {"normal_threshold", p.normal_threshold},
             {"depth_threshold", p.depth_threshold}};
+    if (p.surface_predictor) j["surface_predictor"] = true;  // (absent when off, as before the extension)
+    return j;
 }
 
 namespace {
@@ -105,6 +108,7 @@ ordered_json reconstruction_json(const Reconstruction& r) {
                         {"failsafe_extra_samples", r.failsafe_extra_samples},
                         {"primary_samples", r.primary_samples}};
     out.update(counts_json(r.flag_counts(), reason_counts(r), r.geometry_parts));
+    if (r.surface_predictor) out["surface_predicted_points"] = r.surface_predicted;
     return out;
 }
 
@@ -119,7 +123,13 @@ ordered_json summed_counts_json(const std::vector<Reconstruction>& per_light) {
         for (size_t k = 0; k < why.size(); ++k) reasons[k] += why[k];
         for (size_t k = 0; k < parts.size(); ++k) parts[k] += r.geometry_parts[k];
     }
-    return counts_json(flags, reasons, parts);
+    ordered_json out = counts_json(flags, reasons, parts);
+    if (!per_light.empty() && per_light.front().surface_predictor) {
+        uint64_t predicted = 0;
+        for (const Reconstruction& r : per_light) predicted += r.surface_predicted;
+        out["surface_predicted_points"] = predicted;
+    }
+    return out;
 }
 
 std::vector<std::string> reconstruction_lines(const Reconstruction& r) {
@@ -149,6 +159,10 @@ std::vector<std::string> reconstruction_lines(const Reconstruction& r) {
             parts += fmt::format("{}{} {}", g == 0 ? "" : ", ", kGeometryParts[g].label, r.geometry_parts[g]);
         }
         lines.push_back("geometry criterion parts (points): " + parts);
+    }
+    if (r.surface_predictor) {
+        lines.push_back(fmt::format("surface predictor: {} points criterion 4 fired on predicted from their own surface",
+                                    r.surface_predicted));
     }
     return lines;
 }

@@ -43,6 +43,7 @@ const std::vector<KeySpec>& grid_keys() {
         {"propagate-localization", {"hierarchical", "controller"}},
         {"paper", {"hierarchical", "controller"}},
         {"geometry-criterion", {"hierarchical", "controller"}},  // ALGORITHM.md §9-§10
+        {"surface-predictor", {"hierarchical", "controller"}},   // hab's extension of §9
         {"demodulate", {"hierarchical", "accum", "controller"}},
         {"primary-spp", {"hierarchical", "accum", "controller"}},
         {"tn", {"hierarchical", "controller"}},
@@ -73,9 +74,12 @@ std::string option_text(const json& value, const std::string& file, const std::s
 // The keys that are flags of the command line: true gives --<key>; false leaves it out, or,
 // for the switches that are on by default, gives --no-<key>.
 bool is_flag(const std::string& key) {
-    return key == "propagate-localization" || key == "geometry-criterion" || key == "demodulate" || key == "paper";
+    return key == "propagate-localization" || key == "geometry-criterion" || key == "surface-predictor" ||
+           key == "demodulate" || key == "paper";
 }
-bool has_negation(const std::string& key) { return key == "geometry-criterion" || key == "demodulate"; }
+bool has_negation(const std::string& key) {
+    return key == "geometry-criterion" || key == "surface-predictor" || key == "demodulate";
+}
 
 std::vector<std::string> values_of(const json& doc, const KeySpec& spec, const std::string& file) {
     if (!doc.contains(spec.key)) return {};

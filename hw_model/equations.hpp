@@ -35,6 +35,23 @@ RgbT<Real> neighbour_mean(const RgbT<Real>* values, int k) {
     return mean;
 }
 
+// The mean over the neighbours q_j whose bit j is set in `used`, summed in the canonical order
+// (the surface predictor's subset; with every bit set the same sums as neighbour_mean).
+template <class Real>
+RgbT<Real> neighbour_subset_mean(const RgbT<Real>* values, int k, uint8_t used) {
+    RgbT<Real> mean{};
+    int count = 0;
+    for (int j = 0; j < k; ++j) count += (used >> j) & 1;
+    for (int c = 0; c < kChannels; ++c) {
+        Real s = 0;
+        for (int j = 0; j < k; ++j) {
+            if (used & (1u << j)) s += values[j][c];
+        }
+        mean[c] = s / static_cast<Real>(count);
+    }
+    return mean;
+}
+
 // pred = (1/k) Σ_j L̂(q_j): bilinear interpolation of level l-1  (§5)
 template <class Real>
 RgbT<Real> predictor(const RgbT<Real>* reconstructed_neighbours, int k) {
@@ -45,6 +62,15 @@ RgbT<Real> predictor(const RgbT<Real>* reconstructed_neighbours, int k) {
 template <class Real>
 RgbT<Real> corrector(const RgbT<Real>& estimate_p, const RgbT<Real>* estimate_neighbours, int k) {
     const RgbT<Real> mean = neighbour_mean(estimate_neighbours, k);
+    RgbT<Real> lambda;
+    for (int c = 0; c < kChannels; ++c) lambda[c] = estimate_p[c] - mean[c];
+    return lambda;
+}
+
+// λ over the neighbours whose bit is set in `used` (the surface predictor's subset)
+template <class Real>
+RgbT<Real> corrector_over(const RgbT<Real>& estimate_p, const RgbT<Real>* estimate_neighbours, int k, uint8_t used) {
+    const RgbT<Real> mean = neighbour_subset_mean(estimate_neighbours, k, used);
     RgbT<Real> lambda;
     for (int c = 0; c < kChannels; ++c) lambda[c] = estimate_p[c] - mean[c];
     return lambda;
@@ -132,6 +158,42 @@ inline uint8_t geometry_changes(const GeometryInputs& g, float cos_normal_thresh
     }
     if (z.izmax > (1.0f + depth_threshold) * hi || z.izmin < (1.0f - depth_threshold) * lo) parts |= geometry_between;
     return parts;
+}
+
+// --- Surface prediction (hab's extension of §9; docs/design.md, "Surface prediction") -------
+
+// What the surface predictor reads: the per-pixel aggregates (§9) of p and of its neighbours
+// q_j (canonical order).
+struct SurfaceInputs {
+    int32_t id_p = kNoObject;
+    Vec3 normal_p{};
+    float iz_p = 0.0f;
+    int k = 0;
+    int32_t id_q[4] = {kNoObject, kNoObject, kNoObject, kNoObject};
+    Vec3 normal_q[4] = {};
+    float iz_q[4] = {};
+};
+
+// The neighbours on p's own surface, a bit per q_j: none when p's pixel is MIXED; else the q_j
+// whose pixel shows p's object (or, for a pixel that hit nothing, nothing either) with
+// n̄(q_j) · n̄(p) >= cos T_n, and none at all unless their mean 1/z predicts p's within T_z
+// (criterion 4 (c) on the subset: a step between faces of one object is not one surface).
+inline uint8_t same_surface_neighbours(const SurfaceInputs& s, float cos_normal_threshold, float depth_threshold) {
+    if (s.id_p == kMixedObject) return 0;
+    const bool background = s.id_p == kNoObject;
+    uint8_t used = 0;
+    int count = 0;
+    float iz_sum = 0.0f;
+    for (int j = 0; j < s.k; ++j) {
+        if (s.id_q[j] != s.id_p) continue;
+        if (!background && dot(s.normal_q[j], s.normal_p) < cos_normal_threshold) continue;
+        used = static_cast<uint8_t>(used | (1u << j));
+        iz_sum += s.iz_q[j];
+        ++count;
+    }
+    if (count == 0) return 0;
+    if (!background && std::abs(s.iz_p - iz_sum / static_cast<float>(count)) > depth_threshold * s.iz_p) return 0;
+    return used;
 }
 
 // --- §10 Demodulated shading ------------------------------------------------------------------

@@ -60,6 +60,8 @@ void validate(const HierarchicalParams& p) {
             "depth threshold T_z = " + std::to_string(p.depth_threshold) + ": must be >= 0 (inf allowed)");
     require(!p.geometry_criterion || p.n_fail >= 1,
             "the geometry criterion needs n_fail >= 1: a point it localizes where N_l = 0 must draw samples");
+    require(!p.surface_predictor || p.geometry_criterion,
+            "the surface predictor needs the geometry criterion: it acts where criterion 4 fires");
     require(std::isfinite(p.t2_scale) && p.t2_scale >= 0.0, "t2_scale must be a non-negative number");
     require(!std::isnan(p.radiance_bound) && p.radiance_bound > 0.0,
             "radiance bound L_max = " + std::to_string(p.radiance_bound) + ": must be > 0 (inf allowed)");
@@ -325,6 +327,7 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
     require_renderer_supports(renderer, params);
     const bool demodulate = params.demodulate;
     out.demodulated = demodulate;
+    out.surface_predictor = params.surface_predictor;
 
     // §9: the primary passes, the per-pixel aggregates and (criterion 4) the Z pyramid.
     if (params.primary_passes()) {
@@ -379,7 +382,15 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
                 geometry = geometry_inputs(lattice, out.z_pyramid.at(lattice, p, l), p, l, nb, iz_of);
                 in.geometry = &geometry;
             }
+            equations::SurfaceInputs surface;
+            if (params.surface_predictor) {
+                surface = surface_inputs(p, nb, [&](Pixel q) -> const PixelGeometry& {
+                    return out.geometry[lattice.padded_index(q)];
+                });
+                in.surface = &surface;
+            }
             const PointDecision<Real> d = decide_point(in, constants);
+            out.surface_predicted += d.surface_predicted ? 1 : 0;
             for (size_t part = 0; part < kGeometryParts.size(); ++part) {
                 if (d.geometry_parts & kGeometryParts[part].bit) ++out.geometry_parts[part];
             }

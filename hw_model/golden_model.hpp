@@ -42,6 +42,9 @@ struct HierarchicalParams {
     uint32_t primary_spp = 4;         // N_g: primary passes when either is on
     double normal_threshold = 25.0;   // T_n in degrees
     double depth_threshold = 0.02;    // T_z
+    // hab's extension (docs/design.md, "Surface prediction"; needs criterion 4): where criterion
+    // 4 fires, predict p from its neighbours on its own surface instead of localizing it.
+    bool surface_predictor = false;
     uint64_t memory_limit_bytes = 0;  // 0: this machine's physical memory
 
     bool primary_passes() const { return geometry_criterion || demodulate; }
@@ -101,6 +104,8 @@ struct Reconstruction {
     ZPyramid z_pyramid{};                    // criterion 4 on: Z_l(p) of every level
     Image reflected{};                       // demodulated: D̂ per padded pixel (what the hierarchy ran on)
     std::array<uint64_t, kGeometryParts.size()> geometry_parts{};  // points where each part of criterion 4 fired
+    bool surface_predictor = false;  // the surface predictor was on
+    uint64_t surface_predicted = 0;  // points criterion 4 fired on that it predicted
 
     Image cropped() const;  // L̂ on the W x H image
     double spp() const;     // shaded_samples / (W * H) (ALGORITHM.md §6): light samples per pixel

@@ -101,6 +101,7 @@ struct PointInputs {
     SampleStatistics<Real> estimate_p;
     SampleStatistics<Real> estimate_q[4];
     const equations::GeometryInputs* geometry = nullptr;  // criterion 4 on: what it reads
+    const equations::SurfaceInputs* surface = nullptr;    // the surface predictor on: what it reads
 };
 
 // Criterion 4's inputs for p ∈ Δ_l from Z_l(p) and the per-pixel 1/z (iz_of(Pixel) -> float).
@@ -118,6 +119,25 @@ equations::GeometryInputs geometry_inputs(const Lattice& lattice, const ZAggrega
     return g;
 }
 
+// The surface predictor's inputs for p from the per-pixel aggregates (geometry_of(Pixel) ->
+// const PixelGeometry&).
+template <class GeometryOf>
+equations::SurfaceInputs surface_inputs(Pixel p, const Neighbours& nb, GeometryOf geometry_of) {
+    equations::SurfaceInputs s;
+    const PixelGeometry& gp = geometry_of(p);
+    s.id_p = gp.id;
+    s.normal_p = gp.normal;
+    s.iz_p = gp.iz;
+    s.k = nb.count;
+    for (int j = 0; j < nb.count; ++j) {
+        const PixelGeometry& gq = geometry_of(nb.q[j]);
+        s.id_q[j] = gq.id;
+        s.normal_q[j] = gq.normal;
+        s.iz_q[j] = gq.iz;
+    }
+    return s;
+}
+
 enum class PointOutcome : uint8_t { interpolated, hierarchical, localized };
 
 template <class Real>
@@ -125,48 +145,72 @@ struct PointDecision {
     PointOutcome outcome = PointOutcome::interpolated;
     uint8_t reasons = reason_none;
     uint8_t geometry_parts = 0;  // equations::GeometryPart bits when reason_geometry
+    // Criterion 4 fired, and the surface predictor took p from its neighbours on p's surface
+    // instead of localizing it (the outcome is then interpolated or hierarchical).
+    bool surface_predicted = false;
     RgbT<Real> value{};     // L̂(p) unless localized: pred (interpolated) or c (hierarchical)
     RgbT<Real> estimate{};  // E_l(p), when has_estimates
     RgbT<Real> lambda{};    // λ, when has_estimates
 };
 
-// ALGORITHM.md §5 and §9, for p ∈ Δ_l, l >= 1.
+// ALGORITHM.md §5 and §9, for p ∈ Δ_l, l >= 1; with the surface predictor (docs/design.md),
+// where criterion 4 fires, §5 on the neighbours on p's own surface when it has any.
 template <class Real>
 PointDecision<Real> decide_point(const PointInputs<Real>& in, const DecisionConstants<Real>& k) {
     using namespace equations;
     PointDecision<Real> d;
+    const uint8_t all = static_cast<uint8_t>((1u << in.k) - 1u);
+    uint8_t used = all;    // the neighbours the prediction and criterion 3 read
+    bool surface = false;  // criterion 4 fired and p's surface predicts it
     if (in.geometry != nullptr) {
         d.geometry_parts = geometry_changes(*in.geometry, k.cos_normal_threshold, k.depth_threshold);
         if (d.geometry_parts != 0) d.reasons |= reason_geometry;
+        if (d.geometry_parts != 0 && in.surface != nullptr) {
+            const uint8_t same = same_surface_neighbours(*in.surface, k.cos_normal_threshold, k.depth_threshold);
+            if (same != 0) {
+                used = same;
+                surface = true;
+                d.reasons = reason_none;
+            }
+        }
     }
-    const RgbT<Real> pred = predictor(in.neighbour_values, in.k);
+    const bool subset = used != all;
+    const RgbT<Real> pred = subset ? neighbour_subset_mean(in.neighbour_values, in.k, used)
+                                   : predictor(in.neighbour_values, in.k);
     if (!in.has_estimates) {
         // N_l = 0: interpolate, unless the geometry changes (criterion 4 applies here too) or
         // propagation localizes p beside a localized neighbour.
         if (k.propagate_localization && in.neighbour_localized) d.reasons |= reason_neighbour_localized;
         if (d.reasons != reason_none) {
+            if (surface) d.reasons |= reason_geometry;  // localized: criterion 4 fired as well
             d.outcome = PointOutcome::localized;
         } else {
             d.value = pred;
             d.outcome = PointOutcome::interpolated;
+            d.surface_predicted = surface;
         }
         return d;
     }
     RgbT<Real> neighbour_estimates[4];
     for (int j = 0; j < in.k; ++j) neighbour_estimates[j] = estimate_value(in.estimate_q[j]);
     d.estimate = estimate_value(in.estimate_p);
-    d.lambda = corrector(d.estimate, neighbour_estimates, in.k);
+    d.lambda = subset ? corrector_over(d.estimate, neighbour_estimates, in.k, used)
+                      : corrector(d.estimate, neighbour_estimates, in.k);
     const RgbT<Real> c = candidate(pred, d.lambda);
     uint8_t reasons = d.reasons;
     if (leaves_valid_range(c, k.radiance_bound)) reasons |= reason_range;
     if (candidate_contrasts_with_estimate(c, d.estimate, k.t1)) reasons |= reason_candidate_contrast;
     bool inherent = has_inherent_contrast(in.estimate_p, k.t2);
-    for (int j = 0; j < in.k && !inherent; ++j) inherent = has_inherent_contrast(in.estimate_q[j], k.t2);
+    for (int j = 0; j < in.k && !inherent; ++j) {
+        if (used & (1u << j)) inherent = has_inherent_contrast(in.estimate_q[j], k.t2);
+    }
     if (inherent) reasons |= reason_inherent_contrast;
+    if (reasons != reason_none && surface) reasons |= reason_geometry;
     d.reasons = reasons;
     if (reasons == reason_none) {
         d.value = c;
         d.outcome = PointOutcome::hierarchical;
+        d.surface_predicted = surface;
     } else {
         d.outcome = PointOutcome::localized;
     }

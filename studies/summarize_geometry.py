@@ -39,6 +39,8 @@ def name(row):
         parts.append("geometry")
     if row.get("demodulate") is True:
         parts.append("demodulated")
+    if row.get("surface-predictor") is True:
+        parts.append("surface predictor")
     method = "controller m=" + str(row.get("levels", 4)) if row["method"] == "controller" else "hierarchical"
     label = method + " " + (" + ".join(parts) if parts else "(the paper's)")
     extras = [f"{k} {row[k]}" for k in ("nfail", "alpha", "splitting", "primary-spp", "tn", "tz") if k in row]

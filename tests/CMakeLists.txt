@@ -13,7 +13,9 @@ foreach(source ${HAB_TEST_SOURCES})
     HAB_EXE="$<TARGET_FILE:hab>"
     HAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(${name} hab)
-  catch_discover_tests(${name} TEST_PREFIX "${name}: ")
+  # --warn NoTests: a CTest entry whose filter matches no test case fails instead of passing
+  # empty (a ';' in a test case's name splits it in CTest: such a test never ran).
+  catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests)
 endforeach()
 
 # Python checks that read hab's outputs with tools nobody here wrote.

@@ -195,6 +195,11 @@ CASES = [
          "independent"),
     case("render-geometry-accum", f"render {TINY} --method accum --geometry-criterion", USAGE, "--geometry-criterion",
          "accum"),
+    case("render-surface-both", f"render {TINY} --surface-predictor --no-surface-predictor", USAGE,
+         "--surface-predictor", "give one"),
+    case("render-surface-without-geometry", f"render {TINY} --surface-predictor --no-geometry-criterion", USAGE,
+         "--surface-predictor", "geometry criterion"),
+    case("render-surface-paper", f"render {TINY} --surface-predictor --paper", USAGE, "--surface-predictor"),
     case("render-flags-png-missing-directory", f"render {TINY} --flags-png nodir/f.png", FAILURE, "--flags-png", "nodir"),
     # --- master
     case("master-unknown-option", "master --bogus", USAGE, "--bogus"),

@@ -426,6 +426,21 @@ TEST_CASE("render options reach the model: samplers, fp32, propagation, infinite
     CHECK_FALSE(contains(output_line(run.out, "localization reasons (points): "), "geometry 0"));
 }
 
+TEST_CASE("the surface predictor switch reaches the model, the report and the EXR, off by default") {
+    Sandbox box;
+    const Run off = box.hab(concat(kTinyRender, {"--out", "off.exr"}));
+    REQUIRE(off.exit_code == 0);
+    CHECK_FALSE(contains(off.out, "surface predictor"));
+    for (const auto& [name, value] : hab::read_exr_attributes(box.path("off.exr"))) CHECK(name != "surface_predictor");
+    const Run on = box.hab(concat(kTinyRender, {"--surface-predictor", "--out", "on.exr", "--report", "on.json"}));
+    INFO(on.out << on.err);
+    REQUIRE(on.exit_code == 0);
+    CHECK(contains(output_line(on.out, "geometry criterion: on"), "surface predictor"));
+    CHECK_FALSE(output_line(on.out, "surface predictor: ").empty());
+    CHECK(attribute(box.path("on.exr"), "surface_predictor") == "on");
+    CHECK(contains(read_text(box.path("on.json")), "\"surface_predicted_points\""));
+}
+
 TEST_CASE("defaults: the scene's size, hab-render.exr and hab-master.exr in the working directory") {
     Sandbox box;
     const Run render = box.hab({"render", "--scene", "scanline", "--spp", "1"});

@@ -106,7 +106,7 @@ TEST_CASE("hab sim's image equals hab render --precision fp32 bit for bit", "[co
     }
 }
 
-TEST_CASE("hab sim --dump writes the per-level layout; at the end it equals hab render --dump (fp32)", "[controller][cli][dump]") {
+TEST_CASE("hab sim --dump writes the per-level layout, at the end it equals hab render --dump (fp32)", "[controller][cli][dump]") {
     Sandbox box;
     REQUIRE(box.hab(with(kTiny, {"--dump", "sim-dump.exr", "--out", "sim.exr"})).exit_code == 0);
     REQUIRE(box.hab({"render", "--scene", "softshadow", "--width", "33", "--height", "17", "--levels", "3", "--spp", "4", "--precision", "fp32",

@@ -163,6 +163,7 @@ struct Case {
     bool demodulate = false;   // §10
     const char* dram = nullptr;  // a DRAM preset for the memory (refreshing often), else the flat memory
     bool tiled_cache = false;    // a small record cache and the tile-ordered renderer port
+    bool surface = false;        // the surface predictor (needs geometry)
 };
 
 std::unique_ptr<Renderer> make_renderer(const std::string& scene) {
@@ -177,7 +178,7 @@ const std::vector<Case>& cases();
 std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy policy) {
     INFO((c.dram != nullptr ? c.dram : "flat") << " memory, " << c.scene << " " << c.width << "x" << c.height << " m=" << c.levels << " spp=" << c.spp << " alpha=" << c.alpha
                  << " nfail=" << c.n_fail << " propagate=" << c.propagate << " geometry=" << c.geometry
-                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " schedule=" << to_string(policy));
+                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " surface=" << c.surface << " schedule=" << to_string(policy));
     auto renderer = make_renderer(c.scene);
     const Lattice lattice(c.width, c.height, c.levels);
     HierarchicalParams params;
@@ -188,6 +189,7 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     params.propagate_localization = c.propagate;
     params.geometry_criterion = c.geometry;
     params.demodulate = c.demodulate;
+    params.surface_predictor = c.surface;
     params.primary_spp = 3;
     params.radiance_bound = c.demodulate ? renderer->scene().reflected_bound : renderer->scene().radiance_bound;
     const Reconstruction golden = reconstruct_hierarchical<float>(*renderer, lattice, params);
@@ -288,6 +290,8 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     CHECK(r.shaded_samples == golden.shaded_samples);
     CHECK(r.primary_samples == golden.primary_samples);
     CHECK(r.geometry_parts == golden.geometry_parts);
+    CHECK(r.surface_predicted == golden.surface_predicted);
+    if (c.surface) CHECK(golden.surface_predicted > 0);
     CHECK(r.reflected == golden.reflected);  // D̂ (demodulated; both empty otherwise)
     CHECK(r.failsafe_extra_samples == golden.failsafe_extra_samples);
     CHECK(r.flag_counts() == golden.flag_counts());
@@ -352,6 +356,10 @@ const std::vector<Case>& cases() {
         {"noisy", 50, 23, 3, 4.0, 0.3, 8, false, false, false, nullptr, true},
         {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true, "lpddr4-3200", true},
         {"noisy-geometry", 33, 17, 4, 0.7, 0.3, 3, true, true, false, nullptr, true},
+        // the surface predictor, with and without demodulation, where N_l = 0, on a DRAM
+        {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 4, false, true, false, nullptr, false, true},
+        {"noisy-geometry", 33, 17, 4, 0.7, 0.3, 3, true, true, true, nullptr, false, true},
+        {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true, "lpddr4-3200", true, true},
     };
     return all;
 }

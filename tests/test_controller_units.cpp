@@ -286,7 +286,7 @@ TEST_CASE("records without the depth words are 8 bytes smaller and change nothin
     CHECK(!to_json(full)["memory"].contains("record_depth_words"));
 }
 
-TEST_CASE("an accumulation buffer's records without min and max: 16 bytes, the same image; refused for m > 0",
+TEST_CASE("an accumulation buffer's records without min and max: 16 bytes, the same image, refused for m > 0",
           "[controller][memory]") {
     auto renderer = softshadow();
     const Lattice lattice(45, 31, 0);

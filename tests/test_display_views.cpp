@@ -116,7 +116,7 @@ TEST_CASE("flag, sample and error views", "[display]") {
     CHECK_THROWS_WITH(parse_view_mode("heat"), Catch::Contains("scanout"));
 }
 
-TEST_CASE("the geometry view shows each pixel's own Z aggregate; geometry-localized points are magenta in the map",
+TEST_CASE("the geometry view shows each pixel's own Z aggregate, geometry-localized points are magenta in the map",
           "[display][geometry]") {
     auto renderer = make_analytic_scene("softshadow", make_sampler(SamplerKind::sobol, 2, 4));
     const Lattice lattice(48, 40, 3);

@@ -413,3 +413,170 @@ TEST_CASE("criterion 4 on the softshadow scene fires on every pixel whose own sa
     }
     CHECK(edge_pixels > 50);
 }
+
+// --- The surface predictor (hab's extension of §9; docs/design.md, "Surface prediction") -----
+
+namespace {
+
+equations::SurfaceInputs flat_surface(int32_t id, float iz) {
+    equations::SurfaceInputs s;
+    s.id_p = id;
+    s.normal_p = Vec3{0, 0, 1};
+    s.iz_p = iz;
+    s.k = 4;
+    for (int j = 0; j < 4; ++j) {
+        s.id_q[j] = id;
+        s.normal_q[j] = Vec3{0, 0, 1};
+        s.iz_q[j] = iz;
+    }
+    return s;
+}
+
+SampleStatistics<double> constant_estimate(double v, uint32_t count = 4) {
+    SampleStatistics<double> e;
+    for (uint32_t i = 0; i < count; ++i) e.add(test::grey(v).radiance);
+    return e;
+}
+
+}  // namespace
+
+TEST_CASE("the surface predictor's neighbours by hand: p's object, its normal cone, its 1/z", "[geometry][surface]") {
+    using namespace equations;
+    const float cos25 = std::cos(25.0f * 3.14159265f / 180.0f);
+    SurfaceInputs s = flat_surface(1, 0.5f);
+    CHECK(same_surface_neighbours(s, cos25, 0.02f) == 0b1111);
+    s.id_q[2] = 2;             // another object
+    s.id_q[3] = kMixedObject;  // a pixel on the edge
+    CHECK(same_surface_neighbours(s, cos25, 0.02f) == 0b0011);
+    s.normal_q[1] = Vec3{std::sin(0.7f), 0, std::cos(0.7f)};  // 40 degrees: across a crease
+    CHECK(same_surface_neighbours(s, cos25, 0.02f) == 0b0001);
+    CHECK(same_surface_neighbours(s, std::cos(45.0f * 3.14159265f / 180.0f), 0.02f) == 0b0011);
+    s.iz_q[0] = 0.6f;  // the subset's 1/z is 10% off p's: a step between faces of one object
+    CHECK(same_surface_neighbours(s, cos25, 0.02f) == 0);
+    CHECK(same_surface_neighbours(s, cos25, 0.25f) == 0b0001);
+
+    SurfaceInputs mixed = flat_surface(1, 0.5f);
+    mixed.id_p = kMixedObject;  // p's own pixel sees two surfaces: never predicted
+    for (int32_t& id : mixed.id_q) id = kMixedObject;
+    CHECK(same_surface_neighbours(mixed, cos25, 0.02f) == 0);
+
+    SurfaceInputs background = flat_surface(kNoObject, 0.0f);  // misses: no normal, no depth
+    background.normal_p = Vec3{};
+    for (Vec3& n : background.normal_q) n = Vec3{};
+    background.id_q[1] = 3;
+    CHECK(same_surface_neighbours(background, cos25, 0.02f) == 0b1101);
+    SurfaceInputs alone = flat_surface(1, 0.5f);
+    for (int32_t& id : alone.id_q) id = 2;  // no neighbour on p's surface
+    CHECK(same_surface_neighbours(alone, cos25, 0.02f) == 0);
+}
+
+TEST_CASE("decide_point with the surface predictor: one-sided prediction where criterion 4 fires, localized otherwise",
+          "[geometry][surface]") {
+    const auto constants = decision_constants<double>(RgbT<double>{{0.05, 0.05, 0.05}}, 1.0, 1.0, 10.0, false, 25.0, 0.02);
+    equations::GeometryInputs edge;  // p's support holds two objects: criterion 4 (a) fires
+    edge.support.id = kMixedObject;
+    edge.support.nmin = 1.0f;
+    edge.support.izmin = edge.support.izmax = 0.5f;
+    edge.iz_p = 0.5f;
+    edge.k = 4;
+    for (int j = 0; j < 4; ++j) edge.iz_q[j] = edge.iz_corner[j] = 0.5f;
+    REQUIRE(equations::geometry_changes(edge, constants.cos_normal_threshold, constants.depth_threshold) != 0);
+    equations::SurfaceInputs surface = flat_surface(1, 0.5f);
+    surface.id_q[2] = surface.id_q[3] = 2;
+
+    PointInputs<double> in;
+    in.k = 4;
+    const double values[4] = {0.2, 0.2, 0.8, 0.8};
+    for (int j = 0; j < 4; ++j) in.neighbour_values[j] = RgbT<double>{{values[j], values[j], values[j]}};
+    in.geometry = &edge;
+
+    SECTION("N_l = 0: predicted from q_1 and q_2 alone") {
+        const PointDecision<double> off = decide_point(in, constants);
+        CHECK(off.outcome == PointOutcome::localized);
+        CHECK(off.reasons == reason_geometry);
+        in.surface = &surface;
+        const PointDecision<double> on = decide_point(in, constants);
+        CHECK(on.outcome == PointOutcome::interpolated);
+        CHECK(on.surface_predicted);
+        CHECK(on.reasons == reason_none);
+        CHECK(on.value[0] == Approx(0.2).margin(1e-15));
+        surface.id_p = kMixedObject;  // p on the edge itself: localized as before
+        const PointDecision<double> mixed = decide_point(in, constants);
+        CHECK(mixed.outcome == PointOutcome::localized);
+        CHECK(mixed.reasons == reason_geometry);
+        CHECK_FALSE(mixed.surface_predicted);
+    }
+    SECTION("N_l > 0: the corrector and criterion 3 read the same subset") {
+        in.has_estimates = true;
+        in.estimate_p = constant_estimate(0.21);
+        for (int j = 0; j < 4; ++j) in.estimate_q[j] = constant_estimate(values[j] + 0.01);
+        in.surface = &surface;
+        const PointDecision<double> on = decide_point(in, constants);
+        CHECK(on.outcome == PointOutcome::hierarchical);
+        CHECK(on.surface_predicted);
+        CHECK(on.lambda[0] == Approx(0.0).margin(1e-15));  // 0.21 - (0.21 + 0.21) / 2, not 0.21 - 0.51
+        CHECK(on.value[0] == Approx(0.2).margin(1e-15));
+        // A noisy neighbour on p's surface trips criterion 3: localized, criterion 4 named too.
+        in.estimate_q[0].add(test::grey(0.9).radiance);
+        const PointDecision<double> noisy = decide_point(in, constants);
+        CHECK(noisy.outcome == PointOutcome::localized);
+        CHECK((noisy.reasons & reason_inherent_contrast) != 0);
+        CHECK((noisy.reasons & reason_geometry) != 0);
+        CHECK_FALSE(noisy.surface_predicted);
+        // The same noise on a neighbour across the edge is not read.
+        in.estimate_q[0] = constant_estimate(0.21);
+        in.estimate_q[3].add(test::grey(0.1).radiance);
+        CHECK(decide_point(in, constants).outcome == PointOutcome::hierarchical);
+    }
+    SECTION("every neighbour on p's surface: the plain predictor's value, bit for bit") {
+        const equations::SurfaceInputs all = flat_surface(1, 0.5f);
+        in.surface = &all;
+        const PointDecision<double> on = decide_point(in, constants);
+        PointInputs<double> plain = in;
+        plain.geometry = nullptr;
+        plain.surface = nullptr;
+        const PointDecision<double> reference = decide_point(plain, constants);
+        CHECK(on.outcome == reference.outcome);
+        CHECK(on.value == reference.value);
+        CHECK(on.surface_predicted);
+    }
+}
+
+TEST_CASE("the surface predictor on an edge between two radiances: exact off the edge, fewer points localized",
+          "[geometry][surface]") {
+    SceneInfo info{"two-radiances", "two objects of constant radiance", 4, 1.0f, 0, 0};
+    info.primary_passes = true;
+    const auto object_of = [](double x) { return x < 12.4 ? 0 : 1; };
+    const auto radiance_of = [](int object) { return object == 0 ? 0.2 : 0.8; };
+    FunctionRenderer renderer(
+        info, make_sampler(SamplerKind::random, 5, 4),
+        [&](const SampleContext& ctx) { return test::grey(radiance_of(object_of(ctx.film_x))); },
+        [&](const SampleContext& ctx) { return hit(3.0f, {0, 0, 1}, object_of(ctx.film_x)); });
+    const Lattice lattice(33, 33, 3);
+    HierarchicalParams p = geometry_params(3, 4.0);
+    const Reconstruction off = reconstruct_hierarchical<double>(renderer, lattice, p);
+    p.surface_predictor = true;
+    const Reconstruction on = reconstruct_hierarchical<double>(renderer, lattice, p);
+    CHECK(off.surface_predicted == 0);
+    CHECK(on.surface_predicted > 0);
+    CHECK(geometry_localized(on).size() + on.surface_predicted == geometry_localized(off).size());
+    CHECK(on.shaded_samples < off.shaded_samples);
+    const Image image = on.cropped();
+    int mixed = 0;
+    for (int y = 0; y < 33; ++y) {
+        for (int x = 0; x < 33; ++x) {
+            const PixelGeometry& g = on.geometry[lattice.padded_index({x, y})];
+            if (g.id == kMixedObject) {  // the edge's own pixels: localized, their own samples
+                ++mixed;
+                CHECK((on.reasons[lattice.padded_index({x, y})] & reason_geometry) != 0);
+                continue;
+            }
+            INFO("pixel (" << x << ", " << y << ")");
+            CHECK(image.at(x, y)[0] == Approx(radiance_of(g.id)).margin(1e-12));
+        }
+    }
+    CHECK(mixed > 0);
+    // Validation: the predictor acts where criterion 4 fires, so it needs it.
+    p.geometry_criterion = false;
+    CHECK_THROWS_WITH(validate(p), Catch::Contains("surface predictor"));
+}

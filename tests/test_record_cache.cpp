@@ -186,7 +186,7 @@ TEST_CASE("record cache: a hit answers after hit_latency_cycles, a miss after th
     }
 }
 
-TEST_CASE("record cache: a miss on a line being filled waits for that fill; at most `mshrs` lines fill at once",
+TEST_CASE("record cache: a miss on a line being filled waits for that fill, at most `mshrs` lines fill at once",
           "[controller][cache]") {
     // A streaming client: every request as fast as the link takes it, reads of lines 0, 0, 1, 2, 3.
     CacheConfig config = small_cache();
@@ -215,7 +215,7 @@ TEST_CASE("record cache: a miss on a line being filled waits for that fill; at m
     CHECK(sim.stats().get("cache.mshr_stall_cycles") == sim.stats().get("cache.resource_stall_cycles"));
 }
 
-TEST_CASE("record cache: the controller's pyramid is unchanged and its DRAM traffic falls; tile order more so",
+TEST_CASE("record cache: the controller's pyramid is unchanged and its DRAM traffic falls, tile order more so",
           "[controller][cache]") {
     auto renderer = hab::make_analytic_scene(
         "softshadow", hab::make_sampler(hab::SamplerKind::sobol, 1, hab::find_analytic_scene("softshadow").info.sample_dimensions));

@@ -729,7 +729,7 @@ TEST_CASE("parse_scene_file throws SceneFileError and nothing else on mutated sc
     CHECK(accepted > 0);  // some mutations stay valid (inside a comment or a number)
 }
 
-TEST_CASE("scene content keys: the same scene the same key; any texel, pose, vertex or light a new one") {
+TEST_CASE("scene content keys: the same scene the same key, any texel, pose, vertex or light a new one") {
     const TriangleScene texture = load_scene_file(kScenes / "texture-checker.json");
     const TriangleScene motion = load_scene_file(kScenes / "cornell-motion.json");
     CHECK(scene_content_key(texture) == scene_content_key(load_scene_file(kScenes / "texture-checker.json")));

@@ -281,7 +281,7 @@ TEST_CASE("effects: the host's pose and lens functions") {
     }
 }
 
-TEST_CASE("effects: each dimension only when the scene needs it; the sampler must have exactly them") {
+TEST_CASE("effects: each dimension only when the scene needs it, the sampler must have exactly them") {
     CHECK(sample_layout(make_cornell_box()).dimensions == 4);
     CHECK(sample_layout(cornell_lens()).dimensions == 6);
     CHECK(sample_layout(cornell_moving()).dimensions == 5);
@@ -650,7 +650,7 @@ TEST_CASE("effects: textures: the texel pattern at the right pixels, bilinear be
     }
 }
 
-TEST_CASE("effects: two lights: the image is the sum of the single-light images; cubes counted per light") {
+TEST_CASE("effects: two lights: the image is the sum of the single-light images, cubes counted per light") {
     const TriangleScene scene = cornell_two_lights();
     const Lattice lattice(40, 40, 1);
     for (const SampleStream stream : {SampleStream::shared, SampleStream::per_pixel}) {
@@ -754,7 +754,7 @@ TEST_CASE("effects: renders with every effect are bit-identical run to run") {
     for (size_t k = 0; k < runs[0].size(); ++k) CHECK(same_bits(runs[0][k], runs[1][k]));
 }
 
-TEST_CASE("effects: hab render --hierarchy: per light by default with several lights; one light is the same image") {
+TEST_CASE("effects: hab render --hierarchy: per light by default with several lights, one light is the same image") {
     // In process, parsed as the command line is. The built-in Cornell box has one light: per
     // light it is one hierarchy on light 0's integral, which is the whole image, bit for bit.
     const auto temp = std::filesystem::temp_directory_path();

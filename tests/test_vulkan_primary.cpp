@@ -57,7 +57,7 @@ TriangleScene slanted_plane() {
 
 }  // namespace
 
-TEST_CASE("vulkan primary: depth, normal, object and albedo of the Cornell box; emitters emit; nothing is nothing") {
+TEST_CASE("vulkan primary: depth, normal, object and albedo of the Cornell box, emitters emit, nothing is nothing") {
     const TriangleScene scene = make_cornell_box();
     auto r = make(scene);
     const Lattice lattice(48, 48, 0);

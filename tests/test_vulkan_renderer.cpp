@@ -123,7 +123,7 @@ size_t bit_differences(const Lattice& lattice, const ShadeResult& part, const Sh
 
 }  // namespace
 
-TEST_CASE("vulkan: the shaders are embedded SPIR-V; an unknown one is an error naming it") {
+TEST_CASE("vulkan: the shaders are embedded SPIR-V, an unknown one is an error naming it") {
     for (const char* name : {"scene.vert", "scene.frag", "shadow.vert", "fullscreen.vert", "raycast.frag"}) {
         const std::span<const uint32_t> words = embedded_shader(name);
         INFO(name);

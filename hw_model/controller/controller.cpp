@@ -280,6 +280,8 @@ ControllerResult Controller::run() {
         for (size_t part = 0; part < kGeometryParts.size(); ++part) {
             r.geometry_parts[part] = s.sim.stats().get(std::string("localization.geometry.") + kGeometryParts[part].id);
         }
+        r.surface_predictor = s.params.surface_predictor;
+        if (s.params.surface_predictor) r.surface_predicted = s.sim.stats().get("localization.surface_predicted");
     }
     r.demodulated = s.params.demodulate;
     if (r.demodulated) r.reflected = Image(lattice.padded_width(), lattice.padded_height());
@@ -311,7 +313,7 @@ ControllerResult Controller::run() {
 }
 
 nlohmann::json to_json(const HierarchicalParams& p) {
-    return {{"spp", p.spp},
+    nlohmann::json j = {{"spp", p.spp},
             {"alpha", p.alpha},
             {"levels", p.levels},
             {"n_fail", p.n_fail},
@@ -325,6 +327,8 @@ nlohmann::json to_json(const HierarchicalParams& p) {
             {"primary_spp", p.primary_passes() ? p.primary_spp : 0u},
             {"normal_threshold", p.normal_threshold},
             {"depth_threshold", p.depth_threshold}};
+    if (p.surface_predictor) j["surface_predictor"] = true;  // (absent when off: the §9 configurations' hashes stay)
+    return j;
 }
 
 }  // namespace hab::ctl

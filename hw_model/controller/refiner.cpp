@@ -54,6 +54,7 @@ Refiner::Refiner(std::string name, const RefinerConfig& config, const Hierarchic
     for (size_t part = 0; part < kGeometryParts.size(); ++part) {
         geometry_part_counts_[part] = &stats.frame_counter(std::string("localization.geometry.") + kGeometryParts[part].id);
     }
+    if (params_.surface_predictor) surface_predicted_ = &stats.frame_counter("localization.surface_predicted");
     consumes(commands_);
     produces(requests_);
     consumes(responses_);
@@ -89,6 +90,10 @@ void Refiner::start_context(uint32_t tag, Pixel p) {
             Pixel corners[4];
             support_corners(store_.lattice(), p, l, corners);
             for (const Pixel& c : corners) read(store_.iz_address(c), 4);
+        }
+        if (params_.surface_predictor) {  // n̄ and id of p and of its neighbours
+            read(store_.geometry_address(p), kSurfaceBytes);
+            for (int j = 0; j < nb.count; ++j) read(store_.geometry_address(nb.q[j]), kSurfaceBytes);
         }
         if (store_.demodulated()) read(store_.geometry_address(p), kRemodulationBytes);  // ρ̄ and L̄e
     }
@@ -174,12 +179,18 @@ void Refiner::decide_in(Pixel p) {
                                    [&](Pixel q) { return store_.geometry(q).iz; });
         inputs.geometry = &geometry;
     }
+    equations::SurfaceInputs surface;
+    if (params_.surface_predictor) {
+        surface = surface_inputs(p, nb, [&](Pixel q) -> const PixelGeometry& { return store_.geometry(q); });
+        inputs.surface = &surface;
+    }
     // The thresholds and the valid range are constants of the comparators, exact (an infinite
     // threshold stays infinite), as in float.
     const PointDecision<Real> d = decide_point(inputs, converted<Real>(constants_));
     for (size_t part = 0; part < kGeometryParts.size(); ++part) {
         if (d.geometry_parts & kGeometryParts[part].bit) ++*geometry_part_counts_[part];
     }
+    if (d.surface_predicted) ++*surface_predicted_;
     if (inputs.has_estimates) store_.corrector(p) = out_of(d.lambda);
     if (d.outcome != PointOutcome::localized) {
         store_.value(p) = store_.quantize(out_of(d.value), saturations_);

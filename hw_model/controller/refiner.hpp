@@ -71,6 +71,7 @@ private:
     template <class Real>
     Rgb own_radiance(const PointRecord& record);
     static constexpr uint32_t kRemodulationBytes = 24;  // ρ̄ and L̄e of a G-buffer record
+    static constexpr uint32_t kSurfaceBytes = 16;       // n̄ and id of a G-buffer record (the surface predictor)
 
     RefinerConfig config_;
     HierarchicalParams params_;
@@ -113,6 +114,7 @@ private:
     uint64_t* reason_counts_[kLocalizationReasons.size()];
     std::vector<uint64_t*> level_localized_;
     uint64_t* geometry_part_counts_[kGeometryParts.size()];
+    uint64_t* surface_predicted_ = nullptr;  // registered with the surface predictor on
 };
 
 }  // namespace hab::ctl
