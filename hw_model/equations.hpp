@@ -172,14 +172,18 @@ struct SurfaceInputs {
     int32_t id_q[4] = {kNoObject, kNoObject, kNoObject, kNoObject};
     Vec3 normal_q[4] = {};
     float iz_q[4] = {};
+    bool emitter_adjacent = false;  // p's pixel or one of its 8 adjacent pixels has an emitter sample
 };
 
-// The neighbours on p's own surface, a bit per q_j: none when p's pixel is MIXED; else the q_j
+// The neighbours on p's own surface, a bit per q_j: none when p's pixel is MIXED or an emitter
+// is at most a pixel away (an emitter's edge through p's pixel that its N_g primary samples
+// missed would be predicted without its Le, which is far above any reflected radiance); else the q_j
 // whose pixel shows p's object (or, for a pixel that hit nothing, nothing either) with
 // n̄(q_j) · n̄(p) >= cos T_n, and none at all unless their mean 1/z predicts p's within T_z
 // (criterion 4 (c) on the subset: a step between faces of one object is not one surface).
 inline uint8_t same_surface_neighbours(const SurfaceInputs& s, float cos_normal_threshold, float depth_threshold) {
     if (s.id_p == kMixedObject) return 0;
+    if (s.emitter_adjacent) return 0;
     const bool background = s.id_p == kNoObject;
     uint8_t used = 0;
     int count = 0;

@@ -384,7 +384,7 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
             }
             equations::SurfaceInputs surface;
             if (params.surface_predictor) {
-                surface = surface_inputs(p, nb, [&](Pixel q) -> const PixelGeometry& {
+                surface = surface_inputs(lattice, p, nb, [&](Pixel q) -> const PixelGeometry& {
                     return out.geometry[lattice.padded_index(q)];
                 });
                 in.surface = &surface;

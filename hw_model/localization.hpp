@@ -5,6 +5,7 @@
 // each gathers the point's inputs from its own storage and calls decide_point; the equations
 // themselves are in hw_model/equations.hpp. The reasons are one table (kLocalizationReasons),
 // read by the reports, the statistics and the localization map.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -122,8 +123,13 @@ equations::GeometryInputs geometry_inputs(const Lattice& lattice, const ZAggrega
 // The surface predictor's inputs for p from the per-pixel aggregates (geometry_of(Pixel) ->
 // const PixelGeometry&).
 template <class GeometryOf>
-equations::SurfaceInputs surface_inputs(Pixel p, const Neighbours& nb, GeometryOf geometry_of) {
+equations::SurfaceInputs surface_inputs(const Lattice& lattice, Pixel p, const Neighbours& nb, GeometryOf geometry_of) {
     equations::SurfaceInputs s;
+    for (int y = std::max(0, p.y - 1); y <= std::min(lattice.padded_height() - 1, p.y + 1); ++y) {
+        for (int x = std::max(0, p.x - 1); x <= std::min(lattice.padded_width() - 1, p.x + 1); ++x) {
+            if (geometry_of(Pixel{x, y}).emitter_samples > 0) s.emitter_adjacent = true;
+        }
+    }
     const PixelGeometry& gp = geometry_of(p);
     s.id_p = gp.id;
     s.normal_p = gp.normal;

@@ -13,6 +13,7 @@
 #include "hw_model/equations.hpp"
 #include "hw_model/geometry.hpp"
 #include "hw_model/golden_model.hpp"
+#include "hw_model/localization.hpp"
 #include "raster/analytic_geometry.hpp"
 #include "raster/analytic_scenes.hpp"
 #include "tests/support.hpp"
@@ -468,6 +469,20 @@ TEST_CASE("the surface predictor's neighbours by hand: p's object, its normal co
     SurfaceInputs alone = flat_surface(1, 0.5f);
     for (int32_t& id : alone.id_q) id = 2;  // no neighbour on p's surface
     CHECK(same_surface_neighbours(alone, cos25, 0.02f) == 0);
+    SurfaceInputs lit = flat_surface(1, 0.5f);
+    lit.emitter_adjacent = true;  // an emitter at most a pixel away: never predicted
+    CHECK(same_surface_neighbours(lit, cos25, 0.02f) == 0);
+
+    // emitter_adjacent reads p's pixel and its 8 adjacent ones, clipped to the padded image.
+    const Lattice lattice(9, 9, 2);
+    std::vector<PixelGeometry> pixels(static_cast<size_t>(lattice.padded_width() * lattice.padded_height()));
+    pixels[lattice.padded_index({5, 4})].emitter_samples = 1;
+    const auto of = [&](Pixel q) -> const PixelGeometry& { return pixels[lattice.padded_index(q)]; };
+    const Neighbours none;
+    CHECK(surface_inputs(lattice, Pixel{4, 4}, none, of).emitter_adjacent);
+    CHECK(surface_inputs(lattice, Pixel{6, 5}, none, of).emitter_adjacent);
+    CHECK_FALSE(surface_inputs(lattice, Pixel{3, 4}, none, of).emitter_adjacent);
+    CHECK_FALSE(surface_inputs(lattice, Pixel{0, 0}, none, of).emitter_adjacent);
 }
 
 TEST_CASE("decide_point with the surface predictor: one-sided prediction where criterion 4 fires, localized otherwise",

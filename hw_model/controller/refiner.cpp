@@ -91,9 +91,15 @@ void Refiner::start_context(uint32_t tag, Pixel p) {
             support_corners(store_.lattice(), p, l, corners);
             for (const Pixel& c : corners) read(store_.iz_address(c), 4);
         }
-        if (params_.surface_predictor) {  // n̄ and id of p and of its neighbours
+        if (params_.surface_predictor) {  // n̄ and id of p and of its neighbours, the emitter counts around p
             read(store_.geometry_address(p), kSurfaceBytes);
             for (int j = 0; j < nb.count; ++j) read(store_.geometry_address(nb.q[j]), kSurfaceBytes);
+            const Lattice& lattice = store_.lattice();
+            for (int y = std::max(0, p.y - 1); y <= std::min(lattice.padded_height() - 1, p.y + 1); ++y) {
+                for (int x = std::max(0, p.x - 1); x <= std::min(lattice.padded_width() - 1, p.x + 1); ++x) {
+                    read(store_.geometry_address(Pixel{x, y}), kEmitterCountBytes);
+                }
+            }
         }
         if (store_.demodulated()) read(store_.geometry_address(p), kRemodulationBytes);  // ρ̄ and L̄e
     }
@@ -181,7 +187,7 @@ void Refiner::decide_in(Pixel p) {
     }
     equations::SurfaceInputs surface;
     if (params_.surface_predictor) {
-        surface = surface_inputs(p, nb, [&](Pixel q) -> const PixelGeometry& { return store_.geometry(q); });
+        surface = surface_inputs(store_.lattice(), p, nb, [&](Pixel q) -> const PixelGeometry& { return store_.geometry(q); });
         inputs.surface = &surface;
     }
     // The thresholds and the valid range are constants of the comparators, exact (an infinite

@@ -72,6 +72,7 @@ private:
     Rgb own_radiance(const PointRecord& record);
     static constexpr uint32_t kRemodulationBytes = 24;  // ρ̄ and L̄e of a G-buffer record
     static constexpr uint32_t kSurfaceBytes = 16;       // n̄ and id of a G-buffer record (the surface predictor)
+    static constexpr uint32_t kEmitterCountBytes = 4;   // its emitter sample count (the surface predictor)
 
     RefinerConfig config_;
     HierarchicalParams params_;
