@@ -200,6 +200,19 @@ inline uint8_t same_surface_neighbours(const SurfaceInputs& s, float cos_normal_
     return used;
 }
 
+// A one-sided prediction `mine` (the subset's mean) is risky where a coverage `coverage` of the
+// other side (the mean `other` of the neighbours left out), which p's primary samples may have
+// missed, would move p's value by a contrast above T1 (criterion 2's test) in some channel:
+// an edge between similar radiances is predicted, one between a lit and a dark surface is not.
+template <class Real>
+bool one_sided_prediction_risky(const RgbT<Real>& mine, const RgbT<Real>& other, Real coverage, const RgbT<Real>& t1) {
+    for (int c = 0; c < kChannels; ++c) {
+        const Real mixed = mine[c] + (other[c] - mine[c]) * coverage;
+        if (contrast(mixed, mine[c]) > t1[c]) return true;
+    }
+    return false;
+}
+
 // --- §10 Demodulated shading ------------------------------------------------------------------
 
 // L̂ = L̄e + ρ̄ · D̂  (§10)

@@ -53,11 +53,11 @@ struct HierarchicalParams {
 // Throws std::invalid_argument naming the parameter and the problem.
 void validate(const HierarchicalParams& params);
 
-// The comparators' constants of these parameters (T1, T2, L_max, T_n, T_z) in Real.
+// The comparators' constants of these parameters (T1, T2, L_max, T_n, T_z, 1/N_g) in Real.
 template <class Real>
 DecisionConstants<Real> decision_constants(const HierarchicalParams& p) {
     return decision_constants<Real>(p.thresholds, p.t1_scale, p.t2_scale, p.radiance_bound, p.propagate_localization,
-                                    p.normal_threshold, p.depth_threshold);
+                                    p.normal_threshold, p.depth_threshold, p.surface_predictor ? p.primary_spp : 0u);
 }
 
 // Throws std::invalid_argument unless `renderer` gives what `params` need (primary passes, D).

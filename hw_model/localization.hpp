@@ -67,13 +67,17 @@ struct DecisionConstants {
     // Criterion 4 (§9), in float (the Z pyramid's format): cos T_n and T_z.
     float cos_normal_threshold = -1.0f;
     float depth_threshold = 0.0f;
+    // The surface predictor: the coverage of another surface that N_g primary samples can miss, 1/N_g.
+    Real undetected_coverage = 0;
 };
 
 template <class Real>
 DecisionConstants<Real> decision_constants(const RgbT<double>& thresholds, double t1_scale, double t2_scale,
                                            double radiance_bound, bool propagate_localization,
-                                           double normal_threshold_degrees = 180.0, double depth_threshold = 0.0) {
+                                           double normal_threshold_degrees = 180.0, double depth_threshold = 0.0,
+                                           uint32_t surface_primary_spp = 0) {
     DecisionConstants<Real> k;
+    if (surface_primary_spp > 0) k.undetected_coverage = static_cast<Real>(1.0f / static_cast<float>(surface_primary_spp));
     k.cos_normal_threshold = static_cast<float>(std::cos(normal_threshold_degrees * 3.14159265358979323846 / 180.0));
     k.depth_threshold = static_cast<float>(depth_threshold);
     for (int c = 0; c < kChannels; ++c) {
@@ -89,7 +93,8 @@ DecisionConstants<Real> decision_constants(const RgbT<double>& thresholds, doubl
 template <class Real, class Other>
 DecisionConstants<Real> converted(const DecisionConstants<Other>& k) {
     return {RgbT<Real>::from(k.t1), RgbT<Real>::from(k.t2), static_cast<Real>(k.radiance_bound),
-            k.propagate_localization, k.cos_normal_threshold, k.depth_threshold};
+            k.propagate_localization, k.cos_normal_threshold, k.depth_threshold,
+            static_cast<Real>(k.undetected_coverage)};
 }
 
 // What the decision reads for p with neighbours q_1 … q_k (canonical order, ALGORITHM.md §1).
@@ -173,7 +178,12 @@ PointDecision<Real> decide_point(const PointInputs<Real>& in, const DecisionCons
         if (d.geometry_parts != 0) d.reasons |= reason_geometry;
         if (d.geometry_parts != 0 && in.surface != nullptr) {
             const uint8_t same = same_surface_neighbours(*in.surface, k.cos_normal_threshold, k.depth_threshold);
-            if (same != 0) {
+            const uint8_t other = static_cast<uint8_t>(all & ~same);
+            const bool risky = same != 0 && other != 0 &&
+                               one_sided_prediction_risky(neighbour_subset_mean(in.neighbour_values, in.k, same),
+                                                          neighbour_subset_mean(in.neighbour_values, in.k, other),
+                                                          k.undetected_coverage, k.t1);
+            if (same != 0 && !risky) {
                 used = same;
                 surface = true;
                 d.reasons = reason_none;

@@ -521,6 +521,27 @@ TEST_CASE("decide_point with the surface predictor: one-sided prediction where c
         CHECK(mixed.reasons == reason_geometry);
         CHECK_FALSE(mixed.surface_predicted);
     }
+    SECTION("a one-sided prediction a missed coverage of 1/N_g of the other side would move by more than T1 is not made") {
+        in.surface = &surface;
+        auto risk = constants;
+        risk.undetected_coverage = 0.25;  // N_g = 4
+        // 0.2 beside 0.8: a quarter of 0.8 moves p to 0.35, contrast 0.27 > T1 = 0.05
+        const PointDecision<double> across = decide_point(in, risk);
+        CHECK(across.outcome == PointOutcome::localized);
+        CHECK(across.reasons == reason_geometry);
+        CHECK_FALSE(across.surface_predicted);
+        // 0.2 beside 0.21: 0.2025, contrast 0.006: predicted
+        for (int j = 2; j < 4; ++j) in.neighbour_values[j] = RgbT<double>{{0.21, 0.21, 0.21}};
+        CHECK(decide_point(in, risk).surface_predicted);
+        // a dark side (0) beside a lit one: any coverage is a contrast of 1
+        for (int j = 0; j < 2; ++j) in.neighbour_values[j] = RgbT<double>{};
+        risk.undetected_coverage = 1.0 / 64.0;
+        CHECK_FALSE(decide_point(in, risk).surface_predicted);
+        CHECK(equations::one_sided_prediction_risky(RgbT<double>{{0.5, 0.5, 0.5}}, RgbT<double>{{0.6, 0.6, 0.6}}, 0.25,
+                                                    RgbT<double>{{0.05, 0.05, 0.05}}) == false);
+        CHECK(equations::one_sided_prediction_risky(RgbT<double>{{0.5, 0.5, 0.0}}, RgbT<double>{{0.5, 0.5, 0.1}}, 0.25,
+                                                    RgbT<double>{{0.05, 0.05, 0.05}}));  // per channel
+    }
     SECTION("N_l > 0: the corrector and criterion 3 read the same subset") {
         in.has_estimates = true;
         in.estimate_p = constant_estimate(0.21);
