@@ -427,6 +427,11 @@ std::optional<int> samples_option(const char* option, const std::string& text, d
     return static_cast<int>(v);
 }
 
+int default_primary_spp(double spp, bool surface_predictor) {
+    if (!surface_predictor) return 4;
+    return static_cast<int>(std::clamp(std::round(spp / 2.0), 4.0, 16.0));
+}
+
 int n_fail_option(const std::string& text, double spp) {
     // The paper's measurements fix N_fail = N.
     return samples_option("--nfail", text, spp).value_or(static_cast<int>(std::max(1.0, std::round(std::min(spp, 2.0e9)))));
@@ -457,7 +462,7 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     command->add_flag("--surface-predictor", o.surface_on,
                       "Where criterion 4 fires, predict the point from its neighbours on its own surface (same object, "
                       "normal within T_n, 1/z within T_z) instead of localizing it; needs the geometry criterion "
-                      "(hab's extension, docs/design.md) [default: off]");
+                      "(hab's extension, docs/design.md) [default: on with the geometry criterion, off with --paper]");
     command->add_flag("--no-surface-predictor", o.surface_off, "The surface predictor off");
     command->add_flag("--demodulate", o.demodulate_on,
                       "Run the hierarchy (or the accumulation buffer) on the reflected light D and output Le + albedo "
@@ -466,8 +471,8 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     command->add_flag("--no-demodulate", o.demodulate_off, "Demodulated shading off");
     command->add_option("--primary-spp", o.primary_spp,
                         "Primary passes N_g (depth, normal, object, albedo per pixel) for --geometry-criterion and "
-                        "--demodulate: a count, or a multiple of the spp such as 1x")
-        ->capture_default_str();
+                        "--demodulate: a count, or a multiple of the spp such as 1x [default: 4; with the surface "
+                        "predictor round(spp / 2) within 4 to 16]");
     command->add_option("--tn", o.normal_threshold, "Criterion 4: normal-cone threshold T_n in degrees" + note)
         ->capture_default_str();
     command->add_option("--tz", o.depth_threshold, "Criterion 4: relative 1/z threshold T_z" + note)->capture_default_str();
@@ -487,8 +492,8 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     if (o.levels < 0 || o.levels > Lattice::kMaxLevels) {
         throw UsageError(fmt::format("--levels: must be in [0, {}], got {}", Lattice::kMaxLevels, o.levels));
     }
-    const int primary_spp = samples_option("--primary-spp", o.primary_spp, spp).value_or(0);
-    if (primary_spp < 1) {
+    const std::optional<int> primary_spp_given = samples_option("--primary-spp", o.primary_spp, spp);
+    if (primary_spp_given && *primary_spp_given < 1) {
         throw UsageError(fmt::format("--primary-spp: must be at least 1 primary pass, got '{}'", o.primary_spp));
     }
     if (std::isnan(o.normal_threshold) || o.normal_threshold < 0.0 || o.normal_threshold > 180.0) {
@@ -512,12 +517,13 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     const bool method_default = hierarchical && !o.paper;
     p.geometry_criterion = o.geometry_on || (method_default && !o.geometry_off);
     p.demodulate = o.demodulate_on || (method_default && !o.demodulate_off);
-    p.surface_predictor = o.surface_on;
-    if (p.surface_predictor && !p.geometry_criterion) {
+    if (o.surface_on && !p.geometry_criterion) {
         throw UsageError("--surface-predictor: needs the geometry criterion (it acts where criterion 4 fires), which is "
                          "off here (--no-geometry-criterion, --paper or a method without it)");
     }
-    p.primary_spp = static_cast<uint32_t>(primary_spp);
+    // On by default wherever the geometry criterion is on by default or given.
+    p.surface_predictor = o.surface_on || (p.geometry_criterion && !o.surface_off && !o.paper);
+    p.primary_spp = static_cast<uint32_t>(primary_spp_given.value_or(default_primary_spp(spp, p.surface_predictor)));
     p.normal_threshold = o.normal_threshold;
     p.depth_threshold = o.depth_threshold;
     const double scene_bound = static_cast<double>(p.demodulate ? scene.reflected_bound : scene.radiance_bound);

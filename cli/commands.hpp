@@ -40,14 +40,19 @@ struct UsageError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-// The hierarchical method's defaults in `render` and `sim`: the geometry criterion and
-// demodulated shading on, N_fail = kDefaultNfail (the study in docs/results.md, "The geometry
+// The hierarchical method's defaults in `render` and `sim`: the geometry criterion, the
+// surface predictor and demodulated shading on, N_fail = kDefaultNfail (the study in docs/results.md, "The geometry
 // criterion and demodulated shading", picked them; α stays the paper's 0.3, which the study
 // found as good as 0.6 and 1); --paper gives the paper's method (ALGORITHM.md §5 exactly:
 // both off, N_fail = N). The accumulation buffer is never demodulated unless --demodulate is
 // given.
 inline constexpr const char* kDefaultNfail = "4x";
 inline constexpr const char* kPaperNfail = "1x";
+
+// N_g when --primary-spp is not given: 4, and with the surface predictor on N/2 within
+// [4, 16] (its risk rule trusts a coverage of 1/N_g: docs/results.md, "Surface prediction",
+// measured N_g = 4 and 16 equal up to 8 spp and 16 better at 16-32 spp).
+int default_primary_spp(double spp, bool surface_predictor);
 
 // The hierarchical method's options, as `render` and `sim` both take them
 // (add_hierarchical_options, read by hierarchical_params_option).
@@ -67,7 +72,7 @@ struct HierarchicalOptions {
     bool geometry_on = false, geometry_off = false;
     bool surface_on = false, surface_off = false;
     bool demodulate_on = false, demodulate_off = false;
-    std::string primary_spp = "4";  // N_g: a count, or "Cx" for C times N
+    std::string primary_spp;  // N_g: a count, or "Cx" for C times N; empty: default_primary_spp
     double normal_threshold = 25.0;  // T_n, degrees
     double depth_threshold = 0.02;   // T_z
 };

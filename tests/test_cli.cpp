@@ -426,19 +426,48 @@ TEST_CASE("render options reach the model: samplers, fp32, propagation, infinite
     CHECK_FALSE(contains(output_line(run.out, "localization reasons (points): "), "geometry 0"));
 }
 
-TEST_CASE("the surface predictor switch reaches the model, the report and the EXR, off by default") {
+TEST_CASE("the surface predictor switch reaches the model, the report and the EXR, on by default") {
     Sandbox box;
-    const Run off = box.hab(concat(kTinyRender, {"--out", "off.exr"}));
-    REQUIRE(off.exit_code == 0);
-    CHECK_FALSE(contains(off.out, "surface predictor"));
-    for (const auto& [name, value] : hab::read_exr_attributes(box.path("off.exr"))) CHECK(name != "surface_predictor");
-    const Run on = box.hab(concat(kTinyRender, {"--surface-predictor", "--out", "on.exr", "--report", "on.json"}));
-    INFO(on.out << on.err);
-    REQUIRE(on.exit_code == 0);
-    CHECK(contains(output_line(on.out, "geometry criterion: on"), "surface predictor"));
-    CHECK_FALSE(output_line(on.out, "surface predictor: ").empty());
-    CHECK(attribute(box.path("on.exr"), "surface_predictor") == "on");
-    CHECK(contains(read_text(box.path("on.json")), "\"surface_predicted_points\""));
+    for (const std::vector<std::string>& off_args : {std::vector<std::string>{"--no-surface-predictor"},
+                                                     std::vector<std::string>{"--paper"},
+                                                     std::vector<std::string>{"--no-geometry-criterion"}}) {
+        const Run off = box.hab(concat(kTinyRender, concat(off_args, {"--out", "off.exr"})));
+        INFO(describe(off_args) << "\n" << off.out << off.err);
+        REQUIRE(off.exit_code == 0);
+        CHECK_FALSE(contains(off.out, "surface predictor"));
+        for (const auto& [name, value] : hab::read_exr_attributes(box.path("off.exr"))) CHECK(name != "surface_predictor");
+    }
+    for (const std::vector<std::string>& on_args :
+         {std::vector<std::string>{}, std::vector<std::string>{"--surface-predictor"},
+          std::vector<std::string>{"--paper", "--geometry-criterion", "--surface-predictor"}}) {
+        const Run on = box.hab(concat(kTinyRender, concat(on_args, {"--out", "on.exr", "--report", "on.json"})));
+        INFO(describe(on_args) << "\n" << on.out << on.err);
+        REQUIRE(on.exit_code == 0);
+        CHECK(contains(output_line(on.out, "geometry criterion: on"), "surface predictor"));
+        CHECK_FALSE(output_line(on.out, "surface predictor: ").empty());
+        CHECK(attribute(box.path("on.exr"), "surface_predictor") == "on");
+        CHECK(contains(read_text(box.path("on.json")), "\"surface_predicted_points\""));
+    }
+}
+
+TEST_CASE("the default N_g: 4, and with the surface predictor round(spp / 2) within 4 to 16") {
+    Sandbox box;
+    const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+        {{"--spp", "2"}, "4"},
+        {{"--spp", "12"}, "6"},
+        {{"--spp", "20"}, "10"},
+        {{"--spp", "21"}, "11"},  // 10.5 rounds away from zero
+        {{"--spp", "40"}, "16"},
+        {{"--spp", "40", "--no-surface-predictor"}, "4"},
+        {{"--spp", "40", "--primary-spp", "3"}, "3"},
+        {{"--spp", "12", "--primary-spp", "1x"}, "12"},
+    };
+    for (const auto& [args, expected] : cases) {
+        const Run run = box.hab(concat(kTinyRender, concat(args, {"--out", "ng.exr"})));
+        INFO(describe(args) << "\n" << run.out << run.err);
+        REQUIRE(run.exit_code == 0);
+        CHECK(attribute(box.path("ng.exr"), "primary_spp") == expected);
+    }
 }
 
 TEST_CASE("defaults: the scene's size, hab-render.exr and hab-master.exr in the working directory") {
