@@ -427,11 +427,6 @@ std::optional<int> samples_option(const char* option, const std::string& text, d
     return static_cast<int>(v);
 }
 
-int default_primary_spp(double spp, bool surface_predictor) {
-    if (!surface_predictor) return 4;
-    return static_cast<int>(std::clamp(std::round(spp / 2.0), 4.0, 16.0));
-}
-
 int n_fail_option(const std::string& text, double spp) {
     // The paper's measurements fix N_fail = N.
     return samples_option("--nfail", text, spp).value_or(static_cast<int>(std::max(1.0, std::round(std::min(spp, 2.0e9)))));
@@ -452,6 +447,10 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     o.lmax_option = command->add_option(
         "--lmax", o.lmax, "Valid range [0, L_max] of the values the hierarchy runs on" + note +
                               " [default: the scene's bound on radiance, or on D with --demodulate]");
+    command->add_option("--level-samples", o.level_samples,
+                        "N_l of each level: formula (ALGORITHM.md 3) or pow2 (the formula's N_l floored to a power "
+                        "of two, a net prefix of the shared stream: hab's extension, docs/design.md) [default: pow2, "
+                        "formula with --paper or --levels 0]");
     command->add_flag("--paper", o.paper,
                       "The paper's method (ALGORITHM.md 5 exactly): no geometry criterion, no demodulation and "
                       "N_fail = N, unless those options are given" + note);
@@ -471,8 +470,8 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     command->add_flag("--no-demodulate", o.demodulate_off, "Demodulated shading off");
     command->add_option("--primary-spp", o.primary_spp,
                         "Primary passes N_g (depth, normal, object, albedo per pixel) for --geometry-criterion and "
-                        "--demodulate: a count, or a multiple of the spp such as 1x [default: 4; with the surface "
-                        "predictor round(spp / 2) within 4 to 16]");
+                        "--demodulate: a count, or a multiple of the spp such as 1x [default: 16 with the surface "
+                        "predictor, else 4]");
     command->add_option("--tn", o.normal_threshold, "Criterion 4: normal-cone threshold T_n in degrees" + note)
         ->capture_default_str();
     command->add_option("--tz", o.depth_threshold, "Criterion 4: relative 1/z threshold T_z" + note)->capture_default_str();
@@ -502,7 +501,14 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     if (std::isnan(o.depth_threshold) || o.depth_threshold < 0.0) {
         throw UsageError(fmt::format("--tz: must be a non-negative number ('inf' allowed), got {}", o.depth_threshold));
     }
+    // (m = 0 is the accumulation buffer on the hierarchy's machinery: its N stays the budget.)
+    const std::string level_samples =
+        o.level_samples.empty() ? (o.paper || o.levels == 0 ? "formula" : "pow2") : o.level_samples;
+    if (level_samples != "formula" && level_samples != "pow2") {
+        throw UsageError("--level-samples: expected formula or pow2, got '" + o.level_samples + "'");
+    }
     HierarchicalParams p;
+    p.power_of_two_levels = hierarchical && level_samples == "pow2";
     p.thresholds = parse_thresholds(o.thresholds);
     p.spp = spp;
     p.alpha = o.alpha;
@@ -523,7 +529,8 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     }
     // On by default wherever the geometry criterion is on by default or given.
     p.surface_predictor = o.surface_on || (p.geometry_criterion && !o.surface_off && !o.paper);
-    p.primary_spp = static_cast<uint32_t>(primary_spp_given.value_or(default_primary_spp(spp, p.surface_predictor)));
+    p.primary_spp = static_cast<uint32_t>(
+        primary_spp_given.value_or(p.surface_predictor ? kDefaultPrimarySpp : kDefaultPrimarySppWithoutSurface));
     p.normal_threshold = o.normal_threshold;
     p.depth_threshold = o.depth_threshold;
     const double scene_bound = static_cast<double>(p.demodulate ? scene.reflected_bound : scene.radiance_bound);

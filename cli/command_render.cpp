@@ -120,7 +120,7 @@ RenderPlan plan_render(const RenderOptions& options) {
 
 // Samples the estimation passes draw (the failsafe's extra samples come on top).
 uint64_t expected_hierarchical_samples(const Lattice& lattice, const HierarchicalParams& params) {
-    const std::vector<uint32_t> drawn = samples_drawn_per_level(samples_per_level(lattice, params.spp, params.alpha));
+    const std::vector<uint32_t> drawn = samples_drawn_per_level(samples_per_level(lattice, params));
     uint64_t total = 0;
     int64_t coarser_points = 0;
     for (int level = 0; level <= lattice.levels(); ++level) {

@@ -115,7 +115,7 @@ SimPlan plan_sim(const SimOptions& o) {
     try {
         validate(p);
         plan.lattice.emplace(plan.width, plan.height, p.levels);
-        if (samples_per_level(*plan.lattice, p.spp, p.alpha)[0] == 0) {
+        if (samples_per_level(*plan.lattice, p)[0] == 0) {
             throw std::invalid_argument(fmt::format("--spp {} gives N_0 = 0 samples on level 0: raise the spp, lower alpha or use fewer levels",
                                                     format_number(p.spp)));
         }

@@ -49,10 +49,12 @@ struct UsageError : std::runtime_error {
 inline constexpr const char* kDefaultNfail = "4x";
 inline constexpr const char* kPaperNfail = "1x";
 
-// N_g when --primary-spp is not given: 4, and with the surface predictor on N/2 within
-// [4, 16] (its risk rule trusts a coverage of 1/N_g: docs/results.md, "Surface prediction",
-// measured N_g = 4 and 16 equal up to 8 spp and 16 better at 16-32 spp).
-int default_primary_spp(double spp, bool surface_predictor);
+// N_g when --primary-spp is not given: 16 with the surface predictor (its risk rule trusts a
+// coverage of 1/N_g, and demodulation's albedo is a mean of N_g samples: docs/results.md,
+// "Samples per level as nets", measured N_g = 16 never worse than 4 or 8 and up to 1.5x better
+// on a texture), else 4 (the geometry study's figure, from before the surface predictor).
+inline constexpr int kDefaultPrimarySpp = 16;
+inline constexpr int kDefaultPrimarySppWithoutSurface = 4;
 
 // The hierarchical method's options, as `render` and `sim` both take them
 // (add_hierarchical_options, read by hierarchical_params_option).
@@ -72,6 +74,7 @@ struct HierarchicalOptions {
     bool geometry_on = false, geometry_off = false;
     bool surface_on = false, surface_off = false;
     bool demodulate_on = false, demodulate_off = false;
+    std::string level_samples;  // N_l: "formula" (§3) or "pow2" (each floored to a power of two); empty: pow2, formula with --paper or m = 0
     std::string primary_spp;  // N_g: a count, or "Cx" for C times N; empty: default_primary_spp
     double normal_threshold = 25.0;  // T_n, degrees
     double depth_threshold = 0.02;   // T_z

@@ -58,6 +58,7 @@ void add_hierarchical_attributes(ExrAttributes& a, const HierarchicalParams& p) 
     }
     if (p.demodulate) a.emplace_back("demodulate", "on");
     if (p.primary_passes()) a.emplace_back("primary_spp", std::to_string(p.primary_spp));
+    if (p.power_of_two_levels) a.emplace_back("level_samples", "pow2");
 }
 
 ordered_json parameters_json(const HierarchicalParams& p) {
@@ -76,6 +77,7 @@ ordered_json parameters_json(const HierarchicalParams& p) {
             {"normal_threshold", p.normal_threshold},
             {"depth_threshold", p.depth_threshold}};
     if (p.surface_predictor) j["surface_predictor"] = true;  // (absent when off, as before the extension)
+    if (p.power_of_two_levels) j["level_samples"] = "pow2";  // (absent for §3's formula, likewise)
     return j;
 }
 

@@ -35,6 +35,7 @@ const std::vector<KeySpec>& grid_keys() {
         {"coarse-shadow-resolution", {"hierarchical", "controller"}},  // only their coarse levels
         {"alpha", {"hierarchical", "controller"}},
         {"levels", {"hierarchical", "controller"}},
+        {"level-samples", {"hierarchical", "controller"}},  // hab's extension of §3
         {"nfail", {"hierarchical", "controller"}},
         {"thresholds", {"hierarchical", "adaptive", "controller"}},
         {"t1-scale", {"hierarchical", "controller"}},

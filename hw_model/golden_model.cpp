@@ -3,6 +3,7 @@
 #include "hw_model/golden_model.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -109,6 +110,18 @@ std::vector<uint32_t> samples_per_level(const Lattice& lattice, double spp, doub
     for (int l = 0; l <= m; ++l) {
         n[static_cast<size_t>(l)] =
             samples_at_level(spp, lattice.points(m), lattice.points(l), level_weight(alpha, l), w_sum);
+    }
+    return n;
+}
+
+// A prefix of 2^k samples of a (t, s)-sequence is a net; other lengths are not (§8's pitfall:
+// measured in docs/results.md, "Samples per level as nets").
+uint32_t power_of_two_floor(uint32_t n) { return n == 0 ? 0u : std::bit_floor(n); }
+
+std::vector<uint32_t> samples_per_level(const Lattice& lattice, const HierarchicalParams& params) {
+    std::vector<uint32_t> n = samples_per_level(lattice, params.spp, params.alpha);
+    if (params.power_of_two_levels) {
+        for (uint32_t& n_l : n) n_l = power_of_two_floor(n_l);
     }
     return n;
 }
@@ -316,7 +329,7 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
     const int m = lattice.levels();
     const size_t padded_pixels = static_cast<size_t>(lattice.padded_pixels());
     Reconstruction out{.lattice = lattice,
-                       .n_per_level = samples_per_level(lattice, params.spp, params.alpha),
+                       .n_per_level = samples_per_level(lattice, params),
                        .padded = Image(lattice.padded_width(), lattice.padded_height()),
                        .flags = std::vector<PointFlag>(padded_pixels, PointFlag::base),
                        .reasons = std::vector<uint8_t>(padded_pixels, reason_none),

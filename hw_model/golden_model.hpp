@@ -45,6 +45,9 @@ struct HierarchicalParams {
     // hab's extension (docs/design.md, "Surface prediction"; needs criterion 4): where criterion
     // 4 fires, predict p from its neighbours on its own surface instead of localizing it.
     bool surface_predictor = false;
+    // hab's extension (docs/design.md, "Samples per level as nets"): each N_l of §3 floored to a
+    // power of two, so that every level's estimate is a (0, k, 2)-net prefix of the shared stream.
+    bool power_of_two_levels = false;
     uint64_t memory_limit_bytes = 0;  // 0: this machine's physical memory
 
     bool primary_passes() const { return geometry_criterion || demodulate; }
@@ -75,6 +78,10 @@ uint64_t physical_memory_bytes();
 
 // N_l for l = 0 … m (ALGORITHM.md §3).
 std::vector<uint32_t> samples_per_level(const Lattice& lattice, double spp, double alpha);
+// N_l as `params` asks: §3, each floored to a power of two with power_of_two_levels.
+std::vector<uint32_t> samples_per_level(const Lattice& lattice, const HierarchicalParams& params);
+// The largest power of two <= n; 0 stays 0.
+uint32_t power_of_two_floor(uint32_t n);
 
 // The samples every point of level l draws in the estimation passes: max over l' >= l of
 // N_l' (equals N_l whenever N_l does not grow with l, i.e. α below the lattice dimension).

@@ -34,16 +34,20 @@ def name(row):
                 + (f", splitting {splitting(row)}" if splitting(row) != 1 else ""))
     if row["method"] == "controller" and int(row.get("levels", 4)) == 0:
         return "controller m=0"  # the accumulation buffer on the simulated controller
+    # A switch the row does not name ran at hab's default: on, unless with --paper (the
+    # surface predictor also needs the geometry criterion).
+    default = row.get("paper") is not True
+    geometry = row.get("geometry-criterion", default) is True
     parts = []
-    if row.get("geometry-criterion") is True:
+    if geometry:
         parts.append("geometry")
-    if row.get("demodulate") is True:
+    if row.get("demodulate", default) is True:
         parts.append("demodulated")
-    if row.get("surface-predictor") is True:
+    if geometry and row.get("surface-predictor", default) is True:
         parts.append("surface predictor")
     method = "controller m=" + str(row.get("levels", 4)) if row["method"] == "controller" else "hierarchical"
     label = method + " " + (" + ".join(parts) if parts else "(the paper's)")
-    extras = [f"{k} {row[k]}" for k in ("nfail", "alpha", "splitting", "primary-spp", "tn", "tz") if k in row]
+    extras = [f"{k} {row[k]}" for k in ("nfail", "alpha", "splitting", "primary-spp", "tn", "tz", "level-samples") if k in row]
     return label + (", " + ", ".join(extras) if extras else "")
 
 

@@ -199,6 +199,8 @@ CASES = [
          "--surface-predictor", "give one"),
     case("render-surface-without-geometry", f"render {TINY} --surface-predictor --no-geometry-criterion", USAGE,
          "--surface-predictor", "geometry criterion"),
+    case("render-level-samples-unknown", f"render {TINY} --level-samples round", USAGE, "--level-samples", "round"),
+    case("sim-level-samples-unknown", f"sim {TINY} --level-samples POW2", USAGE, "--level-samples", "POW2"),
     case("render-surface-paper", f"render {TINY} --surface-predictor --paper", USAGE, "--surface-predictor"),
     case("render-flags-png-missing-directory", f"render {TINY} --flags-png nodir/f.png", FAILURE, "--flags-png", "nodir"),
     # --- master

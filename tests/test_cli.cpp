@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -450,15 +451,46 @@ TEST_CASE("the surface predictor switch reaches the model, the report and the EX
     }
 }
 
-TEST_CASE("the default N_g: 4, and with the surface predictor round(spp / 2) within 4 to 16") {
+TEST_CASE("the level-samples option reaches the model, the report and the EXR, pow2 by default") {
+    Sandbox box;
+    const auto n_per_level = [](const Run& run) {
+        std::istringstream in(output_line(run.out, "N_l (levels 0..4): "));
+        std::vector<uint32_t> n;
+        for (uint32_t v = 0; in >> v;) n.push_back(v);
+        return n;
+    };
+    const Run formula = box.hab(concat(kTinyRender, {"--spp", "13", "--level-samples", "formula", "--out", "f.exr",
+                                                     "--report", "f.json"}));
+    REQUIRE(formula.exit_code == 0);
+    for (const auto& [name, value] : hab::read_exr_attributes(box.path("f.exr"))) CHECK(name != "level_samples");
+    CHECK_FALSE(contains(read_text(box.path("f.json")), "level_samples"));
+    const std::vector<uint32_t> n_formula = n_per_level(formula);
+    REQUIRE(n_formula.size() == 5);
+    for (const std::vector<std::string>& args : {std::vector<std::string>{}, std::vector<std::string>{"--level-samples", "pow2"}}) {
+        const Run pow2 = box.hab(concat(kTinyRender, concat({"--spp", "13", "--out", "p.exr", "--report", "p.json"}, args)));
+        INFO(describe(args) << "\n" << formula.out << pow2.out << pow2.err);
+        REQUIRE(pow2.exit_code == 0);
+        CHECK(attribute(box.path("p.exr"), "level_samples") == "pow2");
+        CHECK(contains(read_text(box.path("p.json")), "\"level_samples\": \"pow2\""));
+        const std::vector<uint32_t> n_pow2 = n_per_level(pow2);
+        REQUIRE(n_pow2.size() == 5);
+        for (size_t l = 0; l < 5; ++l) CHECK(n_pow2[l] == std::bit_floor(n_formula[l]));
+    }
+    // The paper's method, and m = 0 (the accumulation buffer on the hierarchy), keep §3's N_l.
+    const Run paper = box.hab(concat(kTinyRender, {"--spp", "13", "--paper", "--out", "paper.exr"}));
+    REQUIRE(paper.exit_code == 0);
+    CHECK(n_per_level(paper) == n_formula);
+    const Run flat = box.hab(concat(kTinyRender, {"--spp", "13", "--levels", "0", "--out", "flat.exr"}));
+    REQUIRE(flat.exit_code == 0);
+    CHECK(output_line(flat.out, "N_l (levels 0..0): ") == "13");
+}
+
+TEST_CASE("the default N_g: 16 with the surface predictor, else 4") {
     Sandbox box;
     const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
-        {{"--spp", "2"}, "4"},
-        {{"--spp", "12"}, "6"},
-        {{"--spp", "20"}, "10"},
-        {{"--spp", "21"}, "11"},  // 10.5 rounds away from zero
+        {{"--spp", "2"}, "16"},
         {{"--spp", "40"}, "16"},
-        {{"--spp", "40", "--no-surface-predictor"}, "4"},
+        {{"--spp", "2", "--no-surface-predictor"}, "4"},
         {{"--spp", "40", "--primary-spp", "3"}, "3"},
         {{"--spp", "12", "--primary-spp", "1x"}, "12"},
     };

@@ -164,6 +164,7 @@ struct Case {
     const char* dram = nullptr;  // a DRAM preset for the memory (refreshing often), else the flat memory
     bool tiled_cache = false;    // a small record cache and the tile-ordered renderer port
     bool surface = false;        // the surface predictor (needs geometry)
+    bool pow2_levels = false;    // N_l floored to powers of two
 };
 
 std::unique_ptr<Renderer> make_renderer(const std::string& scene) {
@@ -178,7 +179,7 @@ const std::vector<Case>& cases();
 std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy policy) {
     INFO((c.dram != nullptr ? c.dram : "flat") << " memory, " << c.scene << " " << c.width << "x" << c.height << " m=" << c.levels << " spp=" << c.spp << " alpha=" << c.alpha
                  << " nfail=" << c.n_fail << " propagate=" << c.propagate << " geometry=" << c.geometry
-                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " surface=" << c.surface << " schedule=" << to_string(policy));
+                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " surface=" << c.surface << " pow2_levels=" << c.pow2_levels << " schedule=" << to_string(policy));
     auto renderer = make_renderer(c.scene);
     const Lattice lattice(c.width, c.height, c.levels);
     HierarchicalParams params;
@@ -190,6 +191,7 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     params.geometry_criterion = c.geometry;
     params.demodulate = c.demodulate;
     params.surface_predictor = c.surface;
+    params.power_of_two_levels = c.pow2_levels;
     params.primary_spp = 3;
     params.radiance_bound = c.demodulate ? renderer->scene().reflected_bound : renderer->scene().radiance_bound;
     const Reconstruction golden = reconstruct_hierarchical<float>(*renderer, lattice, params);
@@ -360,6 +362,9 @@ const std::vector<Case>& cases() {
         {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 4, false, true, false, nullptr, false, true},
         {"noisy-geometry", 33, 17, 4, 0.7, 0.3, 3, true, true, true, nullptr, false, true},
         {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true, "lpddr4-3200", true, true},
+        // N_l floored to powers of two, with everything on and with the paper's method
+        {"softshadow", 40, 23, 3, 7.0, 0.3, 16, false, true, true, nullptr, false, true, true},
+        {"noisy", 29, 17, 3, 6.0, 0.3, 6, true, false, false, "lpddr4-3200", false, false, true},
     };
     return all;
 }

@@ -62,9 +62,9 @@ def test_render_report_holds_every_measure_as_computed_from_the_images(tmp_path,
     elif extra != ["--paper"]:
         assert report["parameters"]["geometry_criterion"] and report["parameters"]["demodulate"]
         assert report["parameters"]["n_fail"] == 16  # 4x of 4 spp
-        assert report["primary_samples"] == 4 * 49 * 49  # N_g = 4 over the padded 49x49 image
+        assert report["primary_samples"] == 16 * 49 * 49  # N_g = 16 (surface predictor) over 49x49 padded
         assert report["details"]["reasons"]["geometry"] > 0
-        assert report["attributes"]["geometry_criterion"] == "on" and report["attributes"]["primary_spp"] == "4"
+        assert report["attributes"]["geometry_criterion"] == "on" and report["attributes"]["primary_spp"] == "16"
     else:
         assert report["primary_samples"] == 0 and "geometry_criterion" not in report["attributes"]
 

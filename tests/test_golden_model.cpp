@@ -61,6 +61,38 @@ TEST_CASE("N_l of a scanline equals the paper's formula", "[golden][budget]") {
     }
 }
 
+TEST_CASE("N_l floored to powers of two: the formula's N_l, each floored to a power of two", "[golden][budget]") {
+    CHECK(power_of_two_floor(0) == 0);
+    CHECK(power_of_two_floor(1) == 1);
+    CHECK(power_of_two_floor(2) == 2);
+    CHECK(power_of_two_floor(3) == 2);
+    CHECK(power_of_two_floor(231) == 128);
+    CHECK(power_of_two_floor(256) == 256);
+    CHECK(power_of_two_floor(0xffffffffu) == 0x80000000u);
+    auto renderer = integrand_renderer(noisy_edge_integrand(), 3);
+    for (double spp : {2.0, 7.0, 13.0}) {
+        const Lattice lat(33, 33, 4);
+        HierarchicalParams p = params_for(4, spp, 0.3, 8);
+        const std::vector<uint32_t> formula = samples_per_level(lat, p);
+        p.power_of_two_levels = true;
+        const std::vector<uint32_t> pow2 = samples_per_level(lat, p);
+        REQUIRE(pow2.size() == formula.size());
+        for (size_t l = 0; l < pow2.size(); ++l) {
+            INFO("spp=" << spp << " l=" << l);
+            CHECK(pow2[l] <= formula[l]);
+            CHECK((formula[l] == 0 ? pow2[l] == 0 : 2 * pow2[l] > formula[l]));
+            CHECK((pow2[l] & (pow2[l] - 1)) == 0);
+        }
+        // The reconstruction runs on them and counts its samples from them.
+        const auto r = reconstruct_hierarchical<double>(*renderer, lat, p);
+        CHECK(r.n_per_level == pow2);
+        uint64_t estimation = 0;
+        const std::vector<uint32_t> drawn = samples_drawn_per_level(pow2);
+        for (int l = 0; l <= 4; ++l) estimation += static_cast<uint64_t>(drawn[static_cast<size_t>(l)]) * lat.new_points(l).size();
+        CHECK(r.shaded_samples - r.failsafe_extra_samples == estimation);
+    }
+}
+
 TEST_CASE("shaded samples stay within the budget N * P_m apart from failsafe samples", "[golden][budget]") {
     auto renderer = integrand_renderer(noisy_edge_integrand(), 3);
     for (auto [w, h, m] : {std::tuple{65, 1, 6}, std::tuple{40, 1, 4}, std::tuple{33, 33, 4}, std::tuple{50, 23, 3}}) {

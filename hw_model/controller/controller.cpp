@@ -83,7 +83,7 @@ struct Controller::Impl {
         : lattice(lattice_in),
           params(checked(params_in, lattice_in, config_in.memory)),
           config(config_in),
-          n(samples_per_level(lattice, params.spp, params.alpha)),
+          n(samples_per_level(lattice, params)),
           drawn(samples_drawn_per_level(n)),
           timed(renderer),
           sim(config.watchdog_cycles),
@@ -328,6 +328,7 @@ nlohmann::json to_json(const HierarchicalParams& p) {
             {"normal_threshold", p.normal_threshold},
             {"depth_threshold", p.depth_threshold}};
     if (p.surface_predictor) j["surface_predictor"] = true;  // (absent when off: the §9 configurations' hashes stay)
+    if (p.power_of_two_levels) j["level_samples"] = "pow2";  // (absent for §3's formula, likewise)
     return j;
 }
 
