@@ -329,6 +329,7 @@ int run_compare(const CompareOptions& options) {
         legend(to_string(flag), localization_colour(flag));
     }
     legend("localized by geometry (criterion 4)", localization_colour(PointFlag::local, reason_geometry));
+    legend("predicted from its own surface (criterion 4 fired)", localization_colour(PointFlag::hierarchical, kSurfacePredictedMark));
     report["accum_ladder"] = ordered_json::array();
     for (const Row& row : ladder) report["accum_ladder"].push_back(row_json(row));
     report["work_saved"] = saved;

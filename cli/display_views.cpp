@@ -199,14 +199,17 @@ ViewLegend view_legend(const PyramidSnapshot& snapshot, int width, int height, V
         case ViewMode::flags: {
             legend.heading = "each pixel's flag (finest level), share of the image:";
             std::vector<size_t> count(kPointFlagCount, 0);
-            size_t geometry = 0;
+            size_t geometry = 0, surface_predicted = 0;
             for (int y = 0; y < height; ++y) {
                 for (int x = 0; x < width; ++x) {
                     const size_t i = static_cast<size_t>(y) * static_cast<size_t>(fine.width) + static_cast<size_t>(x);
                     const PointFlag f = fine.flags[i];
                     const bool localized = f == PointFlag::local || f == PointFlag::failsafe;
-                    if (localized && !fine.reasons.empty() && (fine.reasons[i] & reason_geometry) != 0) {
+                    const uint32_t reasons = fine.reasons.empty() ? 0u : fine.reasons[i];
+                    if (localized && (reasons & reason_geometry) != 0) {
                         ++geometry;
+                    } else if (!localized && (reasons & kSurfacePredictedMark) != 0) {
+                        ++surface_predicted;
                     } else {
                         ++count[static_cast<size_t>(f)];
                     }
@@ -222,6 +225,10 @@ ViewLegend view_legend(const PyramidSnapshot& snapshot, int width, int height, V
             if (fine.has_z()) {
                 legend.entries.push_back({localization_colour(PointFlag::local, reason_geometry),
                                           "localized by geometry " + share(geometry)});
+                if (surface_predicted > 0) {
+                    legend.entries.push_back({localization_colour(PointFlag::hierarchical, kSurfacePredictedMark),
+                                              "predicted from its surface " + share(surface_predicted)});
+                }
             }
             break;
         }

@@ -73,6 +73,7 @@ void write_png_tonemapped(const std::string& path, const Image& image, double ex
 Rgb localization_colour(PointFlag flag, uint32_t reasons) {
     const bool localized = flag == PointFlag::local || flag == PointFlag::failsafe;
     if (localized && (reasons & reason_geometry) != 0) return Rgb{{0.85f, 0.2f, 0.85f}};
+    if (!localized && (reasons & kSurfacePredictedMark) != 0) return Rgb{{0.0f, 0.6f, 0.6f}};  // criterion 4 fired
     switch (flag) {
         case PointFlag::hierarchical: return Rgb{{0.0f, 0.8f, 0.0f}};
         case PointFlag::local: return Rgb{{1.0f, 0.9f, 0.0f}};

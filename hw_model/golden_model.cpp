@@ -412,6 +412,7 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
                 out.corrector.at(p.x, p.y) = to_rgb(d.lambda);
             }
             if (d.outcome != PointOutcome::localized) {
+                if (d.surface_predicted) out.reasons[lattice.padded_index(p)] = kSurfacePredictedMark;
                 value(p) = d.value;
                 flag(p) = d.outcome == PointOutcome::hierarchical ? PointFlag::hierarchical : PointFlag::interpolated;
                 continue;

@@ -28,6 +28,12 @@ enum LocalizationReason : uint8_t {
     reason_geometry = 1 << 4,             // 4. the Z pyramid sees an edge, a crease or a step (§9)
 };
 
+// Not a localization reason: the mark a point that is not localized carries in the per-point
+// reasons (Reconstruction::reasons, the dump's `reasons` channel) when criterion 4 fired on it
+// and the surface predictor predicted it from its own surface (the localization map's colour,
+// studies/error_by_reason.py). No row of kLocalizationReasons has it, so no count reads it.
+inline constexpr uint8_t kSurfacePredictedMark = 1 << 7;
+
 struct LocalizationReasonRow {
     LocalizationReason bit;
     const char* id;     // statistics: localization.reason.<id>

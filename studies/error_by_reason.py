@@ -8,7 +8,8 @@ pixels' flags and localization reasons (issue 15: "error maps per reason").
 Runs `hab render <options> --dump` (the dump holds each pixel's flag and, with the geometry
 criterion, its reasons), then prints for each class of pixel its share of the pixels and of the
 squared error, in linear radiance (RMSE) and on the display (display RMSE): BASE,
-HIERARCHICAL, INTERPOLATED, and the localized points by reason (geometry; the radiance
+HIERARCHICAL, INTERPOLATED, those of them predicted from their own surface where criterion 4
+fired (the surface predictor), and the localized points by reason (geometry; the radiance
 criteria, range, candidate or inherent contrast, without geometry; propagated). With --png,
 an error map: the display error per pixel (heat), the classes' colours as a strip beside it.
 """
@@ -24,6 +25,7 @@ import OpenEXR
 from exr import read_rgb  # studies/exr.py
 
 REASONS = {"range": 1, "candidate": 2, "inherent": 4, "propagated": 8, "geometry": 16}
+SURFACE_PREDICTED = 128  # not a reason: criterion 4 fired and the surface predictor predicted the point
 
 
 def srgb(v):
@@ -42,6 +44,8 @@ def classes(dump, width, height):
     out[flags == 0] = "BASE"
     out[flags == 1] = "HIERARCHICAL"
     out[flags == 4] = "INTERPOLATED"
+    predicted = ((flags == 1) | (flags == 4)) & ((reasons & SURFACE_PREDICTED) != 0)
+    out[predicted] = "predicted from its surface"
     localized = (flags == 2) | (flags == 3)
     out[localized & ((reasons & REASONS["geometry"]) != 0)] = "localized: geometry"
     out[localized & ((reasons & REASONS["geometry"]) == 0)] = "localized: radiance criteria"

@@ -160,6 +160,23 @@ TEST_CASE("the geometry view shows each pixel's own Z aggregate, geometry-locali
         }
     }
     CHECK(magenta > 0);
+    // With the surface predictor its points are teal, apart from the plain flags.
+    p.surface_predictor = true;
+    const Reconstruction predicted = reconstruct_hierarchical<double>(*renderer, lattice, p);
+    const Image predicted_flags = view_image(snapshot_of(predicted), 48, 40, ViewMode::flags, 0, std::nullopt);
+    const Rgb teal = localization_colour(PointFlag::hierarchical, kSurfacePredictedMark);
+    CHECK(teal != localization_colour(PointFlag::hierarchical));
+    CHECK(teal != localization_colour(PointFlag::local, reason_geometry));
+    size_t teal_pixels = 0;
+    for (int y = 0; y < 40; ++y) {
+        for (int x = 0; x < 48; ++x) {
+            const bool marked = (predicted.reasons[lattice.padded_index({x, y})] & kSurfacePredictedMark) != 0;
+            CHECK((predicted_flags.at(x, y) == teal) == marked);
+            teal_pixels += marked ? 1 : 0;
+        }
+    }
+    CHECK(teal_pixels > 0);
+    p.surface_predictor = false;
     // Without the Z pyramid the view is refused.
     p.geometry_criterion = false;
     const PyramidSnapshot plain = snapshot_of(reconstruct_hierarchical<double>(*renderer, lattice, p));

@@ -596,6 +596,16 @@ TEST_CASE("the surface predictor on an edge between two radiances: exact off the
     CHECK(off.surface_predicted == 0);
     CHECK(on.surface_predicted > 0);
     CHECK(geometry_localized(on).size() + on.surface_predicted == geometry_localized(off).size());
+    // The predicted points carry the mark, and only they; never a localized one.
+    uint64_t marked = 0;
+    for (size_t i = 0; i < on.reasons.size(); ++i) {
+        if ((on.reasons[i] & kSurfacePredictedMark) == 0) continue;
+        ++marked;
+        CHECK(on.reasons[i] == kSurfacePredictedMark);
+        CHECK((on.flags[i] == PointFlag::hierarchical || on.flags[i] == PointFlag::interpolated));
+    }
+    CHECK(marked == on.surface_predicted);
+    for (uint8_t reasons : off.reasons) CHECK((reasons & kSurfacePredictedMark) == 0);
     CHECK(on.shaded_samples < off.shaded_samples);
     const Image image = on.cropped();
     int mixed = 0;

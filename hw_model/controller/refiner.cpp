@@ -206,6 +206,7 @@ void Refiner::decide_in(Pixel p) {
         }
         const PointFlag f = d.outcome == PointOutcome::hierarchical ? PointFlag::hierarchical : PointFlag::interpolated;
         store_.flag(p) = f;
+        if (d.surface_predicted) store_.reasons(p) = kSurfacePredictedMark;
         ++*flag_counts_[static_cast<int>(f)];
         return;
     }
