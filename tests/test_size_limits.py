@@ -70,10 +70,12 @@ def test_a_large_allowed_image_is_rendered(tmp_path, command):
     # 1024x1024 at 1 spp: seconds on the development machine (4096x4096 takes about 30 s and
     # 4 GiB: docs/results.md). The controller model's default watchdog (10^6 cycles) fires on
     # the final scan-out frame at this size, so its scan-out is switched off here.
-    extra = []
+    # One primary pass (the default is 16 with the surface predictor): the sanitizer build runs
+    # this too, and the size limit, not N_g, is what is tested.
+    extra = ["--primary-spp", "1"] if command[2:] != ("accum",) else []
     if command[0] == "sim":
         (tmp_path / "hw.json").write_text('{"scan_out": {"enabled": false}}')
-        extra = ["--hw", "hw.json"]
+        extra += ["--hw", "hw.json"]
     run = subprocess.run([HAB, *command, "--scene", "softshadow", "--width", "1024", "--height", "1024",
                           "--spp", "1", *extra, "--out", "big.exr"],
                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
