@@ -449,8 +449,8 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
                               " [default: the scene's bound on radiance, or on D with --demodulate]");
     command->add_option("--level-samples", o.level_samples,
                         "N_l of each level: formula (ALGORITHM.md 3) or pow2 (the formula's N_l floored to a power "
-                        "of two, a net prefix of the shared stream: hab's extension, docs/design.md) [default: pow2, "
-                        "formula with --paper or --levels 0]");
+                        "of two, a net prefix of the shared stream: hab's extension, docs/design.md)" +
+                            note + " [default: pow2, formula with --paper or --levels 0]");
     command->add_flag("--paper", o.paper,
                       "The paper's method (ALGORITHM.md 5 exactly): no geometry criterion, no demodulation and "
                       "N_fail = N, unless those options are given" + note);
@@ -463,6 +463,11 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
                       "normal within T_n, 1/z within T_z) instead of localizing it; needs the geometry criterion "
                       "(hab's extension, docs/design.md) [default: on with the geometry criterion, off with --paper]");
     command->add_flag("--no-surface-predictor", o.surface_off, "The surface predictor off");
+    command->add_flag("--shared-zeros", o.shared_zeros_on,
+                      "Criterion 3 does not fire where p and its neighbours have the same number of all-zero samples "
+                      "(light samples below a plane's horizon: the same for the whole plane); hab's extension, "
+                      "docs/design.md [default: on for the hierarchical method with levels, off with --paper]");
+    command->add_flag("--no-shared-zeros", o.shared_zeros_off, "The shared-zeros exemption of criterion 3 off");
     command->add_flag("--demodulate", o.demodulate_on,
                       "Run the hierarchy (or the accumulation buffer) on the reflected light D and output Le + albedo "
                       "* D where D is predicted (ALGORITHM.md 10) [default: on for the hierarchical method, off with "
@@ -475,6 +480,10 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     command->add_option("--tn", o.normal_threshold, "Criterion 4: normal-cone threshold T_n in degrees" + note)
         ->capture_default_str();
     command->add_option("--tz", o.depth_threshold, "Criterion 4: relative 1/z threshold T_z" + note)->capture_default_str();
+    command->add_option("--emitter-edge-samples", o.emitter_edge_samples,
+                        "N_e primary samples for each pixel beside an emitter's edge, whose emission term then comes "
+                        "from them (unbiased; needs --demodulate; hab's extension, docs/design.md): off, a count, or a "
+                        "multiple of the spp such as 16x" + note + " [default: off]");
 }
 
 HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, double spp, const SceneInfo& scene,
@@ -482,6 +491,7 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     if (o.geometry_on && o.geometry_off) throw UsageError("--geometry-criterion and --no-geometry-criterion: give one");
     if (o.demodulate_on && o.demodulate_off) throw UsageError("--demodulate and --no-demodulate: give one");
     if (o.surface_on && o.surface_off) throw UsageError("--surface-predictor and --no-surface-predictor: give one");
+    if (o.shared_zeros_on && o.shared_zeros_off) throw UsageError("--shared-zeros and --no-shared-zeros: give one");
     for (const auto& [option, value] : {std::pair{"--alpha", o.alpha}, std::pair{"--t1-scale", o.t1_scale},
                                         std::pair{"--t2-scale", o.t2_scale}}) {
         if (!std::isfinite(value) || value < 0.0) {
@@ -536,6 +546,23 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     const double scene_bound = static_cast<double>(p.demodulate ? scene.reflected_bound : scene.radiance_bound);
     p.radiance_bound = lmax_given ? o.lmax : scene_bound;
     p.propagate_localization = o.propagate_localization;
+    // (m = 0 decides nothing: its records keep their bytes.)
+    p.shared_zeros = o.shared_zeros_on || (method_default && !o.shared_zeros_off && o.levels > 0);
+    if (!o.emitter_edge_samples.empty() && o.emitter_edge_samples != "off") {
+        const std::optional<int> n_e = samples_option("--emitter-edge-samples", o.emitter_edge_samples, spp);
+        if (!n_e || *n_e < 1) {
+            throw UsageError(fmt::format("--emitter-edge-samples: must be off or at least 1 primary sample, got '{}'",
+                                         o.emitter_edge_samples));
+        }
+        if (!scene.primary_passes) {
+            throw UsageError("--emitter-edge-samples: scene '" + scene.name + "' gives no primary passes");
+        }
+        if (hierarchical && !p.demodulate) {
+            throw UsageError("--emitter-edge-samples: the hierarchical method needs demodulation for it (it replaces "
+                             "the emission term of a pixel's output), which is off here (--no-demodulate or --paper)");
+        }
+        p.emitter_edge_samples = static_cast<uint32_t>(*n_e);
+    }
     return p;
 }
 

@@ -96,6 +96,10 @@ RenderPlan plan_render(const RenderOptions& options) {
     if (h.geometry_on && plan.method != Method::hierarchical) {
         throw UsageError("--geometry-criterion: criterion 4 is the hierarchical method's, not " + options.method + "'s");
     }
+    if (params.emitter_edge_samples > 0 && plan.method != Method::hierarchical && plan.method != Method::accum) {
+        throw UsageError("--emitter-edge-samples: for the hierarchical method and the accumulation buffer (accum), not " +
+                         options.method);
+    }
     if (h.paper && plan.method != Method::hierarchical) {
         throw UsageError("--paper: the paper's hierarchical method, not " + options.method);
     }
@@ -212,10 +216,15 @@ Outcome run_baseline(Renderer& renderer, const RenderPlan& plan) {
     BaselineResult result;
     switch (plan.method) {
         case Method::accum:
-            result = plan.params.demodulate
-                         ? render_accumulation_buffer_demodulated(renderer, plan.width, plan.height, plan.whole_spp,
-                                                                  plan.params.primary_spp)
-                         : render_accumulation_buffer(renderer, plan.width, plan.height, plan.whole_spp);
+            if (plan.params.demodulate) {
+                result = render_accumulation_buffer_demodulated(renderer, plan.width, plan.height, plan.whole_spp,
+                                                                plan.params.primary_spp, plan.params.emitter_edge_samples);
+            } else if (plan.params.emitter_edge_samples > 0) {
+                result = render_accumulation_buffer_with_edges(renderer, plan.width, plan.height, plan.whole_spp,
+                                                               plan.params.primary_spp, plan.params.emitter_edge_samples);
+            } else {
+                result = render_accumulation_buffer(renderer, plan.width, plan.height, plan.whole_spp);
+            }
             break;
         case Method::independent:
             result = render_independent(renderer, plan.width, plan.height, plan.whole_spp);
@@ -274,9 +283,12 @@ ExrAttributes render_attributes(const RenderOptions& options, const RenderPlan& 
         attributes.emplace_back("precision", options.precision);
     } else if (plan.method == Method::adaptive) {
         attributes.emplace_back("thresholds", format_thresholds(params.thresholds));
-    } else if (plan.method == Method::accum && params.demodulate) {
-        attributes.emplace_back("demodulate", "on");
+    } else if (plan.method == Method::accum && (params.demodulate || params.emitter_edge_samples > 0)) {
+        if (params.demodulate) attributes.emplace_back("demodulate", "on");
         attributes.emplace_back("primary_spp", std::to_string(params.primary_spp));
+        if (params.emitter_edge_samples > 0) {
+            attributes.emplace_back("emitter_edge_samples", std::to_string(params.emitter_edge_samples));
+        }
     }
     if (options.splitting != 1) attributes.emplace_back("splitting", std::to_string(options.splitting));
     const SceneRendererOptions renderer_options = scene_renderer_options(options, plan);
@@ -379,10 +391,12 @@ int run_render(const RenderOptions& options) {
                        format_number(p.depth_threshold), p.primary_spp, p.surface_predictor ? ", surface predictor" : "");
         }
         if (p.demodulate) fmt::print("demodulated: on (N_g {}, L_max on D)\n", p.primary_spp);
+        if (p.emitter_edge_samples > 0) fmt::print("emitter-edge samples: {}\n", p.emitter_edge_samples);
     } else if (plan.method == Method::adaptive) {
         fmt::print("method: adaptive (thresholds {})\n", format_thresholds(plan.params.thresholds));
-    } else if (plan.method == Method::accum && p.demodulate) {
-        fmt::print("method: accum (demodulated, N_g {})\n", p.primary_spp);
+    } else if (plan.method == Method::accum && (p.demodulate || p.emitter_edge_samples > 0)) {
+        fmt::print("method: accum ({}N_g {}{})\n", p.demodulate ? "demodulated, " : "", p.primary_spp,
+                   p.emitter_edge_samples > 0 ? fmt::format(", emitter-edge samples {}", p.emitter_edge_samples) : "");
     } else {
         fmt::print("method: {}\n", method_name(plan.method));
     }

@@ -73,11 +73,13 @@ struct HierarchicalOptions {
     bool paper = false;
     bool geometry_on = false, geometry_off = false;
     bool surface_on = false, surface_off = false;
+    bool shared_zeros_on = false, shared_zeros_off = false;
     bool demodulate_on = false, demodulate_off = false;
     std::string level_samples;  // N_l: "formula" (§3) or "pow2" (each floored to a power of two); empty: pow2, formula with --paper or m = 0
-    std::string primary_spp;  // N_g: a count, or "Cx" for C times N; empty: default_primary_spp
+    std::string primary_spp;  // N_g: a count, or "Cx" for C times N; empty: kDefaultPrimarySpp, or kDefaultPrimarySppWithoutSurface
     double normal_threshold = 25.0;  // T_n, degrees
     double depth_threshold = 0.02;   // T_z
+    std::string emitter_edge_samples;  // N_e: "off", a count, or "Cx" for C times N; empty: off
 };
 
 struct RenderOptions {

@@ -59,6 +59,8 @@ void add_hierarchical_attributes(ExrAttributes& a, const HierarchicalParams& p) 
     if (p.demodulate) a.emplace_back("demodulate", "on");
     if (p.primary_passes()) a.emplace_back("primary_spp", std::to_string(p.primary_spp));
     if (p.power_of_two_levels) a.emplace_back("level_samples", "pow2");
+    if (p.emitter_edge_samples > 0) a.emplace_back("emitter_edge_samples", std::to_string(p.emitter_edge_samples));
+    if (p.shared_zeros) a.emplace_back("shared_zeros", "on");
 }
 
 ordered_json parameters_json(const HierarchicalParams& p) {
@@ -78,6 +80,8 @@ ordered_json parameters_json(const HierarchicalParams& p) {
             {"depth_threshold", p.depth_threshold}};
     if (p.surface_predictor) j["surface_predictor"] = true;  // (absent when off, as before the extension)
     if (p.power_of_two_levels) j["level_samples"] = "pow2";  // (absent for §3's formula, likewise)
+    if (p.emitter_edge_samples > 0) j["emitter_edge_samples"] = p.emitter_edge_samples;  // (absent when off)
+    if (p.shared_zeros) j["shared_zeros"] = true;  // (absent when off)
     return j;
 }
 
@@ -111,6 +115,8 @@ ordered_json reconstruction_json(const Reconstruction& r) {
                         {"primary_samples", r.primary_samples}};
     out.update(counts_json(r.flag_counts(), reason_counts(r), r.geometry_parts));
     if (r.surface_predictor) out["surface_predicted_points"] = r.surface_predicted;
+    if (r.emitter_edge_pixels > 0) out["emitter_edge_pixels"] = r.emitter_edge_pixels;
+    if (r.shared_zeros) out["zeros_exempted_points"] = r.zeros_exempted;
     return out;
 }
 
@@ -130,6 +136,11 @@ ordered_json summed_counts_json(const std::vector<Reconstruction>& per_light) {
         uint64_t predicted = 0;
         for (const Reconstruction& r : per_light) predicted += r.surface_predicted;
         out["surface_predicted_points"] = predicted;
+    }
+    if (!per_light.empty() && per_light.front().shared_zeros) {
+        uint64_t exempted = 0;
+        for (const Reconstruction& r : per_light) exempted += r.zeros_exempted;
+        out["zeros_exempted_points"] = exempted;
     }
     return out;
 }
@@ -165,6 +176,9 @@ std::vector<std::string> reconstruction_lines(const Reconstruction& r) {
     if (r.surface_predictor) {
         lines.push_back(fmt::format("surface predictor: {} points criterion 4 fired on predicted from their own surface",
                                     r.surface_predicted));
+    }
+    if (r.shared_zeros) {
+        lines.push_back(fmt::format("shared zeros: criterion 3 set aside on {} points", r.zeros_exempted));
     }
     return lines;
 }

@@ -45,10 +45,12 @@ const std::vector<KeySpec>& grid_keys() {
         {"paper", {"hierarchical", "controller"}},
         {"geometry-criterion", {"hierarchical", "controller"}},  // ALGORITHM.md §9-§10
         {"surface-predictor", {"hierarchical", "controller"}},   // hab's extension of §9
+        {"shared-zeros", {"hierarchical", "controller"}},        // hab's extension of criterion 3
         {"demodulate", {"hierarchical", "accum", "controller"}},
         {"primary-spp", {"hierarchical", "accum", "controller"}},
         {"tn", {"hierarchical", "controller"}},
         {"tz", {"hierarchical", "controller"}},
+        {"emitter-edge-samples", {"hierarchical", "accum"}},  // hab's extension of §10 (not in the controller yet)
         {"precision", {"hierarchical"}},
         {"hierarchy", {"hierarchical"}},
         {"hw", {"controller"}},
@@ -76,10 +78,10 @@ std::string option_text(const json& value, const std::string& file, const std::s
 // for the switches that are on by default, gives --no-<key>.
 bool is_flag(const std::string& key) {
     return key == "propagate-localization" || key == "geometry-criterion" || key == "surface-predictor" ||
-           key == "demodulate" || key == "paper";
+           key == "shared-zeros" || key == "demodulate" || key == "paper";
 }
 bool has_negation(const std::string& key) {
-    return key == "geometry-criterion" || key == "surface-predictor" || key == "demodulate";
+    return key == "geometry-criterion" || key == "surface-predictor" || key == "shared-zeros" || key == "demodulate";
 }
 
 std::vector<std::string> values_of(const json& doc, const KeySpec& spec, const std::string& file) {

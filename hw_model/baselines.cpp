@@ -104,7 +104,7 @@ BaselineResult render_accumulation_buffer(Renderer& renderer, int width, int hei
 }
 
 BaselineResult render_accumulation_buffer_demodulated(Renderer& renderer, int width, int height, uint32_t spp,
-                                                      uint32_t primary_spp) {
+                                                      uint32_t primary_spp, uint32_t emitter_edge_samples) {
     require_samples(spp, "the accumulation buffer");
     require_memory(width, height, false);
     require_primary_passes(renderer.scene());
@@ -114,13 +114,47 @@ BaselineResult render_accumulation_buffer_demodulated(Renderer& renderer, int wi
     const std::vector<Pixel> pixels = lattice.lattice_points(0);
     std::vector<PixelAccumulator> acc(pixels.size());
     accumulate(renderer, lattice, pixels, 0, spp, SampleStream::shared, acc, true);
+    const EdgeEmission<double> edges = emitter_edge_samples > 0
+                                           ? edge_emission<double>(renderer, lattice, geometry, emitter_edge_samples,
+                                                                   [](Pixel) { return 0u; })
+                                           : EdgeEmission<double>{};
     BaselineResult out{Image(width, height), 0, 0};
     for (size_t k = 0; k < pixels.size(); ++k) {
-        const PixelGeometry& g = geometry[lattice.padded_index(pixels[k])];
-        out.image.at(pixels[k].x, pixels[k].y) = Rgb::from(equations::remodulated(g.emission, g.albedo, acc[k].mean()));
+        const size_t index = lattice.padded_index(pixels[k]);
+        const PixelGeometry& g = geometry[index];
+        const EdgeEmission<double>::Entry* edge = edges.find(index);
+        out.image.at(pixels[k].x, pixels[k].y) =
+            Rgb::from(edge != nullptr ? equations::remodulated_with_edge(edge->all, g.albedo, acc[k].mean())
+                                      : equations::remodulated(g.emission, g.albedo, acc[k].mean()));
         out.shaded_samples += acc[k].count;
     }
-    out.primary_samples = static_cast<uint64_t>(primary_spp) * pixels.size();
+    out.primary_samples = static_cast<uint64_t>(primary_spp) * pixels.size() +
+                          static_cast<uint64_t>(emitter_edge_samples) * edges.pixels.size();
+    return out;
+}
+
+BaselineResult render_accumulation_buffer_with_edges(Renderer& renderer, int width, int height, uint32_t spp,
+                                                     uint32_t primary_spp, uint32_t emitter_edge_samples) {
+    require_samples(spp, "the accumulation buffer");
+    require_memory(width, height, false);
+    require_primary_passes(renderer.scene());
+    if (primary_spp < 1 || emitter_edge_samples < 1) {
+        throw std::invalid_argument("the accumulation buffer with emitter-edge samples needs at least 1 primary pass and "
+                                    "1 emitter-edge sample");
+    }
+    const Lattice lattice(width, height, 0);
+    const std::vector<PixelGeometry> geometry = render_primary_passes(renderer, lattice, primary_spp);
+    BaselineResult out = uniform_per_pixel(renderer, width, height, spp, SampleStream::shared);
+    const EdgeEmission<double> edges =
+        edge_emission<double>(renderer, lattice, geometry, emitter_edge_samples, [spp](Pixel) { return spp; });
+    for (size_t k = 0; k < edges.pixels.size(); ++k) {
+        const Pixel p = edges.pixels[k];
+        const EdgeEmission<double>::Entry& e = edges.entries[k];
+        if (p.x >= width || p.y >= height || !e.corrects) continue;  // (m = 0 pads nothing)
+        out.image.at(p.x, p.y) = Rgb::from(equations::with_edge_emission(RgbT<double>::from(out.image.at(p.x, p.y)), e.own, e.all));
+    }
+    out.primary_samples = static_cast<uint64_t>(primary_spp) * static_cast<uint64_t>(width) * static_cast<uint64_t>(height) +
+                          static_cast<uint64_t>(emitter_edge_samples) * edges.pixels.size();
     return out;
 }
 

@@ -24,8 +24,18 @@ BaselineResult render_accumulation_buffer(Renderer& renderer, int width, int hei
 // (a') The accumulation buffer demodulated (ALGORITHM.md §10): N passes of D and primary_spp
 // primary passes for ρ̄ and L̄e, L̂ = L̄e + ρ̄ · D̄ per pixel (the same primary passes as the
 // demodulated hierarchy, so that its own gain can be told from the demodulation's).
+// With emitter_edge_samples N_e > 0 (hab's extension, docs/design.md "Emitter edges"), the
+// emitter-edge pixels' L̄e comes from N_e primary samples of their own.
 BaselineResult render_accumulation_buffer_demodulated(Renderer& renderer, int width, int height, uint32_t spp,
-                                                      uint32_t primary_spp);
+                                                      uint32_t primary_spp, uint32_t emitter_edge_samples = 0);
+
+// (a'') The accumulation buffer with emitter-edge samples (hab's extension, docs/design.md
+// "Emitter edges"), not demodulated: primary_spp primary passes find the emitter-edge pixels,
+// which output mean_N(Ls) - mean_N(Le) + mean_Ne(Le) from N_e primary samples of their own
+// (unbiased); every other pixel is (a)'s. The control the hierarchy's emitter-edge samples are
+// measured against: the same samples on the baseline.
+BaselineResult render_accumulation_buffer_with_edges(Renderer& renderer, int width, int height, uint32_t spp,
+                                                     uint32_t primary_spp, uint32_t emitter_edge_samples);
 
 // (b) Independent per-pixel sampling: N samples of a decorrelated sequence per pixel. Also
 // how masters are made (with many samples).

@@ -119,6 +119,21 @@ bool has_inherent_contrast(const SampleStatistics<Real>& e, const RgbT<Real>& t2
     return false;
 }
 
+// hab's extension of criterion 3 (docs/design.md, "Shared zeros"): p and each neighbour in
+// `used` have the same number z > 0 of samples that are 0 in every channel. On a plane the light
+// samples below its horizon are the same for every point, and the shared stream gives them all
+// the same t_i: their zeros make C(min, max) = 1 everywhere on it while the estimates stay
+// smooth; an occluder's penumbra changes the number from point to point.
+template <class Real>
+bool zeros_shared_by_neighbourhood(const SampleStatistics<Real>& p, const SampleStatistics<Real>* q, int k,
+                                   uint8_t used) {
+    if (p.zeros == 0) return false;
+    for (int j = 0; j < k; ++j) {
+        if ((used & (1u << j)) && q[j].zeros != p.zeros) return false;
+    }
+    return true;
+}
+
 // --- §9 Criterion 4: geometry from the Z pyramid --------------------------------------------
 
 // Which part of criterion 4 fired (statistics: localization.geometry.<name>).
@@ -222,6 +237,26 @@ RgbT<Real> remodulated(const Rgb& emission, const Rgb& albedo, const RgbT<Real>&
     for (int c = 0; c < kChannels; ++c) {
         out[c] = static_cast<Real>(emission[c]) + static_cast<Real>(albedo[c]) * reflected[c];
     }
+    return out;
+}
+
+// The same with an emission term of Real (an emitter edge's, below).
+template <class Real>
+RgbT<Real> remodulated_with_edge(const RgbT<Real>& emission, const Rgb& albedo, const RgbT<Real>& reflected) {
+    RgbT<Real> out;
+    for (int c = 0; c < kChannels; ++c) out[c] = emission[c] + static_cast<Real>(albedo[c]) * reflected[c];
+    return out;
+}
+
+// hab's extension (docs/design.md, "Emitter edges"): a pixel estimated from its own n samples
+// with its emission term taken from more primary samples, a control variate with coefficient 1:
+// mean_n(Ls) - mean_n(Le) + mean_Ne(Le). Unbiased; it removes the coverage noise of an emitter
+// the pixel's own samples hit too rarely (a sliver of an emitter far brighter than the display).
+template <class Real>
+RgbT<Real> with_edge_emission(const RgbT<Real>& own_radiance, const RgbT<Real>& own_emission,
+                              const RgbT<Real>& edge_emission) {
+    RgbT<Real> out;
+    for (int c = 0; c < kChannels; ++c) out[c] = own_radiance[c] - own_emission[c] + edge_emission[c];
     return out;
 }
 

@@ -205,6 +205,26 @@ std::vector<PixelGeometry> render_primary_passes(Renderer& renderer, const Latti
     return out;
 }
 
+bool is_emitter_edge(const Lattice& lattice, const std::vector<PixelGeometry>& pixels, Pixel p) {
+    if (pixels[lattice.padded_index(p)].only_emitters()) return false;
+    for (int y = std::max(0, p.y - 1); y <= std::min(lattice.padded_height() - 1, p.y + 1); ++y) {
+        for (int x = std::max(0, p.x - 1); x <= std::min(lattice.padded_width() - 1, p.x + 1); ++x) {
+            if (pixels[lattice.padded_index({x, y})].emitter_samples > 0) return true;
+        }
+    }
+    return false;
+}
+
+std::vector<Pixel> emitter_edge_pixels(const Lattice& lattice, const std::vector<PixelGeometry>& pixels) {
+    std::vector<Pixel> out;
+    for (int y = 0; y < lattice.padded_height(); ++y) {
+        for (int x = 0; x < lattice.padded_width(); ++x) {
+            if (is_emitter_edge(lattice, pixels, {x, y})) out.push_back({x, y});
+        }
+    }
+    return out;
+}
+
 std::vector<uint8_t> emitter_pixels(Renderer& renderer, int width, int height, uint32_t samples) {
     if (!renderer.scene().primary_passes) return {};
     const Lattice lattice(width, height, 0);

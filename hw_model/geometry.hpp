@@ -3,6 +3,7 @@
 // Z pyramid over each lattice point's support, built bottom-up as a hierarchical Z-buffer
 // would. Everything here is float (the Z-buffer's format) whatever the golden model's
 // arithmetic, so the fp64 and fp32 paths and the controller see the same geometry.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -104,6 +105,71 @@ void support_corners(const Lattice& lattice, Pixel p, int level, Pixel out[4]);
 // The primary passes: samples [0, n_g) over the whole padded image (level m), per pixel.
 std::vector<PixelGeometry> render_primary_passes(Renderer& renderer, const Lattice& lattice, uint32_t n_g,
                                                  SampleStream stream = SampleStream::shared);
+
+// hab's extension (docs/design.md, "Emitter edges"): p's primary samples are not all emitters
+// and some primary sample of its 3x3 pixels (clipped to the padded image) hit an emitter.
+bool is_emitter_edge(const Lattice& lattice, const std::vector<PixelGeometry>& pixels, Pixel p);
+// Those pixels, in raster order.
+std::vector<Pixel> emitter_edge_pixels(const Lattice& lattice, const std::vector<PixelGeometry>& pixels);
+
+// Emitter edges (hab's extension, docs/design.md): per edge pixel the mean emission over N_e
+// primary samples and, where its output is its own n < N_e samples, over the first n of them.
+template <class Real>
+struct EdgeEmission {
+    struct Entry {
+        RgbT<Real> all{};  // mean_Ne(Le)
+        RgbT<Real> own{};  // mean_n(Le)
+        bool corrects = false;  // n < N_e: the output is corrected (with_edge_emission)
+    };
+    std::vector<Pixel> pixels;
+    std::vector<Entry> entries;
+    std::vector<int32_t> slot;  // per padded pixel: its entry, or -1
+
+    const Entry* find(size_t padded_index) const {
+        return slot.empty() || slot[padded_index] < 0 ? nullptr : &entries[static_cast<size_t>(slot[padded_index])];
+    }
+};
+
+// `own_count(p)`: the count n of p's output from its own samples (0: predicted).
+template <class Real, class OwnCount>
+EdgeEmission<Real> edge_emission(Renderer& renderer, const Lattice& lattice, const std::vector<PixelGeometry>& geometry,
+                                 uint32_t n_e, OwnCount own_count) {
+    EdgeEmission<Real> out;
+    out.pixels = emitter_edge_pixels(lattice, geometry);
+    if (out.pixels.empty()) return out;
+    out.slot.assign(static_cast<size_t>(lattice.padded_pixels()), -1);
+    std::vector<uint32_t> own(out.pixels.size());
+    std::vector<RgbT<Real>> sum(out.pixels.size()), own_sum(out.pixels.size());
+    for (size_t k = 0; k < out.pixels.size(); ++k) {
+        out.slot[lattice.padded_index(out.pixels[k])] = static_cast<int32_t>(k);
+        own[k] = own_count(out.pixels[k]);
+    }
+    constexpr size_t kMaxEntries = size_t{1} << 22;
+    const auto per_batch = static_cast<uint32_t>(std::clamp<size_t>(kMaxEntries / out.pixels.size(), 1, n_e));
+    PrimaryResult result;
+    for (uint32_t a = 0; a < n_e; a += per_batch) {
+        const uint32_t b = std::min(n_e, a + per_batch);
+        renderer.primary(lattice, ShadeRequest{a, b, PixelSet::list(out.pixels), SampleStream::shared, false}, result);
+        for (size_t r = 0; r < result.pixels.size(); ++r) {
+            const auto k = static_cast<size_t>(out.slot[lattice.padded_index(result.pixels[r])]);
+            for (uint32_t i = a; i < b; ++i) {
+                const Rgb& le = result.hits[result.index(r, i)].emission;
+                for (int c = 0; c < kChannels; ++c) sum[k][c] += static_cast<Real>(le[c]);
+                if (i + 1 == own[k]) own_sum[k] = sum[k];
+            }
+        }
+    }
+    out.entries.resize(out.pixels.size());
+    for (size_t k = 0; k < out.pixels.size(); ++k) {
+        typename EdgeEmission<Real>::Entry& e = out.entries[k];
+        e.corrects = own[k] > 0 && own[k] < n_e;
+        for (int c = 0; c < kChannels; ++c) {
+            e.all[c] = sum[k][c] / static_cast<Real>(n_e);
+            if (e.corrects) e.own[c] = own_sum[k][c] / static_cast<Real>(own[k]);
+        }
+    }
+    return out;
+}
 
 // The pixels of a W x H image whose primary hits are all emitters (1) or not (0), from
 // `samples` primary samples of the shared stream: the mask of ALGORITHM.md §11's "RMSE without

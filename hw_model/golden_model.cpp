@@ -63,6 +63,8 @@ void validate(const HierarchicalParams& p) {
             "the geometry criterion needs n_fail >= 1: a point it localizes where N_l = 0 must draw samples");
     require(!p.surface_predictor || p.geometry_criterion,
             "the surface predictor needs the geometry criterion: it acts where criterion 4 fires");
+    require(p.emitter_edge_samples == 0 || p.demodulate,
+            "emitter-edge samples need demodulation: they replace the emission term L̄e of a pixel's output");
     require(std::isfinite(p.t2_scale) && p.t2_scale >= 0.0, "t2_scale must be a non-negative number");
     require(!std::isnan(p.radiance_bound) && p.radiance_bound > 0.0,
             "radiance bound L_max = " + std::to_string(p.radiance_bound) + ": must be > 0 (inf allowed)");
@@ -341,6 +343,7 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
     const bool demodulate = params.demodulate;
     out.demodulated = demodulate;
     out.surface_predictor = params.surface_predictor;
+    out.shared_zeros = params.shared_zeros;
 
     // §9: the primary passes, the per-pixel aggregates and (criterion 4) the Z pyramid.
     if (params.primary_passes()) {
@@ -404,6 +407,7 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
             }
             const PointDecision<Real> d = decide_point(in, constants);
             out.surface_predicted += d.surface_predicted ? 1 : 0;
+            out.zeros_exempted += d.zeros_exempted ? 1 : 0;
             for (size_t part = 0; part < kGeometryParts.size(); ++part) {
                 if (d.geometry_parts & kGeometryParts[part].bit) ++out.geometry_parts[part];
             }
@@ -448,6 +452,22 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
         }
     }
 
+    // Emitter edges (hab's extension, docs/design.md): N_e primary samples of each, for its
+    // emission term below.
+    const auto own_count = [&](PointFlag point_flag, Pixel p) -> uint32_t {
+        const int level_of_p = lattice.level_of(p);
+        if (point_flag == PointFlag::base) return n[static_cast<size_t>(level_of_p)];
+        if (point_flag == PointFlag::local || point_flag == PointFlag::failsafe) return pyramid.localized_count(level_of_p);
+        return 0;  // predicted: no own samples in the output
+    };
+    const EdgeEmission<Real> edges =
+        params.emitter_edge_samples > 0
+            ? edge_emission<Real>(renderer, lattice, out.geometry, params.emitter_edge_samples,
+                                  [&](Pixel p) { return own_count(out.flags[lattice.padded_index(p)], p); })
+            : EdgeEmission<Real>{};
+    out.emitter_edge_pixels = edges.pixels.size();
+    out.primary_samples += static_cast<uint64_t>(edges.pixels.size()) * params.emitter_edge_samples;
+
     // The output: L̂, or demodulated (§10) a point's own mean Ls where it was estimated from its
     // own samples and L̄e + ρ̄ · D̂ where D̂ was predicted.
     out.samples.resize(static_cast<size_t>(lattice.padded_pixels()));
@@ -460,16 +480,23 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
                 out.reflected.at(x, y) = to_rgb(value(p));
                 const PixelGeometry& g = out.geometry[index];
                 const int level_of_p = lattice.level_of(p);
+                const typename EdgeEmission<Real>::Entry* edge = edges.find(index);
+                RgbT<Real> own{};
                 switch (out.flags[index]) {
-                    case PointFlag::base: out.padded.at(x, y) = to_rgb(pyramid.own_radiance(p, level_of_p)); break;
+                    case PointFlag::base: own = pyramid.own_radiance(p, level_of_p); break;
                     case PointFlag::local:
-                    case PointFlag::failsafe:
-                        out.padded.at(x, y) = to_rgb(pyramid.localized_radiance(p, level_of_p));
-                        break;
+                    case PointFlag::failsafe: own = pyramid.localized_radiance(p, level_of_p); break;
                     case PointFlag::hierarchical:
                     case PointFlag::interpolated:
-                        out.padded.at(x, y) = to_rgb(remodulated(g.emission, g.albedo, value(p)));
+                        out.padded.at(x, y) =
+                            to_rgb(edge != nullptr ? remodulated_with_edge(edge->all, g.albedo, value(p))
+                                                   : remodulated(g.emission, g.albedo, value(p)));
                         break;
+                }
+                if (out.flags[index] == PointFlag::base || out.flags[index] == PointFlag::local ||
+                    out.flags[index] == PointFlag::failsafe) {
+                    out.padded.at(x, y) =
+                        to_rgb(edge != nullptr && edge->corrects ? with_edge_emission(own, edge->own, edge->all) : own);
                 }
             } else {
                 out.padded.at(x, y) = to_rgb(value(p));

@@ -48,6 +48,12 @@ struct HierarchicalParams {
     // hab's extension (docs/design.md, "Samples per level as nets"): each N_l of §3 floored to a
     // power of two, so that every level's estimate is a (0, k, 2)-net prefix of the shared stream.
     bool power_of_two_levels = false;
+    // hab's extension (docs/design.md, "Emitter edges"; needs demodulation): N_e primary samples
+    // for each emitter-edge pixel, whose emission term then comes from them; 0: off.
+    uint32_t emitter_edge_samples = 0;
+    // hab's extension of criterion 3 (docs/design.md, "Shared zeros"): criterion 3 does not fire
+    // where p and its neighbours have the same number z > 0 of all-zero samples.
+    bool shared_zeros = false;
     uint64_t memory_limit_bytes = 0;  // 0: this machine's physical memory
 
     bool primary_passes() const { return geometry_criterion || demodulate; }
@@ -60,7 +66,8 @@ void validate(const HierarchicalParams& params);
 template <class Real>
 DecisionConstants<Real> decision_constants(const HierarchicalParams& p) {
     return decision_constants<Real>(p.thresholds, p.t1_scale, p.t2_scale, p.radiance_bound, p.propagate_localization,
-                                    p.normal_threshold, p.depth_threshold, p.surface_predictor ? p.primary_spp : 0u);
+                                    p.normal_threshold, p.depth_threshold, p.surface_predictor ? p.primary_spp : 0u,
+                                    p.shared_zeros);
 }
 
 // Throws std::invalid_argument unless `renderer` gives what `params` need (primary passes, D).
@@ -113,6 +120,9 @@ struct Reconstruction {
     std::array<uint64_t, kGeometryParts.size()> geometry_parts{};  // points where each part of criterion 4 fired
     bool surface_predictor = false;  // the surface predictor was on
     uint64_t surface_predicted = 0;  // points criterion 4 fired on that it predicted
+    uint64_t emitter_edge_pixels = 0;
+    bool shared_zeros = false;          // the shared-zeros exemption was on
+    uint64_t zeros_exempted = 0;        // points criterion 3 fired on that it set aside  // emitter_edge_samples on: the pixels given N_e primary samples
 
     Image cropped() const;  // L̂ on the W x H image
     double spp() const;     // shaded_samples / (W * H) (ALGORITHM.md §6): light samples per pixel

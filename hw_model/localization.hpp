@@ -75,14 +75,17 @@ struct DecisionConstants {
     float depth_threshold = 0.0f;
     // The surface predictor: the coverage of another surface that N_g primary samples can miss, 1/N_g.
     Real undetected_coverage = 0;
+    // Criterion 3's shared-zeros exemption (equations::zeros_shared_by_neighbourhood).
+    bool shared_zeros = false;
 };
 
 template <class Real>
 DecisionConstants<Real> decision_constants(const RgbT<double>& thresholds, double t1_scale, double t2_scale,
                                            double radiance_bound, bool propagate_localization,
                                            double normal_threshold_degrees = 180.0, double depth_threshold = 0.0,
-                                           uint32_t surface_primary_spp = 0) {
+                                           uint32_t surface_primary_spp = 0, bool shared_zeros = false) {
     DecisionConstants<Real> k;
+    k.shared_zeros = shared_zeros;
     if (surface_primary_spp > 0) k.undetected_coverage = static_cast<Real>(1.0f / static_cast<float>(surface_primary_spp));
     k.cos_normal_threshold = static_cast<float>(std::cos(normal_threshold_degrees * 3.14159265358979323846 / 180.0));
     k.depth_threshold = static_cast<float>(depth_threshold);
@@ -100,7 +103,7 @@ template <class Real, class Other>
 DecisionConstants<Real> converted(const DecisionConstants<Other>& k) {
     return {RgbT<Real>::from(k.t1), RgbT<Real>::from(k.t2), static_cast<Real>(k.radiance_bound),
             k.propagate_localization, k.cos_normal_threshold, k.depth_threshold,
-            static_cast<Real>(k.undetected_coverage)};
+            static_cast<Real>(k.undetected_coverage), k.shared_zeros};
 }
 
 // What the decision reads for p with neighbours q_1 … q_k (canonical order, ALGORITHM.md §1).
@@ -165,6 +168,8 @@ struct PointDecision {
     // Criterion 4 fired, and the surface predictor took p from its neighbours on p's surface
     // instead of localizing it (the outcome is then interpolated or hierarchical).
     bool surface_predicted = false;
+    // Criterion 3 fired, and the shared-zeros exemption set it aside.
+    bool zeros_exempted = false;
     RgbT<Real> value{};     // L̂(p) unless localized: pred (interpolated) or c (hierarchical)
     RgbT<Real> estimate{};  // E_l(p), when has_estimates
     RgbT<Real> lambda{};    // λ, when has_estimates
@@ -225,6 +230,10 @@ PointDecision<Real> decide_point(const PointInputs<Real>& in, const DecisionCons
     bool inherent = has_inherent_contrast(in.estimate_p, k.t2);
     for (int j = 0; j < in.k && !inherent; ++j) {
         if (used & (1u << j)) inherent = has_inherent_contrast(in.estimate_q[j], k.t2);
+    }
+    if (inherent && k.shared_zeros && zeros_shared_by_neighbourhood(in.estimate_p, in.estimate_q, in.k, used)) {
+        inherent = false;
+        d.zeros_exempted = true;
     }
     if (inherent) reasons |= reason_inherent_contrast;
     if (reasons != reason_none && surface) reasons |= reason_geometry;

@@ -14,8 +14,12 @@ struct SampleStatistics {
     RgbT<Real> sum{};
     RgbT<Real> min{};
     RgbT<Real> max{};
+    // Samples that are 0 in every channel (an unlit light sample: occluded, or below the
+    // horizon), for criterion 3's shared-zeros exemption (hab's extension, equations.hpp).
+    uint32_t zeros = 0;
 
     void add(const Rgb& sample) {
+        if (sample[0] == 0.0f && sample[1] == 0.0f && sample[2] == 0.0f) ++zeros;
         for (int c = 0; c < kChannels; ++c) {
             const Real v = static_cast<Real>(sample[c]);
             sum[c] += v;

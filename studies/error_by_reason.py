@@ -7,7 +7,8 @@ pixels' flags and localization reasons (issue 15: "error maps per reason").
 
 Runs `hab render <options> --dump` (the dump holds each pixel's flag and, with the geometry
 criterion, its reasons), then prints for each class of pixel its share of the pixels and of the
-squared error, in linear radiance (RMSE) and on the display (display RMSE): BASE,
+squared error, in linear radiance (RMSE) and on the display (display RMSE), and its share of
+the FLIP error (the reference implementation's per-pixel map): BASE,
 HIERARCHICAL, INTERPOLATED, those of them predicted from their own surface where criterion 4
 fired (the surface predictor), and the localized points by reason (geometry; the radiance
 criteria, range, candidate or inherent contrast, without geometry; propagated). With --png,
@@ -31,6 +32,15 @@ SURFACE_PREDICTED = 128  # not a reason: criterion 4 fired and the surface predi
 def srgb(v):
     v = np.clip(np.nan_to_num(v), 0.0, 1.0)
     return np.where(v <= 0.0031308, 12.92 * v, 1.055 * np.power(v, 1 / 2.4) - 0.055)
+
+
+def flip_map(reference, test):
+    """The per-pixel FLIP error (the reference implementation, LDR, on display images; its mean
+    is what hab reports as FLIP)."""
+    import flip_evaluator
+    error, _, _ = flip_evaluator.evaluate(reference.astype(np.float32).copy(), test.astype(np.float32).copy(), "LDR",
+                                          inputsRGB=True, applyMagma=False)
+    return error[:, :, 0]
 
 
 def classes(dump, width, height):
@@ -77,12 +87,14 @@ def main(argv):
         kind = classes(dump_path, width, height)
     linear = np.sum((image - master) ** 2, axis=-1)
     display = np.sum((srgb(image) - srgb(master)) ** 2, axis=-1)
-    print(f"{'class':30s} {'pixels':>8s} {'share':>7s} {'of RMSE²':>9s} {'of display RMSE²':>17s}")
+    flip = flip_map(srgb(master), srgb(image))
+    print(f"{'class':30s} {'pixels':>8s} {'share':>7s} {'of RMSE²':>9s} {'of display RMSE²':>17s} {'of FLIP':>8s}")
     for name in sorted(set(kind.ravel())):
         mask = kind == name
         print(f"{name:30s} {int(mask.sum()):8d} {mask.mean():7.3f} {linear[mask].sum() / linear.sum():9.3f} "
-              f"{display[mask].sum() / display.sum():17.3f}")
-    print(f"RMSE {np.sqrt(linear.sum() / linear.size / 3):.5f}, display RMSE {np.sqrt(display.sum() / display.size / 3):.5f}")
+              f"{display[mask].sum() / display.sum():17.3f} {flip[mask].sum() / flip.sum():8.3f}")
+    print(f"RMSE {np.sqrt(linear.sum() / linear.size / 3):.5f}, display RMSE {np.sqrt(display.sum() / display.size / 3):.5f}, "
+          f"FLIP {flip.mean():.5f}")
     if args.png:
         import matplotlib
         matplotlib.use("Agg")

@@ -30,7 +30,9 @@ def splitting(row):
 
 def name(row):
     if row["method"] == "accum":
+        edges = row.get("emitter-edge-samples", "off")
         return ("accum" + (" demodulated" if row.get("demodulate") is True else "")
+                + (f", emitter-edge-samples {edges}" if str(edges) != "off" else "")
                 + (f", splitting {splitting(row)}" if splitting(row) != 1 else ""))
     if row["method"] == "controller" and int(row.get("levels", 4)) == 0:
         return "controller m=0"  # the accumulation buffer on the simulated controller
@@ -45,9 +47,11 @@ def name(row):
         parts.append("demodulated")
     if geometry and row.get("surface-predictor", default) is True:
         parts.append("surface predictor")
+    if row.get("shared-zeros", default and int(row.get("levels", 4)) > 0) is True:
+        parts.append("shared zeros")
     method = "controller m=" + str(row.get("levels", 4)) if row["method"] == "controller" else "hierarchical"
     label = method + " " + (" + ".join(parts) if parts else "(the paper's)")
-    extras = [f"{k} {row[k]}" for k in ("nfail", "alpha", "splitting", "primary-spp", "tn", "tz", "level-samples") if k in row]
+    extras = [f"{k} {row[k]}" for k in ("nfail", "alpha", "splitting", "primary-spp", "tn", "tz", "level-samples", "t1-scale", "t2-scale", "thresholds", "emitter-edge-samples") if k in row]
     return label + (", " + ", ".join(extras) if extras else "")
 
 

@@ -485,6 +485,58 @@ TEST_CASE("the level-samples option reaches the model, the report and the EXR, p
     CHECK(output_line(flat.out, "N_l (levels 0..0): ") == "13");
 }
 
+TEST_CASE("the shared-zeros switch reaches the model, the report and the EXR, on by default with levels") {
+    Sandbox box;
+    for (const std::vector<std::string>& off_args : {std::vector<std::string>{"--no-shared-zeros"},
+                                                     std::vector<std::string>{"--paper"},
+                                                     std::vector<std::string>{"--levels", "0"}}) {
+        const Run off = box.hab(concat(kTinyRender, concat(off_args, {"--out", "off.exr", "--report", "off.json"})));
+        INFO(describe(off_args) << "\n" << off.out << off.err);
+        REQUIRE(off.exit_code == 0);
+        CHECK_FALSE(contains(off.out, "shared zeros:"));
+        for (const auto& [name, value] : hab::read_exr_attributes(box.path("off.exr"))) CHECK(name != "shared_zeros");
+        CHECK_FALSE(contains(read_text(box.path("off.json")), "zeros"));
+    }
+    for (const std::vector<std::string>& on_args :
+         {std::vector<std::string>{}, std::vector<std::string>{"--shared-zeros"},
+          std::vector<std::string>{"--paper", "--shared-zeros"}}) {
+        const Run on = box.hab(concat(kTinyRender, concat(on_args, {"--out", "on.exr", "--report", "on.json"})));
+        INFO(describe(on_args) << "\n" << on.out << on.err);
+        REQUIRE(on.exit_code == 0);
+        CHECK_FALSE(output_line(on.out, "shared zeros: criterion 3 set aside on ").empty());
+        CHECK(attribute(box.path("on.exr"), "shared_zeros") == "on");
+        CHECK(contains(read_text(box.path("on.json")), "\"shared_zeros\": true"));
+        CHECK(contains(read_text(box.path("on.json")), "\"zeros_exempted_points\""));
+    }
+    const Run both = box.hab(concat(kTinyRender, {"--shared-zeros", "--no-shared-zeros", "--out", "both.exr"}));
+    CHECK(both.exit_code != 0);
+    CHECK(contains(both.err, "--shared-zeros and --no-shared-zeros"));
+}
+
+TEST_CASE("emitter-edge samples reach the model, the report and the EXR, off by default, and hab sim refuses them") {
+    Sandbox box;
+    const Run off = box.hab(concat(kTinyRender, {"--out", "off.exr", "--report", "off.json"}));
+    REQUIRE(off.exit_code == 0);
+    for (const auto& [name, value] : hab::read_exr_attributes(box.path("off.exr"))) CHECK(name != "emitter_edge_samples");
+    CHECK_FALSE(contains(read_text(box.path("off.json")), "emitter_edge"));
+    for (const std::string& method : {std::string("hierarchical"), std::string("accum")}) {
+        const Run on = box.hab(concat(kTinyRender, {"--method", method, "--emitter-edge-samples", "64", "--out", "on.exr",
+                                                    "--report", "on.json"}));
+        INFO(method << "\n" << on.out << on.err);
+        REQUIRE(on.exit_code == 0);
+        CHECK(attribute(box.path("on.exr"), "emitter_edge_samples") == "64");
+        CHECK((contains(on.out, "emitter-edge samples 64") || contains(on.out, "emitter-edge samples: 64")));
+    }
+    const Run multiple = box.hab(concat(kTinyRender, {"--emitter-edge-samples", "16x", "--out", "m.exr"}));  // spp 2
+    REQUIRE(multiple.exit_code == 0);
+    CHECK(attribute(box.path("m.exr"), "emitter_edge_samples") == "32");
+    const Run sim = box.hab({"sim", "--width", "12", "--height", "10", "--levels", "2", "--spp", "2",
+                             "--emitter-edge-samples", "64", "--out", "sim.exr"});
+    CHECK(sim.exit_code != 0);
+    CHECK(contains(sim.err, "controller does not model emitter-edge samples"));
+    CHECK_FALSE(std::filesystem::exists(box.path("sim.exr")));
+}
+
 TEST_CASE("the default N_g: 16 with the surface predictor, else 4") {
     Sandbox box;
     const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {

@@ -151,6 +151,9 @@ void compare_record(Differences& d, const std::string& key, const PointRecord& g
     if (!same_bits(got.sum, want->sum)) d.add(key + ": sum " + text(got.sum) + ", want " + text(want->sum));
     if (!same_bits(got.min, want->min)) d.add(key + ": min " + text(got.min) + ", want " + text(want->min));
     if (!same_bits(got.max, want->max)) d.add(key + ": max " + text(got.max) + ", want " + text(want->max));
+    if (got.zeros != want->zeros) {
+        d.add(key + ": zeros " + std::to_string(got.zeros) + ", want " + std::to_string(want->zeros));
+    }
 }
 
 struct Case {
@@ -165,6 +168,7 @@ struct Case {
     bool tiled_cache = false;    // a small record cache and the tile-ordered renderer port
     bool surface = false;        // the surface predictor (needs geometry)
     bool pow2_levels = false;    // N_l floored to powers of two
+    bool shared_zeros = false;   // criterion 3's shared-zeros exemption
 };
 
 std::unique_ptr<Renderer> make_renderer(const std::string& scene) {
@@ -179,7 +183,7 @@ const std::vector<Case>& cases();
 std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy policy) {
     INFO((c.dram != nullptr ? c.dram : "flat") << " memory, " << c.scene << " " << c.width << "x" << c.height << " m=" << c.levels << " spp=" << c.spp << " alpha=" << c.alpha
                  << " nfail=" << c.n_fail << " propagate=" << c.propagate << " geometry=" << c.geometry
-                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " surface=" << c.surface << " pow2_levels=" << c.pow2_levels << " schedule=" << to_string(policy));
+                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " surface=" << c.surface << " pow2_levels=" << c.pow2_levels << " shared_zeros=" << c.shared_zeros << " schedule=" << to_string(policy));
     auto renderer = make_renderer(c.scene);
     const Lattice lattice(c.width, c.height, c.levels);
     HierarchicalParams params;
@@ -192,10 +196,12 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     params.demodulate = c.demodulate;
     params.surface_predictor = c.surface;
     params.power_of_two_levels = c.pow2_levels;
+    params.shared_zeros = c.shared_zeros;
     params.primary_spp = 3;
     params.radiance_bound = c.demodulate ? renderer->scene().reflected_bound : renderer->scene().radiance_bound;
     const Reconstruction golden = reconstruct_hierarchical<float>(*renderer, lattice, params);
     const Reference reference(*renderer, lattice, golden.samples, c.demodulate);
+    if (c.shared_zeros) CHECK(golden.zeros_exempted > 0);  // the exemption acted (the case tests something)
 
     ControllerConfig config;
     config.memory.latency_cycles = 7;
@@ -365,6 +371,10 @@ const std::vector<Case>& cases() {
         // N_l floored to powers of two, with everything on and with the paper's method
         {"softshadow", 40, 23, 3, 7.0, 0.3, 16, false, true, true, nullptr, false, true, true},
         {"noisy", 29, 17, 3, 6.0, 0.3, 6, true, false, false, "lpddr4-3200", false, false, true},
+        // criterion 3's shared-zeros exemption: with everything on, on a DRAM with a cache, plain
+        {"softshadow", 40, 23, 3, 7.0, 0.3, 16, false, true, true, nullptr, false, true, true, true},
+        {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true, "lpddr4-3200", true, true, true, true},
+        {"softshadow", 33, 33, 4, 6.0, 0.3, 6, false, false, false, nullptr, false, false, false, true},
     };
     return all;
 }

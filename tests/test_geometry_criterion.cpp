@@ -626,3 +626,202 @@ TEST_CASE("the surface predictor on an edge between two radiances: exact off the
     p.geometry_criterion = false;
     CHECK_THROWS_WITH(validate(p), Catch::Contains("surface predictor"));
 }
+
+namespace {
+
+// A lit plane (albedo 0.5, D = 0.8) with an emitter (Le = 20) over film x in [10.3, 20.7),
+// y in [6.6, 14.2): its edges cut pixels into slivers.
+bool in_emitter(double x, double y) { return x >= 10.3 && x < 20.7 && y >= 6.6 && y < 14.2; }
+
+std::unique_ptr<FunctionRenderer> emitter_scene(uint64_t seed = 5) {
+    SceneInfo info{"emitter", "a lit plane with an emitter", 4, 20.0f, 0, 0};
+    info.primary_passes = true;
+    info.splits_shading = true;
+    info.reflected_bound = 1.0f;
+    return std::make_unique<FunctionRenderer>(
+        info, make_sampler(SamplerKind::sobol, seed, 4),
+        [](const SampleContext& ctx) {
+            const bool e = in_emitter(ctx.film_x, ctx.film_y);
+            ShadedSample s = test::grey(e ? 20.0 : 0.4);
+            s.reflected = e ? Rgb{} : Rgb{{0.8f, 0.8f, 0.8f}};
+            return s;
+        },
+        [](const SampleContext& ctx) {
+            PrimarySample s;
+            s.depth = 1.0f;
+            s.normal = {0.0f, 0.0f, 1.0f};
+            const bool e = in_emitter(ctx.film_x, ctx.film_y);
+            s.object = e ? 1 : 0;
+            s.albedo = e ? Rgb{} : Rgb{{0.5f, 0.5f, 0.5f}};
+            s.emission = e ? Rgb{{20.0f, 20.0f, 20.0f}} : Rgb{};
+            return s;
+        });
+}
+
+}  // namespace
+
+TEST_CASE("emitter edges: the pixels beside an emitter's samples, not the emitter's own", "[demodulate][edges]") {
+    const Lattice lattice(8, 8, 2);
+    std::vector<PixelGeometry> pixels(static_cast<size_t>(lattice.padded_pixels()));
+    for (PixelGeometry& g : pixels) g.samples = 4;
+    auto at = [&](int x, int y) -> PixelGeometry& { return pixels[lattice.padded_index({x, y})]; };
+    at(4, 4).emitter_samples = 4;  // all emitter: not an edge
+    at(5, 4).emitter_samples = 1;  // a sliver: an edge
+    at(0, 0).emitter_samples = 4;
+    CHECK_FALSE(is_emitter_edge(lattice, pixels, {4, 4}));
+    CHECK(is_emitter_edge(lattice, pixels, {5, 4}));
+    CHECK(is_emitter_edge(lattice, pixels, {3, 3}));
+    CHECK(is_emitter_edge(lattice, pixels, {6, 5}));
+    CHECK_FALSE(is_emitter_edge(lattice, pixels, {7, 4}));
+    CHECK_FALSE(is_emitter_edge(lattice, pixels, {0, 0}));
+    CHECK(is_emitter_edge(lattice, pixels, {1, 1}));
+    CHECK_FALSE(is_emitter_edge(lattice, pixels, {2, 2}));
+    const std::vector<Pixel> edges = emitter_edge_pixels(lattice, pixels);
+    // (0, 0)'s three neighbours; the 4x3 pixels around (4..5, 4) but the all-emitter (4, 4).
+    CHECK(edges.size() == 3 + 11);
+    CHECK(std::is_sorted(edges.begin(), edges.end(), [](Pixel a, Pixel b) { return a.y != b.y ? a.y < b.y : a.x < b.x; }));
+}
+
+TEST_CASE("emitter-edge samples: an edge pixel's emission term from N_e primary samples, unbiased, others unchanged",
+          "[demodulate][edges]") {
+    auto renderer = emitter_scene();
+    const Lattice lattice(32, 24, 2);
+    HierarchicalParams p = geometry_params(2, 4);
+    p.demodulate = true;
+    p.radiance_bound = 1.0;
+    const Reconstruction off = reconstruct_hierarchical<double>(*renderer, lattice, p);
+    p.emitter_edge_samples = 64;
+    const Reconstruction on = reconstruct_hierarchical<double>(*renderer, lattice, p);
+    const std::vector<Pixel> edges = emitter_edge_pixels(lattice, on.geometry);
+    REQUIRE(!edges.empty());
+    CHECK(on.emitter_edge_pixels == edges.size());
+    CHECK(on.primary_samples == off.primary_samples + 64u * edges.size());
+    CHECK(on.shaded_samples == off.shaded_samples);  // no light samples added
+    CHECK(on.flags == off.flags);
+    // The emission of an edge pixel by brute force over 64 primary samples: its output is the
+    // off output with the emission mean over its own count replaced by the mean over 64.
+    PrimaryResult hits;
+    renderer->primary(lattice, ShadeRequest{0, 64, PixelSet::list(edges), SampleStream::shared, false}, hits);
+    std::vector<char> is_edge(static_cast<size_t>(lattice.padded_pixels()), 0);
+    double error_off = 0.0, error_on = 0.0;
+    for (size_t k = 0; k < hits.pixels.size(); ++k) {
+        const Pixel q = hits.pixels[k];
+        const size_t i = lattice.padded_index(q);
+        is_edge[i] = 1;
+        const PointFlag f = on.flags[i];
+        const bool own = f == PointFlag::base || f == PointFlag::local || f == PointFlag::failsafe;
+        const uint32_t n = own ? on.samples[i] : 0;
+        double all = 0.0, first_n = 0.0;
+        for (uint32_t s = 0; s < 64; ++s) {
+            all += hits.hits[hits.index(k, s)].emission[0];
+            if (s < n) first_n += hits.hits[hits.index(k, s)].emission[0];
+        }
+        all /= 64.0;
+        const double expected = own ? off.padded.at(q.x, q.y)[0] - first_n / n + all
+                                    : all + on.geometry[i].albedo[0] * on.reflected.at(q.x, q.y)[0];
+        CHECK(on.padded.at(q.x, q.y)[0] == Approx(expected).margin(1e-5));
+        // The exact coverage of the emitter by a fine grid: the edge pixels move towards it.
+        double covered = 0.0;
+        for (int a = 0; a < 64; ++a) {
+            for (int b = 0; b < 64; ++b) covered += in_emitter(q.x + (a + 0.5) / 64.0, q.y + (b + 0.5) / 64.0) ? 1.0 : 0.0;
+        }
+        const double truth = 20.0 * covered / 4096.0 + 0.4 * (1.0 - covered / 4096.0);
+        error_off += std::pow(off.padded.at(q.x, q.y)[0] - truth, 2);
+        error_on += std::pow(on.padded.at(q.x, q.y)[0] - truth, 2);
+    }
+    CHECK(error_on < 0.25 * error_off);
+    for (int y = 0; y < lattice.padded_height(); ++y) {
+        for (int x = 0; x < lattice.padded_width(); ++x) {
+            if (!is_edge[lattice.padded_index({x, y})]) REQUIRE(on.padded.at(x, y) == off.padded.at(x, y));
+        }
+    }
+    // Off without demodulation, and clear errors.
+    HierarchicalParams plain = p;
+    plain.demodulate = false;
+    plain.radiance_bound = 20.0;
+    CHECK_THROWS_WITH(validate(plain), Catch::Contains("emitter-edge samples need demodulation"));
+}
+
+TEST_CASE("the accumulation buffer with emitter-edge samples: the edges corrected, every other pixel the plain one's",
+          "[demodulate][edges][baseline]") {
+    auto renderer = emitter_scene();
+    const BaselineResult plain = render_accumulation_buffer(*renderer, 32, 24, 8);
+    const BaselineResult edged = render_accumulation_buffer_with_edges(*renderer, 32, 24, 8, 4, 128);
+    CHECK(edged.shaded_samples == plain.shaded_samples);
+    const Lattice lattice(32, 24, 0);
+    const std::vector<Pixel> edges = emitter_edge_pixels(lattice, render_primary_passes(*renderer, lattice, 4));
+    REQUIRE(!edges.empty());
+    CHECK(edged.primary_samples == 4u * 32u * 24u + 128u * edges.size());
+    PrimaryResult hits;
+    renderer->primary(lattice, ShadeRequest{0, 128, PixelSet::list(edges), SampleStream::shared, false}, hits);
+    std::vector<char> is_edge(32 * 24, 0);
+    for (size_t k = 0; k < hits.pixels.size(); ++k) {
+        const Pixel q = hits.pixels[k];
+        is_edge[static_cast<size_t>(q.y * 32 + q.x)] = 1;
+        double all = 0.0, first = 0.0;
+        for (uint32_t s = 0; s < 128; ++s) {
+            all += hits.hits[hits.index(k, s)].emission[1];
+            if (s < 8) first += hits.hits[hits.index(k, s)].emission[1];
+        }
+        CHECK(edged.image.at(q.x, q.y)[1] == Approx(plain.image.at(q.x, q.y)[1] - first / 8.0 + all / 128.0).margin(1e-5));
+    }
+    for (int y = 0; y < 24; ++y) {
+        for (int x = 0; x < 32; ++x) {
+            if (!is_edge[static_cast<size_t>(y * 32 + x)]) REQUIRE(edged.image.at(x, y) == plain.image.at(x, y));
+        }
+    }
+    const BaselineResult demodulated = render_accumulation_buffer_demodulated(*renderer, 32, 24, 8, 4, 128);
+    CHECK(demodulated.primary_samples == edged.primary_samples);
+}
+
+TEST_CASE("criterion 3's shared zeros: set aside where p and its neighbours have the same count of all-zero samples",
+          "[criterion][zeros]") {
+    // A plane under a light half below its horizon: samples 0 and 2 are 0 at every point.
+    const auto statistics = [](std::vector<double> samples) {
+        SampleStatistics<double> s;
+        for (double v : samples) s.add(Rgb{{static_cast<float>(v), static_cast<float>(v), static_cast<float>(v)}});
+        return s;
+    };
+    const SampleStatistics<double> p = statistics({0.0, 0.5, 0.0, 0.6});
+    CHECK(p.zeros == 2);
+    CHECK(statistics({0.0, 0.0, 0.3}).zeros == 2);
+    SampleStatistics<double> one_channel;  // zero in one channel only: not an unlit sample
+    one_channel.add(Rgb{{0.0f, 0.2f, 0.2f}});
+    CHECK(one_channel.zeros == 0);
+
+    SampleStatistics<double> q[4] = {statistics({0.0, 0.52, 0.0, 0.61}), statistics({0.0, 0.49, 0.0, 0.58}),
+                                     statistics({0.0, 0.5, 0.0, 0.6}), statistics({0.0, 0.51, 0.0, 0.59})};
+    CHECK(equations::zeros_shared_by_neighbourhood(p, q, 4, 0xF));
+    q[3] = statistics({0.0, 0.51, 0.0, 0.0});  // an occluder takes one more sample at q_4: a penumbra
+    CHECK_FALSE(equations::zeros_shared_by_neighbourhood(p, q, 4, 0xF));
+    CHECK(equations::zeros_shared_by_neighbourhood(p, q, 4, 0x7));  // q_4 not read
+    const SampleStatistics<double> lit = statistics({0.4, 0.5, 0.45, 0.6});
+    const SampleStatistics<double> lit_q[2] = {lit, lit};
+    CHECK_FALSE(equations::zeros_shared_by_neighbourhood(lit, lit_q, 2, 0x3));  // no zeros: criterion 3 as §5
+
+    // decide_point: criterion 3 fires (min 0, max > 0), and the exemption sets it aside.
+    auto constants = decision_constants<double>(RgbT<double>{{0.4, 0.3, 0.6}}, 0.8, 2.0, 10.0, false);
+    PointInputs<double> in;
+    in.k = 4;
+    in.has_estimates = true;
+    in.estimate_p = p;
+    q[3] = statistics({0.0, 0.51, 0.0, 0.59});
+    for (int j = 0; j < 4; ++j) {
+        in.estimate_q[j] = q[j];
+        in.neighbour_values[j] = equations::estimate_value(q[j]);
+    }
+    const PointDecision<double> plain = decide_point(in, constants);
+    CHECK(plain.outcome == PointOutcome::localized);
+    CHECK(plain.reasons == reason_inherent_contrast);
+    CHECK_FALSE(plain.zeros_exempted);
+    constants.shared_zeros = true;
+    const PointDecision<double> exempted = decide_point(in, constants);
+    CHECK(exempted.outcome == PointOutcome::hierarchical);
+    CHECK(exempted.reasons == reason_none);
+    CHECK(exempted.zeros_exempted);
+    in.estimate_q[1] = statistics({0.0, 0.49, 0.0, 0.0});  // a penumbra at q_2: localized again
+    const PointDecision<double> penumbra = decide_point(in, constants);
+    CHECK(penumbra.outcome == PointOutcome::localized);
+    CHECK((penumbra.reasons & reason_inherent_contrast) != 0);
+    CHECK_FALSE(penumbra.zeros_exempted);
+}

@@ -25,6 +25,10 @@ using Clock = std::chrono::steady_clock;
 
 HierarchicalParams checked(const HierarchicalParams& params, const Lattice& lattice, const MemoryConfig& memory) {
     validate(params);
+    if (params.emitter_edge_samples > 0) {
+        throw std::invalid_argument("emitter_edge_samples = " + std::to_string(params.emitter_edge_samples) +
+                                    ": the controller does not model emitter-edge samples yet (hab render does)");
+    }
     if (!memory.record_min_max && params.levels > 0) {
         throw std::invalid_argument("memory.record_min_max: false drops the min and max words the radiance criteria read; only "
                                     "an accumulation buffer (m = 0) runs without them, this run has m = " +
@@ -89,7 +93,8 @@ struct Controller::Impl {
           sim(config.watchdog_cycles),
           store(lattice, config.word_format, n, static_cast<uint32_t>(params.n_fail), params.demodulate,
                 params.geometry_criterion,
-                RecordLayout{config.memory.record_depth_words, config.memory.record_min_max, config.memory.record_order == "level"}) {
+                RecordLayout{config.memory.record_depth_words, config.memory.record_min_max, config.memory.record_order == "level",
+                             params.shared_zeros}) {
         require_renderer_supports(renderer, params);
         require_level_zero_samples(lattice, params, n);
         const LinksConfig& lc = config.links;

@@ -10,7 +10,7 @@ PyramidStore::PyramidStore(const Lattice& lattice, const WordFormat& format, con
       format_(format),
       padded_width_(static_cast<size_t>(lattice.padded_width())),
       record_bytes_(4 + 3 * format.bytes() + (layout.min_max ? 6 * format.bytes() : 0) + (layout.depth_words ? 8 : 0) +
-                    (demodulated ? 3 * format.bytes() : 0)),
+                    (demodulated ? 3 * format.bytes() : 0) + (layout.zero_count ? 4 : 0)),
       value_bytes_(3 * format.bytes() + 1),
       n_(n_per_level),
       running_(static_cast<size_t>(lattice.padded_pixels())),
@@ -101,6 +101,8 @@ uint32_t PyramidStore::accumulate(Pixel p, const Rgb& value, float depth, const 
     PointRecord& r = running(p);
     const bool first = r.count == 0;
     uint32_t saturated = 0;
+    // (Zero before it enters the word format, as the golden model counts it.)
+    if (value[0] == 0.0f && value[1] == 0.0f && value[2] == 0.0f) ++r.zeros;
     // The sample enters in the word format; the sum is rounded to it after the add (for fp32
     // the double add rounded to float equals the float add: 53 >= 2*24 + 2).
     const auto add = [&](float& sum, float sample) {

@@ -28,8 +28,9 @@ struct PointRecord {
     float depth_min = 0.0f;
     float depth_max = 0.0f;
     Rgb radiance_sum{};  // demodulated only
+    uint32_t zeros = 0;  // samples 0 in every channel (a word of its own with RecordLayout::zero_count)
 
-    SampleStatistics<float> statistics() const { return SampleStatistics<float>{count, sum, min, max}; }
+    SampleStatistics<float> statistics() const { return SampleStatistics<float>{count, sum, min, max, zeros}; }
 };
 
 // The address map's layout (memory.record_*): the values are the same in every layout; only
@@ -45,6 +46,9 @@ struct RecordLayout {
     // level order: the points of Λ_0 first, then those of Λ_1 \ Λ_0, …, so that the per-pixel
     // data of a level's own points is one slice of each region (level_ranges); else raster order.
     bool level_order = false;
+    // Each record carries a 4-byte count of its all-zero samples, which criterion 3's
+    // shared-zeros exemption reads (HierarchicalParams::shared_zeros).
+    bool zero_count = false;
 };
 
 class PyramidStore {

@@ -55,6 +55,7 @@ Refiner::Refiner(std::string name, const RefinerConfig& config, const Hierarchic
         geometry_part_counts_[part] = &stats.frame_counter(std::string("localization.geometry.") + kGeometryParts[part].id);
     }
     if (params_.surface_predictor) surface_predicted_ = &stats.frame_counter("localization.surface_predicted");
+    if (params_.shared_zeros) zeros_exempted_ = &stats.frame_counter("localization.zeros_exempted");
     consumes(commands_);
     produces(requests_);
     consumes(responses_);
@@ -132,7 +133,7 @@ RgbT<Real> Refiner::in(const RgbT<float>& v) const {
 
 template <class Real>
 SampleStatistics<Real> Refiner::in(const SampleStatistics<float>& e) const {
-    return SampleStatistics<Real>{e.count, in<Real>(e.sum), in<Real>(e.min), in<Real>(e.max)};
+    return SampleStatistics<Real>{e.count, in<Real>(e.sum), in<Real>(e.min), in<Real>(e.max), e.zeros};
 }
 
 namespace {
@@ -197,6 +198,7 @@ void Refiner::decide_in(Pixel p) {
         if (d.geometry_parts & kGeometryParts[part].bit) ++*geometry_part_counts_[part];
     }
     if (d.surface_predicted) ++*surface_predicted_;
+    if (d.zeros_exempted) ++*zeros_exempted_;
     if (inputs.has_estimates) store_.corrector(p) = out_of(d.lambda);
     if (d.outcome != PointOutcome::localized) {
         store_.value(p) = store_.quantize(out_of(d.value), saturations_);

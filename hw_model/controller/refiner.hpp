@@ -116,6 +116,7 @@ private:
     std::vector<uint64_t*> level_localized_;
     uint64_t* geometry_part_counts_[kGeometryParts.size()];
     uint64_t* surface_predicted_ = nullptr;  // registered with the surface predictor on
+    uint64_t* zeros_exempted_ = nullptr;     // registered with the shared-zeros exemption on
 };
 
 }  // namespace hab::ctl
