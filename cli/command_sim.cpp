@@ -111,10 +111,6 @@ SimPlan plan_sim(const SimOptions& o) {
 
     plan.params = hierarchical_params_option(o.hierarchical, o.spp, info);
     const HierarchicalParams& p = plan.params;
-    if (p.emitter_edge_samples > 0) {
-        throw UsageError("--emitter-edge-samples: the controller does not model emitter-edge samples yet (hab render "
-                         "does; docs/controller.md)");
-    }
     require_scene_supports(p, info);
     try {
         validate(p);

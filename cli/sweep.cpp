@@ -50,7 +50,7 @@ const std::vector<KeySpec>& grid_keys() {
         {"primary-spp", {"hierarchical", "accum", "controller"}},
         {"tn", {"hierarchical", "controller"}},
         {"tz", {"hierarchical", "controller"}},
-        {"emitter-edge-samples", {"hierarchical", "accum"}},  // hab's extension of §10 (not in the controller yet)
+        {"emitter-edge-samples", {"hierarchical", "accum", "controller"}},  // hab's extension of §10
         {"precision", {"hierarchical"}},
         {"hierarchy", {"hierarchical"}},
         {"hw", {"controller"}},

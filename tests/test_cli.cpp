@@ -513,7 +513,7 @@ TEST_CASE("the shared-zeros switch reaches the model, the report and the EXR, on
     CHECK(contains(both.err, "--shared-zeros and --no-shared-zeros"));
 }
 
-TEST_CASE("emitter-edge samples reach the model, the report and the EXR, off by default, and hab sim refuses them") {
+TEST_CASE("emitter-edge samples reach the model, the report and the EXR, off by default, and hab sim equals hab render") {
     Sandbox box;
     const Run off = box.hab(concat(kTinyRender, {"--out", "off.exr", "--report", "off.json"}));
     REQUIRE(off.exit_code == 0);
@@ -530,11 +530,16 @@ TEST_CASE("emitter-edge samples reach the model, the report and the EXR, off by 
     const Run multiple = box.hab(concat(kTinyRender, {"--emitter-edge-samples", "16x", "--out", "m.exr"}));  // spp 2
     REQUIRE(multiple.exit_code == 0);
     CHECK(attribute(box.path("m.exr"), "emitter_edge_samples") == "32");
-    const Run sim = box.hab({"sim", "--width", "12", "--height", "10", "--levels", "2", "--spp", "2",
-                             "--emitter-edge-samples", "64", "--out", "sim.exr"});
-    CHECK(sim.exit_code != 0);
-    CHECK(contains(sim.err, "controller does not model emitter-edge samples"));
-    CHECK_FALSE(std::filesystem::exists(box.path("sim.exr")));
+    // The controller models them: hab sim's image equals hab render --precision fp32's.
+    const std::vector<std::string> cornell = {"--width", "40", "--height", "32", "--levels", "3", "--spp", "4",
+                                              "--emitter-edge-samples", "64"};
+    const Run sim = box.hab(concat(concat({"sim"}, cornell), {"--out", "sim.exr", "--report", "sim.json"}));
+    INFO(sim.out << sim.err);
+    REQUIRE(sim.exit_code == 0);
+    const Run render = box.hab(concat(concat({"render"}, cornell), {"--precision", "fp32", "--out", "render.exr"}));
+    REQUIRE(render.exit_code == 0);
+    CHECK(hab::read_exr(box.path("sim.exr")) == hab::read_exr(box.path("render.exr")));
+    CHECK(contains(read_text(box.path("sim.json")), "\"emitter_edge_pixels\""));
 }
 
 TEST_CASE("the default N_g: 16 with the surface predictor, else 4") {

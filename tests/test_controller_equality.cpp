@@ -169,6 +169,7 @@ struct Case {
     bool surface = false;        // the surface predictor (needs geometry)
     bool pow2_levels = false;    // N_l floored to powers of two
     bool shared_zeros = false;   // criterion 3's shared-zeros exemption
+    uint32_t edge_samples = 0;   // emitter-edge samples N_e (needs demodulation)
 };
 
 std::unique_ptr<Renderer> make_renderer(const std::string& scene) {
@@ -183,7 +184,7 @@ const std::vector<Case>& cases();
 std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy policy) {
     INFO((c.dram != nullptr ? c.dram : "flat") << " memory, " << c.scene << " " << c.width << "x" << c.height << " m=" << c.levels << " spp=" << c.spp << " alpha=" << c.alpha
                  << " nfail=" << c.n_fail << " propagate=" << c.propagate << " geometry=" << c.geometry
-                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " surface=" << c.surface << " pow2_levels=" << c.pow2_levels << " shared_zeros=" << c.shared_zeros << " schedule=" << to_string(policy));
+                 << " demodulate=" << c.demodulate << " tiled_cache=" << c.tiled_cache << " surface=" << c.surface << " pow2_levels=" << c.pow2_levels << " shared_zeros=" << c.shared_zeros << " edge_samples=" << c.edge_samples << " schedule=" << to_string(policy));
     auto renderer = make_renderer(c.scene);
     const Lattice lattice(c.width, c.height, c.levels);
     HierarchicalParams params;
@@ -197,11 +198,13 @@ std::array<uint64_t, kPointFlagCount> check_case(const Case& c, SchedulePolicy p
     params.surface_predictor = c.surface;
     params.power_of_two_levels = c.pow2_levels;
     params.shared_zeros = c.shared_zeros;
+    params.emitter_edge_samples = c.edge_samples;
     params.primary_spp = 3;
     params.radiance_bound = c.demodulate ? renderer->scene().reflected_bound : renderer->scene().radiance_bound;
     const Reconstruction golden = reconstruct_hierarchical<float>(*renderer, lattice, params);
     const Reference reference(*renderer, lattice, golden.samples, c.demodulate);
     if (c.shared_zeros) CHECK(golden.zeros_exempted > 0);  // the exemption acted (the case tests something)
+    if (c.edge_samples > 0) CHECK(golden.emitter_edge_pixels > 0);
 
     ControllerConfig config;
     config.memory.latency_cycles = 7;
@@ -375,6 +378,11 @@ const std::vector<Case>& cases() {
         {"softshadow", 40, 23, 3, 7.0, 0.3, 16, false, true, true, nullptr, false, true, true, true},
         {"softshadow", 40, 23, 3, 4.0, 0.3, 16, false, true, true, "lpddr4-3200", true, true, true, true},
         {"softshadow", 33, 33, 4, 6.0, 0.3, 6, false, false, false, nullptr, false, false, false, true},
+        // emitter-edge samples: predicted and own-sample edge pixels (N_e above and below their
+        // counts), with everything on, on a DRAM with a record cache, and with N_l = 0 levels
+        {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 4, false, true, true, nullptr, false, true, true, false, 32},
+        {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 8, false, true, true, "lpddr4-3200", true, true, true, false, 6},
+        {"noisy-geometry", 33, 17, 4, 0.7, 0.3, 3, false, true, true, nullptr, false, true, false, false, 16},
     };
     return all;
 }

@@ -25,10 +25,6 @@ using Clock = std::chrono::steady_clock;
 
 HierarchicalParams checked(const HierarchicalParams& params, const Lattice& lattice, const MemoryConfig& memory) {
     validate(params);
-    if (params.emitter_edge_samples > 0) {
-        throw std::invalid_argument("emitter_edge_samples = " + std::to_string(params.emitter_edge_samples) +
-                                    ": the controller does not model emitter-edge samples yet (hab render does)");
-    }
     if (!memory.record_min_max && params.levels > 0) {
         throw std::invalid_argument("memory.record_min_max: false drops the min and max words the radiance criteria read; only "
                                     "an accumulation buffer (m = 0) runs without them, this run has m = " +
@@ -97,6 +93,7 @@ struct Controller::Impl {
                              params.shared_zeros}) {
         require_renderer_supports(renderer, params);
         require_level_zero_samples(lattice, params, n);
+        store.enable_emitter_edges(params.emitter_edge_samples);
         const LinksConfig& lc = config.links;
         auto& pass_requests = sim.add_link<PassRequest>("pass_requests", lc.pass_requests);
         auto& fragments = sim.add_link<Fragment>("fragments", lc.fragments);
@@ -133,8 +130,16 @@ struct Controller::Impl {
         sim.add_unit<RendererPort>("renderer_port", config.renderer_port, timed, lattice, pass_requests, fragments,
                                    primary_fragments, params.demodulate, StatsScope(stats, "renderer"));
         if (primary) {
-            sim.add_unit<GeometryBuilder>("geometry_builder", config.geometry, store, params.primary_spp, *primary_fragments,
-                                          *geo_req, *geo_resp, *geometry_done, StatsScope(stats, "geometry"));
+            GeometryBuilder& builder =
+                sim.add_unit<GeometryBuilder>("geometry_builder", config.geometry, store, params.primary_spp, *primary_fragments,
+                                              *geo_req, *geo_resp, *geometry_done, StatsScope(stats, "geometry"));
+            if (params.emitter_edge_samples > 0) {  // the edge pixels, read off the finished G-buffer
+                builder.set_edge_pass(scheduler->add_emitter_edge_pass(params.emitter_edge_samples, [this] {
+                    std::vector<Pixel> pixels = emitter_edge_pixels(lattice, store.all_geometry());
+                    store.set_edge_pixels(pixels);
+                    return pixels;
+                }));
+            }
         }
         sim.add_unit<SampleAccumulator>("sample_accumulator", config.accumulator, store, fragments, acc_req, acc_resp,
                                         pass_done, StatsScope(stats, "accumulator"));
@@ -287,7 +292,15 @@ ControllerResult Controller::run() {
         }
         r.surface_predictor = s.params.surface_predictor;
         if (s.params.surface_predictor) r.surface_predicted = s.sim.stats().get("localization.surface_predicted");
+        if (s.params.emitter_edge_samples > 0) {
+            for (int y = 0; y < lattice.padded_height(); ++y) {
+                for (int x = 0; x < lattice.padded_width(); ++x) r.emitter_edge_pixels += s.store.is_edge({x, y}) ? 1 : 0;
+            }
+            r.primary_samples += r.emitter_edge_pixels * s.params.emitter_edge_samples;
+        }
     }
+    r.shared_zeros = s.params.shared_zeros;
+    if (s.params.shared_zeros) r.zeros_exempted = s.sim.stats().get("localization.zeros_exempted");
     r.demodulated = s.params.demodulate;
     if (r.demodulated) r.reflected = Image(lattice.padded_width(), lattice.padded_height());
     for (int y = 0; y < lattice.padded_height(); ++y) {

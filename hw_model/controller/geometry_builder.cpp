@@ -58,6 +58,16 @@ void GeometryBuilder::write(uint64_t address, uint32_t bytes) {
 void GeometryBuilder::on_fragment_read(uint32_t tag) {
     Slot& slot = slots_[tag];
     const PrimaryFragment& f = slot.fragment;
+    if (is_edge_fragment(f)) {  // Σ Le in sample order, fp32 as edge_emission adds it
+        PyramidStore::EdgeRecord& e = store_.edge(f.pixel);
+        if (e.count != f.sample) throw std::logic_error("geometry builder: edge samples of a pixel must arrive in order");
+        for (int c = 0; c < kChannels; ++c) e.sum[c] += f.hit.emission[c];
+        ++e.count;
+        if (e.count == store_.edge_own_count(f.pixel)) e.own_sum = e.sum;
+        slot.pending_writes = 1;
+        queue_.push_back(MemRequest{MemOp::write, store_.edge_address(f.pixel), PyramidStore::kEdgeRecordBytes, tag});
+        return;
+    }
     PixelGeometryAccumulator& acc = store_.geometry_accumulator(f.pixel);
     if (acc.count != f.sample) throw std::logic_error("geometry builder: primary samples of a pixel must arrive in order");
     acc.add(f.hit);
@@ -98,13 +108,17 @@ void GeometryBuilder::accumulate_tick() {
         last_seen_ = last_seen_ || g.last_of_pass;
         ++received_;
         ++fragments_in_;
-        queue_.push_back(MemRequest{MemOp::read, store_.geometry_address(g.pixel), PyramidStore::kGeometryRecordBytes, tag});
+        if (is_edge_fragment(g)) {
+            queue_.push_back(MemRequest{MemOp::read, store_.edge_address(g.pixel), PyramidStore::kEdgeRecordBytes, tag});
+        } else {
+            queue_.push_back(MemRequest{MemOp::read, store_.geometry_address(g.pixel), PyramidStore::kGeometryRecordBytes, tag});
+        }
     }
     if (hazard) ++hazard_stall_cycles_;
     if (last_seen_ && retired_ == received_ && queue_.empty()) {
         last_seen_ = false;
         received_ = retired_ = 0;
-        if (store_.has_z_pyramid() && lattice_.levels() >= 1) {
+        if (store_.has_z_pyramid() && lattice_.levels() >= 1 && pass_id_ != edge_pass_id_) {
             phase_ = Phase::stream_finest;
             points_ = lattice_.new_points(lattice_.levels());
             row_reads_left_.assign(static_cast<size_t>(lattice_.padded_height()),

@@ -38,6 +38,9 @@ public:
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
+    // Emitter edges (docs/design.md): the fragments of pass `pass_id` go to the edge pixels'
+    // emission records instead of the G-buffer, and the pass is reported without a Z build.
+    void set_edge_pass(uint32_t pass_id) { edge_pass_id_ = pass_id; }
     bool done() const override {
         return phase_ == Phase::accumulate && free_.size() == slots_.size() && !last_seen_ && queue_.empty();
     }
@@ -77,6 +80,8 @@ private:
 
     Phase phase_ = Phase::accumulate;
     uint32_t pass_id_ = 0;
+    uint32_t edge_pass_id_ = UINT32_MAX;
+    bool is_edge_fragment(const PrimaryFragment& f) const { return f.pass_id == edge_pass_id_; }
     // Accumulation.
     std::vector<Slot> slots_;
     std::vector<uint32_t> free_;

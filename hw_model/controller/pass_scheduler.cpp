@@ -69,6 +69,20 @@ PassScheduler::PassScheduler(std::string name, SchedulePolicy policy, const Latt
     consumes(level_done_);
 }
 
+uint32_t PassScheduler::add_emitter_edge_pass(uint32_t samples, std::function<std::vector<Pixel>()> edge_pixels) {
+    if (plan_.empty() || plan_.front().kind != PassKind::primary) {
+        throw std::logic_error("scheduler: emitter-edge samples need the primary pass");
+    }
+    if (next_pass_ != 0) throw std::logic_error("scheduler: the edge pass is planned before the first pass is issued");
+    const int m = lattice_.levels();
+    plan_.insert(plan_.begin() + 1, PassRequest{0, PassKind::primary, m, 0, samples, PixelSet::list({})});
+    estimation_done_.insert(estimation_done_.begin() + 1, false);
+    for (size_t& r : ready_after_) ++r;  // every level waited for the primary pass: now for this one too
+    edge_pass_ = 1;
+    edge_pixels_ = std::move(edge_pixels);
+    return 1;
+}
+
 void PassScheduler::tick(uint64_t cycle) {
     if (finished_) {
         set_state(UnitState::idle);
@@ -108,6 +122,20 @@ void PassScheduler::tick(uint64_t cycle) {
         }
     }
     while (!failsafe_pass_ && next_pass_ < plan_.size() && passes_.can_push()) {
+        if (next_pass_ == edge_pass_) {  // the edge pixels are known once the G-buffer is
+            if (!estimation_done_[0]) break;
+            std::vector<Pixel> pixels = edge_pixels_();
+            if (pixels.empty()) {  // nothing to render: done at once
+                ++next_pass_;
+                estimation_done_[edge_pass_] = true;
+                while (estimation_done_prefix_ < estimation_done_.size() && estimation_done_[estimation_done_prefix_]) {
+                    ++estimation_done_prefix_;
+                }
+                worked = true;
+                continue;
+            }
+            plan_[edge_pass_].pixels = PixelSet::list(std::move(pixels));
+        }
         PassRequest pass = plan_[next_pass_];
         pass.id = static_cast<uint32_t>(next_pass_++);
         in_flight_.emplace(pass.id, pass);

@@ -46,6 +46,10 @@ public:
     bool finished() const { return finished_; }
     bool pass_done_waiting() const { return pass_done_.can_pop() || (geometry_done_ != nullptr && geometry_done_->can_pop()); }
     int levels_complete() const { return level_; }
+    // Emitter edges (docs/design.md): right after the primary pass, once it is done, a primary
+    // pass of `samples` samples over the pixels `edge_pixels()` returns (read off the finished
+    // G-buffer); no level is refined before it. Call before the first tick; returns its pass id.
+    uint32_t add_emitter_edge_pass(uint32_t samples, std::function<std::vector<Pixel>()> edge_pixels);
 
     // Called at every pass boundary: the pass whose samples are all in the pyramid.
     std::function<void(const PassRequest& pass, uint64_t cycle)> on_pass_done;
@@ -54,6 +58,9 @@ public:
 
 private:
     enum class Stage : uint8_t { waiting_estimates, deciding, failsafe_pass, finalizing };
+    static constexpr size_t kNoEdgePass = SIZE_MAX;
+    size_t edge_pass_ = kNoEdgePass;  // its index in plan_
+    std::function<std::vector<Pixel>()> edge_pixels_;
 
     const Lattice& lattice_;
     Link<PassRequest>& passes_;

@@ -1,6 +1,7 @@
 #include "hw_model/controller/pyramid_store.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace hab::ctl {
 
@@ -95,6 +96,22 @@ std::vector<std::pair<uint64_t, uint64_t>> PyramidStore::level_ranges(int level)
         }
     }
     return ranges;
+}
+
+void PyramidStore::enable_emitter_edges(uint32_t samples) {
+    if (samples == 0) return;
+    if (!demodulated_) throw std::logic_error("pyramid store: emitter-edge samples need the demodulated output");
+    edge_samples_ = samples;
+    edge_base_ = end_;
+    const auto pixels = static_cast<size_t>(lattice_.padded_pixels());
+    edge_.assign(pixels, EdgeRecord{});
+    is_edge_.assign(pixels, 0);
+    end_ += pixels * uint64_t{kEdgeRecordBytes};
+}
+
+void PyramidStore::set_edge_pixels(const std::vector<Pixel>& pixels) {
+    std::fill(is_edge_.begin(), is_edge_.end(), 0);
+    for (const Pixel& p : pixels) is_edge_[padded_index(p)] = 1;
 }
 
 uint32_t PyramidStore::accumulate(Pixel p, const Rgb& value, float depth, const Rgb& radiance) {

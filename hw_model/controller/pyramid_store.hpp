@@ -124,6 +124,31 @@ public:
         return z_base_[static_cast<size_t>(level)] + level_index(p, level) * uint64_t{kZRecordBytes};
     }
 
+    // Emitter edges (docs/design.md "Emitter edges"): per edge pixel the emission sums of its
+    // N_e primary samples, in fp32 as the golden model adds them, and the sum over its first
+    // own_count(p) (its output's own samples, were it localized). A region of its own after
+    // the Z records, one record per padded pixel (only the edge pixels' are touched).
+    struct EdgeRecord {
+        uint32_t count = 0;
+        RgbT<float> sum{};
+        RgbT<float> own_sum{};
+    };
+    static constexpr uint32_t kEdgeRecordBytes = 28;  // count, Σ Le, Σ Le over the own count
+    void enable_emitter_edges(uint32_t samples);
+    uint32_t emitter_edge_samples() const { return edge_samples_; }
+    // Marks the edge pixels (emitter_edge_pixels over the finished G-buffer).
+    void set_edge_pixels(const std::vector<Pixel>& pixels);
+    bool is_edge(Pixel p) const { return !is_edge_.empty() && is_edge_[padded_index(p)] != 0; }
+    EdgeRecord& edge(Pixel p) { return edge_[padded_index(p)]; }
+    const EdgeRecord& edge(Pixel p) const { return edge_[padded_index(p)]; }
+    // The count n of p's output from its own samples: N_0 for a level-0 point (BASE), else its
+    // level's localized count (LOCAL, FAILSAFE).
+    uint32_t edge_own_count(Pixel p) const {
+        const int l = level_of(p);
+        return l == 0 ? n_[0] : localized_count(l);
+    }
+    uint64_t edge_address(Pixel p) const { return edge_base_ + address_index(p) * uint64_t{kEdgeRecordBytes}; }
+
     // Quantizes an RGB value to the word format (counting saturations into `saturations`).
     Rgb quantize(const RgbT<float>& v, uint64_t& saturations) const;
 
@@ -154,6 +179,10 @@ public:
     PyramidSnapshot snapshot(int64_t pass) const;
 
 private:
+    uint32_t edge_samples_ = 0;
+    uint64_t edge_base_ = 0;
+    std::vector<uint8_t> is_edge_;
+    std::vector<EdgeRecord> edge_;
     Lattice lattice_;
     WordFormat format_;
     size_t padded_width_;

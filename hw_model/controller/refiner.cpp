@@ -72,6 +72,7 @@ void Refiner::start_context(uint32_t tag, Pixel p) {
         queue_.push_back(MemRequest{MemOp::read, address, bytes, tag});
         ++ctx.pending;
     };
+    if (store_.is_edge(p)) read(store_.edge_address(p), PyramidStore::kEdgeRecordBytes);  // its emission sums
     if (command_.finalize) {
         read(store_.localized_address(p), store_.record_bytes());
     } else if (l == 0) {
@@ -146,10 +147,23 @@ Rgb out_of(const RgbT<Real>& v) {
 }  // namespace
 
 template <class Real>
-Rgb Refiner::own_radiance(const PointRecord& record) {
+RgbT<Real> Refiner::edge_mean(const RgbT<float>& sum, uint32_t count) const {
+    const RgbT<Real> s = in<Real>(sum);
+    RgbT<Real> mean;
+    for (int c = 0; c < kChannels; ++c) mean[c] = s[c] / static_cast<Real>(count);
+    return mean;
+}
+
+template <class Real>
+Rgb Refiner::own_radiance(Pixel p, const PointRecord& record) {
     const RgbT<Real> sum = in<Real>(record.radiance_sum);
     RgbT<Real> mean;
     for (int c = 0; c < kChannels; ++c) mean[c] = sum[c] / static_cast<Real>(record.count);
+    const uint32_t own = store_.edge_own_count(p), edge_samples = store_.emitter_edge_samples();
+    if (store_.is_edge(p) && own > 0 && own < edge_samples) {  // the emission term from N_e samples
+        const PyramidStore::EdgeRecord& e = store_.edge(p);
+        mean = equations::with_edge_emission(mean, edge_mean<Real>(e.own_sum, own), edge_mean<Real>(e.sum, edge_samples));
+    }
     return store_.quantize(out_of(mean), saturations_);
 }
 
@@ -160,7 +174,7 @@ void Refiner::decide_in(Pixel p) {
     if (l == 0) {
         const PointRecord& record = store_.at_level(p, 0);
         store_.value(p) = store_.quantize(out_of(estimate_value(in<Real>(record.statistics()))), saturations_);
-        if (store_.demodulated()) store_.output(p) = own_radiance<Real>(record);
+        if (store_.demodulated()) store_.output(p) = own_radiance<Real>(p, record);
         store_.flag(p) = PointFlag::base;
         ++*flag_counts_[static_cast<int>(PointFlag::base)];
         return;
@@ -204,7 +218,11 @@ void Refiner::decide_in(Pixel p) {
         store_.value(p) = store_.quantize(out_of(d.value), saturations_);
         if (store_.demodulated()) {  // L̂ = L̄e + ρ̄ · D̂ (ALGORITHM.md §10)
             const PixelGeometry& g = store_.geometry(p);
-            store_.output(p) = store_.quantize(out_of(equations::remodulated(g.emission, g.albedo, d.value)), saturations_);
+            store_.output(p) = store_.quantize(
+                out_of(store_.is_edge(p) ? equations::remodulated_with_edge(
+                                               edge_mean<Real>(store_.edge(p).sum, store_.emitter_edge_samples()), g.albedo, d.value)
+                                         : equations::remodulated(g.emission, g.albedo, d.value)),
+                saturations_);
         }
         const PointFlag f = d.outcome == PointOutcome::hierarchical ? PointFlag::hierarchical : PointFlag::interpolated;
         store_.flag(p) = f;
@@ -228,7 +246,7 @@ void Refiner::finalize_in(Pixel p) {
     ++points_finalized_;
     const PointRecord& record = store_.localized(p);
     store_.value(p) = store_.quantize(out_of(estimate_value(in<Real>(record.statistics()))), saturations_);
-    if (store_.demodulated()) store_.output(p) = own_radiance<Real>(record);
+    if (store_.demodulated()) store_.output(p) = own_radiance<Real>(p, record);
     const bool enough = store_.n_per_level()[static_cast<size_t>(l)] >= static_cast<uint32_t>(params_.n_fail);
     store_.flag(p) = enough ? PointFlag::local : PointFlag::failsafe;
     ++*flag_counts_[static_cast<int>(store_.flag(p))];

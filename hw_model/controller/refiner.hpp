@@ -69,7 +69,9 @@ private:
     SampleStatistics<Real> in(const SampleStatistics<float>& e) const;
     // Demodulated: the mean of the point's own Ls of a record, in the word format.
     template <class Real>
-    Rgb own_radiance(const PointRecord& record);
+    Rgb own_radiance(Pixel p, const PointRecord& record);  // with an emitter edge's emission term
+    template <class Real>
+    RgbT<Real> edge_mean(const RgbT<float>& sum, uint32_t count) const;
     static constexpr uint32_t kRemodulationBytes = 24;  // ρ̄ and L̄e of a G-buffer record
     static constexpr uint32_t kSurfaceBytes = 16;       // n̄ and id of a G-buffer record (the surface predictor)
     static constexpr uint32_t kEmitterCountBytes = 4;   // its emitter sample count (the surface predictor)
