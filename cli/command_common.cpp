@@ -483,7 +483,11 @@ void add_hierarchical_options(CLI::App* command, HierarchicalOptions& o, const s
     command->add_option("--emitter-edge-samples", o.emitter_edge_samples,
                         "N_e primary samples for each pixel beside an emitter's edge, whose emission term then comes "
                         "from them (unbiased; needs --demodulate; hab's extension, docs/design.md): off, a count, or a "
-                        "multiple of the spp such as 16x" + note + " [default: off]");
+                        "multiple of the spp such as 16x" + note +
+                            fmt::format(" [default: {} for the hierarchical method when it demodulates and the scene "
+                                        "gives primary passes; off with --paper, --no-demodulate, --levels 0 and for "
+                                        "accum]",
+                                        kDefaultEmitterEdgeSamples));
 }
 
 HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, double spp, const SceneInfo& scene,
@@ -548,7 +552,13 @@ HierarchicalParams hierarchical_params_option(const HierarchicalOptions& o, doub
     p.propagate_localization = o.propagate_localization;
     // (m = 0 decides nothing: its records keep their bytes.)
     p.shared_zeros = o.shared_zeros_on || (method_default && !o.shared_zeros_off && o.levels > 0);
-    if (!o.emitter_edge_samples.empty() && o.emitter_edge_samples != "off") {
+    if (o.emitter_edge_samples.empty()) {
+        // Not given: the default where the hierarchy's defaults hold (a default, not a clamp:
+        // off wherever the option would be refused or the method is not the default one).
+        if (method_default && p.demodulate && scene.primary_passes && o.levels > 0) {
+            p.emitter_edge_samples = static_cast<uint32_t>(kDefaultEmitterEdgeSamples);
+        }
+    } else if (o.emitter_edge_samples != "off") {
         const std::optional<int> n_e = samples_option("--emitter-edge-samples", o.emitter_edge_samples, spp);
         if (!n_e || *n_e < 1) {
             throw UsageError(fmt::format("--emitter-edge-samples: must be off or at least 1 primary sample, got '{}'",

@@ -72,6 +72,7 @@ struct Row {
     std::string label;
     std::string method;
     double spp_requested = 0.0;
+    std::vector<std::string> extra;  // further render options (emitter-edge samples)
     nlohmann::json report;
     fs::path image;
     fs::path flags;          // hierarchical: the localization map
@@ -84,9 +85,9 @@ class Comparison {
 public:
     Comparison(const CompareOptions& options, fs::path scratch) : options_(options), scratch_(std::move(scratch)) {}
 
-    Row run(const std::string& label, const std::string& method, double spp) {
+    Row run(const std::string& label, const std::string& method, double spp, std::vector<std::string> extra = {}) {
         const std::string stem = fmt::format("{}-{}", runs_++, method);
-        Row row{label, method, spp, {}, scratch_ / (stem + ".exr"), {}, {}};
+        Row row{label, method, spp, std::move(extra), {}, scratch_ / (stem + ".exr"), {}, {}};
         const fs::path report_path = scratch_ / (stem + ".report.json");
         std::vector<std::string> args = {"render", "--scene", options_.scene, "--method", method, "--spp",
                                          format_number(spp), "--master", fs::absolute(options_.master).string(),
@@ -96,6 +97,7 @@ public:
         if (options_.width > 0) args.insert(args.end(), {"--width", std::to_string(options_.width)});
         if (options_.height > 0) args.insert(args.end(), {"--height", std::to_string(options_.height)});
         if (!options_.device.empty()) args.insert(args.end(), {"--device", options_.device});
+        args.insert(args.end(), row.extra.begin(), row.extra.end());
         if (method == "hierarchical" && scene_lights(scene_option(options_.scene).info) <= 1) {
             row.flags = scratch_ / (stem + ".flags.png");  // one pyramid to show (per-light runs have several)
             args.insert(args.end(), {"--flags-png", row.flags.string()});
@@ -114,6 +116,7 @@ public:
     // runs); independent and adaptive have no controller model.
     void simulate(Row& row) {
         if (row.method != "hierarchical" && row.method != "accum") return;
+        if (!row.extra.empty()) return;  // the accumulation buffer's controller takes no emitter-edge pass
         const std::string stem = fmt::format("{}-sim-{}", runs_++, row.method);
         const fs::path report_path = scratch_ / (stem + ".report.json");
         std::vector<std::string> args = {"sim", "--scene", options_.scene, "--spp", format_number(row.spp_requested),
@@ -250,6 +253,15 @@ int run_compare(const CompareOptions& options) {
             const double per_spp = number(rows.back().report.at("wall_seconds")) / budget;
             const double at_time = std::max(1.0, std::floor(hierarchy_wall / std::max(per_spp, 1e-9)));
             rows.push_back(comparison.run("accum (same wall time)", "accum", at_time));
+            // The hierarchy's emitter-edge samples (on by default) help the accumulation buffer
+            // too: the same samples at the same light spp, so that the hierarchy's own gain shows.
+            const nlohmann::json& h = rows.front().report;
+            const uint64_t edge_pixels = h.at("details").value("emitter_edge_pixels", uint64_t{0});
+            const uint64_t n_e = h.at("parameters").value("emitter_edge_samples", uint64_t{0});
+            if (edge_pixels > 0 && n_e > 0) {
+                rows.push_back(comparison.run("accum + emitter edges", "accum", budget,
+                                              {"--emitter-edge-samples", std::to_string(n_e)}));
+            }
         }
     }
 

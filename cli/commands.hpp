@@ -56,6 +56,12 @@ inline constexpr const char* kPaperNfail = "1x";
 inline constexpr int kDefaultPrimarySpp = 16;
 inline constexpr int kDefaultPrimarySppWithoutSurface = 4;
 
+// N_e when --emitter-edge-samples is not given and the hierarchy demodulates (levels > 0, not
+// --paper) on a scene with primary passes: 256 (docs/results.md, "Emitter edges by default":
+// better display RMSE and FLIP than without on every Cornell box row measured, for 2-5% of the
+// wall time); else off. The accumulation buffer takes them only when given.
+inline constexpr int kDefaultEmitterEdgeSamples = 256;
+
 // The hierarchical method's options, as `render` and `sim` both take them
 // (add_hierarchical_options, read by hierarchical_params_option).
 struct HierarchicalOptions {
@@ -79,7 +85,7 @@ struct HierarchicalOptions {
     std::string primary_spp;  // N_g: a count, or "Cx" for C times N; empty: kDefaultPrimarySpp, or kDefaultPrimarySppWithoutSurface
     double normal_threshold = 25.0;  // T_n, degrees
     double depth_threshold = 0.02;   // T_z
-    std::string emitter_edge_samples;  // N_e: "off", a count, or "Cx" for C times N; empty: off
+    std::string emitter_edge_samples;  // N_e: "off", a count, or "Cx" for C times N; empty: the default (above)
 };
 
 struct RenderOptions {

@@ -189,7 +189,9 @@ std::vector<PixelGeometry> render_primary_passes(Renderer& renderer, const Latti
     if (n_g < 1) throw std::invalid_argument("primary passes: N_g must be at least 1");
     const size_t pixels = static_cast<size_t>(lattice.padded_pixels());
     std::vector<PixelGeometryAccumulator> accumulators(pixels);
-    constexpr size_t kMaxEntries = size_t{1} << 22;
+    // Requests of about 2^18 entries (12 MiB of hits): one result, reused, stays in memory
+    // already touched (a 46 MiB result for 16 samples at 256x256 spent 27 ms in page faults).
+    constexpr size_t kMaxEntries = size_t{1} << 18;
     const uint32_t per_batch = static_cast<uint32_t>(std::clamp<size_t>(kMaxEntries / pixels, 1, n_g));
     PrimaryResult result;
     for (uint32_t a = 0; a < n_g; a += per_batch) {

@@ -46,6 +46,40 @@ Target make_target(const Lattice& lattice, const PixelSet& set, const std::vecto
     return t;
 }
 
+Target read_back_listed_tiles(Target t, uint32_t tile) {
+    if (!t.masked || tile == 0) return t;
+    const uint32_t tiles_x = (t.region_width + tile - 1) / tile, tiles_y = (t.region_height + tile - 1) / tile;
+    std::vector<uint8_t> holds(static_cast<size_t>(tiles_x) * tiles_y, 0);
+    for (size_t k = 0; k < t.pixels(); ++k) {
+        if (t.listed[k] == 0) continue;
+        const auto x = static_cast<uint32_t>(k % t.region_width), y = static_cast<uint32_t>(k / t.region_width);
+        holds[static_cast<size_t>(y / tile) * tiles_x + x / tile] = 1;
+    }
+    std::vector<size_t> tile_of(holds.size(), 0);  // index into readback_tiles
+    size_t offset = 0;
+    for (uint32_t ty = 0; ty < tiles_y; ++ty) {
+        for (uint32_t tx = 0; tx < tiles_x; ++tx) {
+            if (holds[static_cast<size_t>(ty) * tiles_x + tx] == 0) continue;
+            ReadbackTile r;
+            r.x = t.region_x + tx * tile;
+            r.y = t.region_y + ty * tile;
+            r.width = std::min(tile, t.region_width - tx * tile);
+            r.height = std::min(tile, t.region_height - ty * tile);
+            r.offset = offset;
+            offset += static_cast<size_t>(r.width) * r.height;
+            tile_of[static_cast<size_t>(ty) * tiles_x + tx] = t.readback_tiles.size();
+            t.readback_tiles.push_back(r);
+        }
+    }
+    for (uint32_t& i : t.index) {
+        const uint32_t x = i % t.region_width, y = i / t.region_width;
+        const ReadbackTile& r = t.readback_tiles[tile_of[static_cast<size_t>(y / tile) * tiles_x + x / tile]];
+        const uint32_t lx = t.region_x + x - r.x, ly = t.region_y + y - r.y;
+        i = static_cast<uint32_t>(r.offset + static_cast<size_t>(ly) * r.width + lx);
+    }
+    return t;
+}
+
 FilmTangents film_tangents(const PinholeCamera& c, int width, int height) {
     const double w = width, h = height;
     const double tan_half = std::tan(c.fov_degrees * std::numbers::pi / 360.0);

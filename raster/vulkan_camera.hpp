@@ -20,19 +20,43 @@ namespace hab {
 // viewport and per-pass constants of the whole level-m pass, the rest scissored away. So the
 // rasterization (coverage, depth, the triangle seen) of a listed pixel is the whole pass's,
 // and its value, computed from the pixel's own view ray (scene.frag), the same bits.
+// A rectangle of a target that a pass reads back, packed at `offset` pixels into the pass's
+// readback (row-major, `width` pixels a row).
+struct ReadbackTile {
+    uint32_t x = 0, y = 0;  // target pixels
+    uint32_t width = 0, height = 0;
+    size_t offset = 0;
+};
+
 struct Target {
     int stride = 1;
     uint32_t width = 0, height = 0;            // the whole level's target
     uint32_t region_x = 0, region_y = 0;       // the rendered region (scissor, readback), target pixels
     uint32_t region_width = 0, region_height = 0;
     bool masked = false;
-    std::vector<uint32_t> index;  // per request pixel: (b - region_y) * region_width + (a - region_x)
+    // Per request pixel, its place in a pass's readback: (b - region_y) * region_width +
+    // (a - region_x), or, with readback_tiles, its tile's offset plus its place in the tile.
+    std::vector<uint32_t> index;
     std::vector<uint8_t> listed;  // per region pixel, when masked
+    // Empty: a pass reads back the whole region. Else only these tiles (those holding listed
+    // pixels, read_back_listed_tiles), packed one after the other.
+    std::vector<ReadbackTile> readback_tiles;
     size_t pixels() const { return static_cast<size_t>(region_width) * region_height; }  // region pixels
+    size_t readback_pixels() const {  // a pass's readback, per attachment
+        if (readback_tiles.empty()) return pixels();
+        const ReadbackTile& last = readback_tiles.back();
+        return last.offset + static_cast<size_t>(last.width) * last.height;
+    }
 };
 
 // The target of a request's pixels (`pixels`: the request's, in order) on `lattice`.
 Target make_target(const Lattice& lattice, const PixelSet& set, const std::vector<Pixel>& pixels);
+
+// A masked target read back in tiles of `tile` x `tile` pixels (clipped to the region), only
+// those holding a listed pixel, in raster order of the tiles; `index` moves to the packed
+// layout. An unmasked target is returned as it is. Which pixels are rendered does not change,
+// so neither does any value: only how many bytes a pass copies back.
+Target read_back_listed_tiles(Target target, uint32_t tile);
 
 // tan of half the field of view along the image's x and y: fov_degrees spans the smaller axis
 // (Mitsuba's fov_axis "smaller").

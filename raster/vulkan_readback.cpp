@@ -22,7 +22,7 @@ bool zero_nonfinite(Rgb& v) {
 uint64_t decode_shade(uint32_t first, uint32_t count, const float* data, const Target& target, bool reflected,
                       ShadeResult& out) {
     uint64_t nonfinite_samples = 0;
-    const size_t target_pixels = target.pixels();
+    const size_t target_pixels = target.readback_pixels();
     const uint32_t attachments = reflected ? 2 : 1;
     // Results are pixel-major, the readback pass-major: go through the pixels in blocks small
     // enough that a block's entries for every pass of the batch stay in cache.
@@ -58,7 +58,7 @@ uint64_t decode_shade(uint32_t first, uint32_t count, const float* data, const T
 }
 
 void decode_primary(uint32_t first, uint32_t count, const float* data, const Target& target, PrimaryResult& out) {
-    const size_t target_pixels = target.pixels();
+    const size_t target_pixels = target.readback_pixels();
     for (uint32_t b = 0; b < count; ++b) {
         const uint32_t i = first + b;
         const float* pass = data + static_cast<size_t>(b) * 3 * target_pixels * 4;

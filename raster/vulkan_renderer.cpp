@@ -1001,7 +1001,7 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
                           (options.raycast_brute_force ? HAB_FLAG_BRUTE_FORCE : 0) |
                           (raycast && device_sobol ? HAB_FLAG_DEVICE_SOBOL : 0) |
                           static_cast<int32_t>(options.debug_flags);
-    const size_t target_pixels = target.pixels();
+    const size_t readback_pixels = target.readback_pixels();
     const uint32_t attachments = attachments_of(kind);
     const VkPipeline pipeline = kind == PassKind::primary           ? primary_pipeline
                                 : kind == PassKind::shade_reflected ? raster_reflected_pipeline
@@ -1091,23 +1091,32 @@ void VulkanRenderer::Impl::record(Slot& slot, const Lattice& lattice, const Targ
             vkCmdDraw(cmd, vertex_count, 1, 0, 0);
         }
         vkCmdEndRendering(cmd);
-        std::vector<VkBufferImageCopy> copies(layers);
+        // The region whole, or only the tiles that hold listed pixels (read_back_listed_tiles).
+        const ReadbackTile whole{target.region_x, target.region_y, target.region_width, target.region_height, 0};
+        const std::span<const ReadbackTile> tiles =
+            target.readback_tiles.empty() ? std::span<const ReadbackTile>(&whole, 1) : target.readback_tiles;
+        std::vector<VkBufferImageCopy> copies(static_cast<size_t>(layers) * tiles.size());
         for (uint32_t a = 0; a < attachments; ++a) {
             image_barrier(cmd, images[a], VK_IMAGE_ASPECT_COLOR_BIT, layers,
                           VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                           VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT,
                           VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-            // Pass b's attachment a: the region's pixels at ((b · attachments) + a) · pixels.
+            // Pass b's attachment a at ((b · attachments) + a) · readback_pixels, tile by tile.
+            size_t c = 0;
             for (uint32_t b = first; b < first + layers; ++b) {
-                VkBufferImageCopy& copy = copies[b - first];
-                copy = VkBufferImageCopy{};
-                copy.bufferOffset = (static_cast<VkDeviceSize>(b) * attachments + a) * target_pixels * 16;
-                copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, b - first, 1};
-                copy.imageOffset = {region.offset.x, region.offset.y, 0};
-                copy.imageExtent = {target.region_width, target.region_height, 1};
+                const VkDeviceSize block = (static_cast<VkDeviceSize>(b) * attachments + a) * readback_pixels;
+                for (const ReadbackTile& tile : tiles) {
+                    VkBufferImageCopy& copy = copies[c++];
+                    copy = VkBufferImageCopy{};
+                    copy.bufferOffset = (block + tile.offset) * 16;
+                    copy.bufferRowLength = tile.width;
+                    copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, b - first, 1};
+                    copy.imageOffset = {static_cast<int32_t>(tile.x), static_cast<int32_t>(tile.y), 0};
+                    copy.imageExtent = {tile.width, tile.height, 1};
+                }
             }
-            vkCmdCopyImageToBuffer(cmd, images[a], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.readback.buffer(), layers,
-                                   copies.data());
+            vkCmdCopyImageToBuffer(cmd, images[a], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, slot.readback.buffer(),
+                                   static_cast<uint32_t>(copies.size()), copies.data());
         }
         ++stats.target_renderings;
     }
@@ -1304,7 +1313,9 @@ void VulkanRenderer::Impl::shade(int light, const Lattice& lattice, const ShadeR
     out.depth.assign(entries, 0.0f);
     out.reflected.assign(request.reflected ? entries : 0, Rgb{});
     if (out.pixels.empty()) return;
-    const Target target = make_target(lattice, request.pixels, out.pixels);
+    const Target target = raycast ? make_target(lattice, request.pixels, out.pixels)
+                                  : read_back_listed_tiles(make_target(lattice, request.pixels, out.pixels),
+                                                           options.readback_tile);
     const PassKind kind = request.reflected ? PassKind::shade_reflected : PassKind::shade;
     run_passes(lattice, target, request, raycast, kind, light,
                [&](const Slot& slot, const float* data) {
@@ -1326,7 +1337,8 @@ void VulkanRenderer::Impl::primary(int light, const Lattice& lattice, const Shad
     out.sample_count = request.sample_count();
     out.hits.assign(out.pixels.size() * out.sample_count, PrimarySample{});
     if (out.pixels.empty()) return;
-    const Target target = make_target(lattice, request.pixels, out.pixels);
+    const Target target =
+        read_back_listed_tiles(make_target(lattice, request.pixels, out.pixels), options.readback_tile);
     run_passes(lattice, target, request, false, PassKind::primary, light,
                [&](const Slot& slot, const float* data) { decode_primary(slot.first, slot.count, data, target, out); });
 }

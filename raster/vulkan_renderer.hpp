@@ -67,6 +67,10 @@ struct VulkanRendererOptions {
     // (bench_vulkan: 16 cubes of 64^2 faces, 1.5 MiB, 0.27 against 0.34 ms a pass at level 0;
     // of 128^2, 6 MiB, 1.71 against 1.17 ms). A GPU would take larger groups.
     uint64_t shadow_group_bytes = uint64_t{2} << 20;
+    // A raster pass over a pixel list reads back only the readback_tile x readback_tile tiles
+    // that hold listed pixels (the same bits; lavapipe copies an image texel by texel, about
+    // 1 ms a pass for the 2 MiB of a demodulated 256x256 region). 0: the whole bounding box.
+    uint32_t readback_tile = 8;
     bool raycast_shared_stream = false;  // shared stream through the ray-cast pass too (tests)
     bool raycast_brute_force = false;    // ray-cast pass: every triangle per ray instead of the BVH (tests)
     // Ray-cast pass with the Sobol sampler: each pixel's t_i computed in the shader from its seed

@@ -45,7 +45,10 @@ def main(argv):
         "accum": ["--method", "accum", "--no-demodulate"],
         "accum demodulated": ["--method", "accum", "--demodulate"],
         "hierarchical": ["--method", "hierarchical", *args.extra.split(), "--no-demodulate"],
-        "hierarchical demodulated": ["--method", "hierarchical", *args.extra.split(), "--demodulate"],
+        # Emitter-edge samples (on by default where the hierarchy demodulates) off, so that the
+        # two hierarchical rows differ in demodulation alone.
+        "hierarchical demodulated": ["--method", "hierarchical", *args.extra.split(), "--demodulate",
+                                     "--emitter-edge-samples", "off"],
     }
     results = {}
     with tempfile.TemporaryDirectory() as work:

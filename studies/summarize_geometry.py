@@ -51,7 +51,13 @@ def name(row):
         parts.append("shared zeros")
     method = "controller m=" + str(row.get("levels", 4)) if row["method"] == "controller" else "hierarchical"
     label = method + " " + (" + ".join(parts) if parts else "(the paper's)")
-    extras = [f"{k} {row[k]}" for k in ("nfail", "alpha", "splitting", "primary-spp", "tn", "tz", "level-samples", "t1-scale", "t2-scale", "thresholds", "emitter-edge-samples") if k in row]
+    extras = [f"{k} {row[k]}" for k in ("nfail", "alpha", "splitting", "primary-spp", "tn", "tz", "level-samples", "t1-scale", "t2-scale", "thresholds") if k in row]
+    # Emitter-edge samples: 256 by default where the hierarchy demodulates (levels > 0, not
+    # --paper); a row that does not name them and ran before that default was pinned "off".
+    demodulated = row.get("demodulate", default) is True
+    edges = row.get("emitter-edge-samples", 256 if default and demodulated and int(row.get("levels", 4)) > 0 else "off")
+    if str(edges) != "off":
+        extras.append(f"emitter-edge-samples {edges}")
     return label + (", " + ", ".join(extras) if extras else "")
 
 

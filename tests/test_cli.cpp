@@ -513,12 +513,27 @@ TEST_CASE("the shared-zeros switch reaches the model, the report and the EXR, on
     CHECK(contains(both.err, "--shared-zeros and --no-shared-zeros"));
 }
 
-TEST_CASE("emitter-edge samples reach the model, the report and the EXR, off by default, and hab sim equals hab render") {
+TEST_CASE("emitter-edge samples reach the model, the report and the EXR, 256 by default, and hab sim equals hab render") {
     Sandbox box;
-    const Run off = box.hab(concat(kTinyRender, {"--out", "off.exr", "--report", "off.json"}));
-    REQUIRE(off.exit_code == 0);
-    for (const auto& [name, value] : hab::read_exr_attributes(box.path("off.exr"))) CHECK(name != "emitter_edge_samples");
-    CHECK_FALSE(contains(read_text(box.path("off.json")), "emitter_edge"));
+    // The hierarchy's default: 256 (it demodulates); off wherever it does not, for accum and
+    // when given off.
+    const Run defaults = box.hab(concat(kTinyRender, {"--out", "default.exr", "--report", "default.json"}));
+    INFO(defaults.out << defaults.err);
+    REQUIRE(defaults.exit_code == 0);
+    CHECK(attribute(box.path("default.exr"), "emitter_edge_samples") == "256");
+    CHECK(contains(defaults.out, "emitter-edge samples: 256"));
+    CHECK(contains(read_text(box.path("default.json")), "emitter_edge"));
+    for (const std::vector<std::string>& args :
+         {std::vector<std::string>{"--emitter-edge-samples", "off"}, std::vector<std::string>{"--paper"},
+          std::vector<std::string>{"--no-demodulate"}, std::vector<std::string>{"--levels", "0"},
+          std::vector<std::string>{"--method", "accum"}}) {
+        const Run off = box.hab(concat(kTinyRender, concat(args, {"--out", "off.exr", "--report", "off.json"})));
+        INFO(describe(args) << "\n" << off.out << off.err);
+        REQUIRE(off.exit_code == 0);
+        for (const auto& [name, value] : hab::read_exr_attributes(box.path("off.exr"))) CHECK(name != "emitter_edge_samples");
+        CHECK_FALSE(contains(read_text(box.path("off.json")), "emitter_edge"));
+        CHECK_FALSE(contains(off.out, "emitter-edge samples"));
+    }
     for (const std::string& method : {std::string("hierarchical"), std::string("accum")}) {
         const Run on = box.hab(concat(kTinyRender, {"--method", method, "--emitter-edge-samples", "64", "--out", "on.exr",
                                                     "--report", "on.json"}));

@@ -61,6 +61,30 @@ def test_figures_equal_separate_renders_and_the_sheet_is_the_stated_png(tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == ["one.exr", "one.json", "r.json", "sheet.png"]
 
 
+def test_accum_gets_the_hierarchys_emitter_edge_samples_in_a_row_of_its_own(tmp_path):
+    # The Cornell box's light is in view: the hierarchy's default emitter-edge samples (256) are
+    # given to an accumulation-buffer row at the same light spp; softshadow (no emitter in view)
+    # has no such row (the test above).
+    cornell = ["--scene", "cornell", "--width", "40", "--height", "32"]
+    made = hab("master", *cornell, "--spp", "16", "--out", "m.exr", cwd=tmp_path)
+    assert made.returncode == 0, made.stderr
+    run = hab("compare", *cornell, "--spp", "4", "--master", "m.exr", "--methods", "hierarchical,accum",
+              "--report", "r.json", cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    rows = {row["label"]: row for row in report["rows"]}
+    assert list(rows) == ["hierarchical", "accum (same light spp)", "accum (same wall time)", "accum + emitter edges"]
+    edges = rows["accum + emitter edges"]
+    assert edges["spp_requested"] == rows["accum (same light spp)"]["spp_requested"]
+    single = hab("render", *cornell, "--method", "accum", "--spp", repr(edges["spp_requested"]),
+                 "--emitter-edge-samples", "256", "--master", "m.exr", "--out", "one.exr", "--report", "one.json",
+                 cwd=tmp_path)
+    assert single.returncode == 0, single.stderr
+    one = json.loads((tmp_path / "one.json").read_text())
+    assert one["errors"] == edges["errors"] and one["primary_spp"] == edges["primary_spp"] > 0
+    assert "accum + emitter edges" in run.stdout
+
+
 def test_keep_holds_each_runs_image_and_report(tmp_path, master):
     run = hab("compare", *SIZE, "--spp", "2", "--master", str(master), "--methods", "accum", "--keep", "runs",
               "--report", "r.json", cwd=tmp_path)

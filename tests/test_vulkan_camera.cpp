@@ -4,6 +4,8 @@
 // focus plane, and the shadow cube's faces.
 #include <catch2/catch.hpp>
 
+#include <array>
+
 #include <cmath>
 #include <numbers>
 #include <bit>
@@ -71,6 +73,49 @@ TEST_CASE("vulkan camera: a level's target is the whole lattice level, a pixel l
     CHECK(box.index == std::vector<uint32_t>{4 * 5 + 0, 4 * 5 + 4, 0});
     const std::vector<Pixel> full = {{2, 2}, {3, 2}, {2, 3}, {3, 3}};
     CHECK(!make_target(lattice, PixelSet::list(full), full).masked);
+}
+
+TEST_CASE("vulkan camera: a pixel list reads back only the tiles that hold its pixels", "[vulkan][camera]") {
+    const Lattice lattice(37, 21, 3);
+    // A region of 31 x 17 (5..35 x 2..18): tiles of 8 clip at its right and bottom; (20, 10)
+    // is listed twice; the tiles between the pixels hold none and are not read back.
+    const std::vector<Pixel> list = {{5, 2}, {35, 18}, {20, 10}, {6, 3}, {20, 10}, {34, 11}};
+    const Target box = make_target(lattice, PixelSet::list(list), list);
+    REQUIRE(box.masked);
+    CHECK(read_back_listed_tiles(box, 0).readback_tiles.empty());
+    const Target tiled = read_back_listed_tiles(box, 8);
+    CHECK(tiled.listed == box.listed);
+    CHECK((tiled.region_x == box.region_x && tiled.region_width == box.region_width));
+    // (5,2) and (6,3): tile (0,0); (20,10): tile (1,1); (34,11): tile (3,1), 7 wide (x 29..35);
+    // (35,18): tile (3,2), 7 x 1 (y 18).
+    REQUIRE(tiled.readback_tiles.size() == 4);
+    const std::vector<std::array<uint32_t, 5>> expected = {
+        {5, 2, 8, 8, 0}, {13, 10, 8, 8, 64}, {29, 10, 7, 8, 128}, {29, 18, 7, 1, 184}};
+    for (size_t t = 0; t < expected.size(); ++t) {
+        const ReadbackTile& r = tiled.readback_tiles[t];
+        INFO("tile " << t);
+        CHECK(std::array<uint32_t, 5>{r.x, r.y, r.width, r.height, static_cast<uint32_t>(r.offset)} == expected[t]);
+    }
+    CHECK(tiled.readback_pixels() == 191);
+    CHECK(tiled.readback_pixels() < box.pixels());
+    // Each pixel's packed place: its tile's offset plus its row-major place in the tile.
+    const auto place = [&](Pixel p) {
+        for (const ReadbackTile& r : tiled.readback_tiles) {
+            const auto x = static_cast<uint32_t>(p.x), y = static_cast<uint32_t>(p.y);
+            if (x >= r.x && x < r.x + r.width && y >= r.y && y < r.y + r.height) {
+                return static_cast<uint32_t>(r.offset + (y - r.y) * r.width + (x - r.x));
+            }
+        }
+        return ~0u;
+    };
+    REQUIRE(tiled.index.size() == list.size());
+    for (size_t k = 0; k < list.size(); ++k) CHECK(tiled.index[k] == place(list[k]));
+    CHECK(tiled.index[2] == tiled.index[4]);
+    // A whole level, or a list that fills its box, reads back the region as it is.
+    const std::vector<Pixel> full = {{2, 2}, {3, 2}, {2, 3}, {3, 3}};
+    CHECK(read_back_listed_tiles(make_target(lattice, PixelSet::list(full), full), 8).readback_tiles.empty());
+    const std::vector<Pixel> level1 = lattice.lattice_points(1);
+    CHECK(read_back_listed_tiles(make_target(lattice, PixelSet::lattice_level(1), level1), 8).readback_tiles.empty());
 }
 
 TEST_CASE("vulkan camera: the field of view spans the smaller image axis", "[vulkan][camera]") {

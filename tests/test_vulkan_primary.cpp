@@ -132,6 +132,42 @@ TEST_CASE("vulkan primary: a pixel-list pass and a lattice level give the full p
     require_validation_clean(*r);
 }
 
+TEST_CASE("vulkan: pixel lists read back in tiles give the bits of the whole bounding box") {
+    // Tiles of 8 (the default), of 1 (a copy per listed pixel) and of 0 (the whole box) over
+    // lists whose box is not a multiple of the tile, a repeated pixel, shading with and without
+    // D and primary passes, a textured scene and several lights.
+    for (const std::string& name : {std::string("cornell"), std::string("texture-checker.json"),
+                                    std::string("two-lights.json")}) {
+        INFO(name);
+        const TriangleScene scene = name == "cornell" ? make_cornell_box() : scene_file(name);
+        const Lattice lattice(45, 37, 2);
+        const std::vector<Pixel> list = {{3, 4}, {44, 36}, {17, 17}, {3, 5}, {30, 2}, {17, 17}, {9, 30}};
+        std::vector<ShadeResult> plain, split;
+        std::vector<PrimaryResult> hits;
+        for (const uint32_t tile : {0u, 8u, 1u}) {
+            VulkanRendererOptions o = test_options();
+            o.readback_tile = tile;
+            VulkanRenderer r(scene, make_sampler(SamplerKind::sobol, 3, scene.info.sample_dimensions), o);
+            plain.push_back(shade(r, lattice, PixelSet::list(list), 2, 7));
+            ShadeResult d;
+            r.shade(lattice, ShadeRequest{2, 7, PixelSet::list(list), SampleStream::shared, true}, d);
+            split.push_back(d);
+            hits.push_back(primary(r, lattice, PixelSet::list(list), 0, 4));
+            require_validation_clean(r);
+        }
+        for (size_t t = 1; t < plain.size(); ++t) {
+            INFO("tiles " << t);
+            CHECK(hab::test::same_bits(plain[t], plain[0]));
+            CHECK(hab::test::same_bits(split[t], split[0]));
+            REQUIRE(split[t].reflected.size() == split[0].reflected.size());
+            CHECK(std::memcmp(split[t].reflected.data(), split[0].reflected.data(),
+                              split[0].reflected.size() * sizeof(Rgb)) == 0);
+            REQUIRE(hits[t].hits.size() == hits[0].hits.size());
+            CHECK(std::memcmp(hits[t].hits.data(), hits[0].hits.data(), hits[0].hits.size() * sizeof(PrimarySample)) == 0);
+        }
+    }
+}
+
 TEST_CASE("vulkan: D beside Ls splits the shading, Ls = Le + albedo D per sample, with or without textures") {
     for (const std::string& name : {std::string("cornell"), std::string("texture-checker.json")}) {
         INFO(name);

@@ -28,11 +28,13 @@ using namespace hab;
 using Clock = std::chrono::steady_clock;
 
 // Seconds per pass: `passes` samples of `set`, after one warm-up request of the same shape.
-double seconds_per_pass(VulkanRenderer& r, const Lattice& lattice, const PixelSet& set, uint32_t passes) {
+// `reflected`: D asked for too (demodulated shading: two attachments read back).
+double seconds_per_pass(VulkanRenderer& r, const Lattice& lattice, const PixelSet& set, uint32_t passes,
+                        bool reflected = false) {
     ShadeResult out;
-    r.shade(lattice, ShadeRequest{0, 2, set, SampleStream::shared}, out);
+    r.shade(lattice, ShadeRequest{0, 2, set, SampleStream::shared, reflected}, out);
     const auto start = Clock::now();
-    r.shade(lattice, ShadeRequest{2, 2 + passes, set, SampleStream::shared}, out);
+    r.shade(lattice, ShadeRequest{2, 2 + passes, set, SampleStream::shared, reflected}, out);
     return std::chrono::duration<double>(Clock::now() - start).count() / passes;
 }
 
@@ -40,13 +42,13 @@ double seconds_per_pass(VulkanRenderer& r, const Lattice& lattice, const PixelSe
 // measurements, taken in turns (round k starts with renderer k mod n), so that the machine's
 // drift and noise fall on every column alike.
 std::vector<double> side_by_side(const std::vector<VulkanRenderer*>& renderers, const Lattice& lattice,
-                                 const PixelSet& set, uint32_t passes, int rounds) {
+                                 const PixelSet& set, uint32_t passes, int rounds, bool reflected = false) {
     const size_t n = renderers.size();
     std::vector<std::vector<double>> times(n);
     for (int round = 0; round < rounds; ++round) {
         for (size_t k = 0; k < n; ++k) {
             const size_t which = (k + static_cast<size_t>(round)) % n;
-            times[which].push_back(seconds_per_pass(*renderers[which], lattice, set, passes));
+            times[which].push_back(seconds_per_pass(*renderers[which], lattice, set, passes, reflected));
         }
     }
     std::vector<double> medians;
@@ -102,6 +104,9 @@ int main(int argc, char** argv) {
         const TriangleScene cornell = make_cornell_box();
         VulkanRenderer r(cornell, make_sampler(SamplerKind::sobol, 1, 4), options);
         VulkanRenderer r_single(cornell, make_sampler(SamplerKind::sobol, 1, 4), single_options);
+        VulkanRendererOptions box_options = options;  // a pixel list reads back its whole bounding box
+        box_options.readback_tile = 0;
+        VulkanRenderer r_box(cornell, make_sampler(SamplerKind::sobol, 1, 4), box_options);
         TriangleScene unlit = cornell;
         unlit.lights.clear();
         for (SceneTriangle& t : unlit.triangles) t.emitter = false;
@@ -148,20 +153,43 @@ int main(int argc, char** argv) {
         // bounding box is always (nearly) the whole image.
         {
             const double t_full = side_by_side({&r}, lattice, full_set, passes, rounds)[0];
-            std::printf("\npixel lists over the whole image (bounding box %dx%d): ms/pass (one rendering per pass), "
-                        "against %.3f ms for the whole level\n",
+            std::printf("\npixel lists over the whole image (bounding box %dx%d): ms/pass (one rendering per pass; "
+                        "the whole box read back | the same three with D, demodulated), against %.3f ms for the whole "
+                        "level\n",
                         lattice.padded_width(), lattice.padded_height(), t_full * 1e3);
+            const auto row_of = [&](const std::string& what, const std::vector<Pixel>& list) {
+                const PixelSet set = PixelSet::list(list);
+                const std::vector<double> row = side_by_side({&r, &r_single, &r_box}, lattice, set, passes, rounds);
+                const std::vector<double> d = side_by_side({&r, &r_single, &r_box}, lattice, set, passes, rounds, true);
+                std::printf("  %-20s (%6zu listed, %5.1f%%): %7.3f ms (%.3f; %.3f) | %7.3f ms (%.3f; %.3f)\n",
+                            what.c_str(), list.size(), 100.0 * static_cast<double>(list.size()) / full_pixels,
+                            row[0] * 1e3, row[1] * 1e3, row[2] * 1e3, d[0] * 1e3, d[1] * 1e3, d[2] * 1e3);
+            };
             for (const int every : {4096, 256, 32, 8, 2}) {
                 std::vector<Pixel> list;
                 for (int k = 0; k < lattice.padded_pixels(); k += every) {
                     list.push_back(Pixel{k % lattice.padded_width(), k / lattice.padded_width()});
                 }
                 list.push_back(Pixel{lattice.padded_width() - 1, lattice.padded_height() - 1});
-                const std::vector<double> row = side_by_side({&r, &r_single}, lattice, PixelSet::list(list), passes, rounds);
-                const double t = row[0], t_single = row[1];
-                std::printf("  every %4d-th pixel (%6zu listed, %5.1f%%): %8.3f ms (%.3f ms)\n", every, list.size(),
-                            100.0 * static_cast<double>(list.size()) / full_pixels, t * 1e3, t_single * 1e3);
+                row_of("every " + std::to_string(every) + "-th pixel", list);
             }
+            // The shape of a failsafe list: the box's silhouettes and creases, the pixels whose
+            // object (one primary sample) differs from a 4-neighbour's.
+            PrimaryResult hits;
+            r.primary(lattice, ShadeRequest{0, 1, full_set, SampleStream::shared}, hits);
+            const auto object_at = [&](int x, int y) { return hits.hits[lattice.padded_index({x, y})].object; };
+            std::vector<Pixel> edges;
+            for (int y = 0; y < lattice.padded_height(); ++y) {
+                for (int x = 0; x < lattice.padded_width(); ++x) {
+                    const int32_t o = object_at(x, y);
+                    if ((x > 0 && object_at(x - 1, y) != o) || (y > 0 && object_at(x, y - 1) != o) ||
+                        (x + 1 < lattice.padded_width() && object_at(x + 1, y) != o) ||
+                        (y + 1 < lattice.padded_height() && object_at(x, y + 1) != o)) {
+                        edges.push_back({x, y});
+                    }
+                }
+            }
+            row_of("object edges", edges);
         }
         // The effects' per-pass cost: the full-resolution pass of the Cornell box with a thin lens,
         // with the small box moving, with both (the pass's own lens point, projection and pose).
