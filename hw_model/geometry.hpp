@@ -112,6 +112,13 @@ bool is_emitter_edge(const Lattice& lattice, const std::vector<PixelGeometry>& p
 // Those pixels, in raster order.
 std::vector<Pixel> emitter_edge_pixels(const Lattice& lattice, const std::vector<PixelGeometry>& pixels);
 
+// The count n of an emitter-edge pixel's output from its own samples where it is estimated,
+// not predicted: N_0 on level 0 (BASE), else its level's localized count max(N_l, N_fail)
+// (LOCAL, FAILSAFE). The golden model and the controller's geometry builder and refiner alike.
+inline uint32_t edge_own_count(int level, uint32_t n_0, uint32_t localized_count_of_level) {
+    return level == 0 ? n_0 : localized_count_of_level;
+}
+
 // Emitter edges (hab's extension, docs/design.md): per edge pixel the mean emission over N_e
 // primary samples and, where its output is its own n < N_e samples, over the first n of them.
 template <class Real>

@@ -455,10 +455,9 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
     // Emitter edges (hab's extension, docs/design.md): N_e primary samples of each, for its
     // emission term below.
     const auto own_count = [&](PointFlag point_flag, Pixel p) -> uint32_t {
+        if (point_flag == PointFlag::hierarchical || point_flag == PointFlag::interpolated) return 0;  // predicted
         const int level_of_p = lattice.level_of(p);
-        if (point_flag == PointFlag::base) return n[static_cast<size_t>(level_of_p)];
-        if (point_flag == PointFlag::local || point_flag == PointFlag::failsafe) return pyramid.localized_count(level_of_p);
-        return 0;  // predicted: no own samples in the output
+        return edge_own_count(level_of_p, n[0], pyramid.localized_count(level_of_p));
     };
     const EdgeEmission<Real> edges =
         params.emitter_edge_samples > 0

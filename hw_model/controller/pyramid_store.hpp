@@ -141,11 +141,10 @@ public:
     bool is_edge(Pixel p) const { return !is_edge_.empty() && is_edge_[padded_index(p)] != 0; }
     EdgeRecord& edge(Pixel p) { return edge_[padded_index(p)]; }
     const EdgeRecord& edge(Pixel p) const { return edge_[padded_index(p)]; }
-    // The count n of p's output from its own samples: N_0 for a level-0 point (BASE), else its
-    // level's localized count (LOCAL, FAILSAFE).
+    // The count n of p's output from its own samples where it is estimated (hab::edge_own_count).
     uint32_t edge_own_count(Pixel p) const {
         const int l = level_of(p);
-        return l == 0 ? n_[0] : localized_count(l);
+        return hab::edge_own_count(l, n_[0], localized_count(l));
     }
     uint64_t edge_address(Pixel p) const { return edge_base_ + address_index(p) * uint64_t{kEdgeRecordBytes}; }
 
