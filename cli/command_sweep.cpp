@@ -16,6 +16,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -32,9 +33,42 @@ namespace {
 namespace fs = std::filesystem;
 using ordered_json = nlohmann::ordered_json;
 
-// Runs this hab binary with `args`; an interrupted child interrupts the sweep the same way.
+// The sweep's own copy of this hab binary, in its scratch directory (copy_self_executable):
+// every run of a sweep is the binary that started it, even when a build replaces
+// build/hab while the sweep runs.
+fs::path sweep_executable(const fs::path& scratch) { return scratch / "hab"; }
+
+void copy_self_executable(const fs::path& scratch) {
+    // /proc/self/exe reads the running binary's own file even when its path now names another.
+    const fs::path copy = sweep_executable(scratch);
+    std::ifstream in("/proc/self/exe", std::ios::binary);
+    std::ofstream out(copy, std::ios::binary);
+    out << in.rdbuf();
+    out.close();
+    if (!in || !out) throw std::runtime_error("cannot copy hab's binary to " + copy.string());
+    fs::permissions(copy, fs::perms::owner_all, fs::perm_options::replace);
+}
+
+// The running binary's contents, hashed: a progress file's rows are reused only by the same
+// binary (a rebuild in between would mix two binaries' rows in one result).
+std::string self_executable_hash() {
+    std::ifstream in("/proc/self/exe", std::ios::binary);
+    uint64_t h = 0xcbf29ce484222325ULL;
+    std::vector<char> buffer(size_t{1} << 20);
+    while (in) {
+        in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+        for (std::streamsize k = 0; k < in.gcount(); ++k) {
+            h ^= static_cast<unsigned char>(buffer[static_cast<size_t>(k)]);
+            h *= 0x100000001b3ULL;
+        }
+    }
+    return fmt::format("{:016x}", h);
+}
+
+// Runs the sweep's copy of this hab binary with `args`; an interrupted child interrupts the
+// sweep the same way.
 Subprocess run_hab(const std::vector<std::string>& args, const fs::path& scratch) {
-    return run_program(self_executable(), args, scratch);
+    return run_program(sweep_executable(scratch).string(), args, scratch);
 }
 
 std::string shell_quoted(const std::string& word) {
@@ -371,6 +405,7 @@ int run_sweep(const SweepOptions& options) {
 
     // Finished rows survive an interruption in the progress file, one JSON line each.
     const std::string progress_path = options.out + ".progress.jsonl";
+    const std::string binary = self_executable_hash();
     std::map<size_t, ordered_json> done;
     if (fs::exists(progress_path)) {
         std::ifstream in(progress_path);
@@ -384,7 +419,13 @@ int run_sweep(const SweepOptions& options) {
             if (row.value("sweep", "") != plan.hash) {
                 throw std::runtime_error("progress file '" + progress_path + "' belongs to another sweep: remove it");
             }
+            if (row.value("hab_binary", "") != binary) {
+                throw std::runtime_error("progress file '" + progress_path + "' was written by another hab binary (" +
+                                         row.value("hab_binary", std::string("unknown")) + ", this one " + binary +
+                                         "): remove it to rerun the sweep, or resume with that binary");
+            }
             row.erase("sweep");
+            row.erase("hab_binary");
             done[row.at("index").get<size_t>()] = row;
         }
     }
@@ -392,6 +433,12 @@ int run_sweep(const SweepOptions& options) {
     remove_stale_scratch(fs::temp_directory_path());
     const fs::path scratch = fs::temp_directory_path() / fmt::format("hab-sweep-{}", ::getpid());
     fs::create_directories(scratch);
+    try {
+        copy_self_executable(scratch);
+    } catch (...) {
+        fs::remove_all(scratch, ec);
+        throw;
+    }
     std::ofstream progress(progress_path, std::ios::app);
     std::map<std::string, Master> masters;
     std::vector<ordered_json> rows;
@@ -413,6 +460,7 @@ int run_sweep(const SweepOptions& options) {
             ordered_json row = run_row(run, masters[key.text()], scratch, options.images);
             ordered_json line = row;
             line["sweep"] = plan.hash;
+            line["hab_binary"] = binary;
             progress << line.dump() << "\n" << std::flush;
             rows.push_back(std::move(row));
             ++ran;

@@ -12,7 +12,10 @@ bias² = mean((mean_k e_k)²) - noise² / K, the squared error of the mean of K 
 noise the mean still holds. Prints one line per method and, last, the bias of each demodulated
 method against the noise of one accumulation-buffer image (the target: below half of it).
 The master's own error is part of the bias estimate (it does not average away): a master of
-many more samples keeps it small.
+many more samples keeps it small. With --second-master M2 (the same scene and size, another
+seed: independent noise) it is taken out: the reference is the mean of the two masters, whose
+noise² is mean((M - M2)²) / 4, and bias² = mean((mean_k e_k)²) - noise² / K - that. The
+accumulation buffer, unbiased, then checks the estimate: its bias should come out near 0.
 """
 import argparse
 import json
@@ -36,8 +39,17 @@ def main(argv):
     parser.add_argument("--hab", default="build/hab")
     parser.add_argument("--extra", default="--geometry-criterion --nfail 4x --alpha 1",
                         help="options of the hierarchical rows")
+    parser.add_argument("--second-master", help="an independent master of the same scene and size (another seed)")
     args = parser.parse_args(argv)
     master = read_rgb(args.master)
+    master_noise2 = 0.0  # the reference's own noise², left in the bias without a second master
+    if args.second_master:
+        second = read_rgb(args.second_master)
+        if second.shape != master.shape:
+            sys.exit(f"--second-master {args.second_master}: {second.shape} is not the master's {master.shape}")
+        master_noise2 = float(np.mean((master - second) ** 2)) / 4.0
+        master = 0.5 * (master + second)
+        print(f"masters: noise of their mean {master_noise2 ** 0.5:.5f} (taken out of each bias)", flush=True)
     base = ["render", "--scene", args.scene, "--width", str(args.size), "--height", str(args.size),
             "--spp", str(args.spp)]
     methods = {
@@ -49,6 +61,9 @@ def main(argv):
         # two hierarchical rows differ in demodulation alone.
         "hierarchical demodulated": ["--method", "hierarchical", *args.extra.split(), "--demodulate",
                                      "--emitter-edge-samples", "off"],
+        # And with them (the default): a control variate, unbiased by construction.
+        "hierarchical demodulated + edges": ["--method", "hierarchical", *args.extra.split(), "--demodulate",
+                                             "--emitter-edge-samples", "256"],
     }
     results = {}
     with tempfile.TemporaryDirectory() as work:
@@ -64,14 +79,14 @@ def main(argv):
             e = np.stack(errors)
             k = len(errors)
             noise2 = float(np.mean(np.var(e, axis=0, ddof=1)))
-            bias2 = float(np.mean(np.mean(e, axis=0) ** 2)) - noise2 / k
+            bias2 = float(np.mean(np.mean(e, axis=0) ** 2)) - noise2 / k - master_noise2
             results[name] = {"rmse_one": float(np.sqrt(np.mean(e ** 2))), "noise": noise2 ** 0.5,
                              "bias": max(bias2, 0.0) ** 0.5, "bias_squared": bias2}
             r = results[name]
             print(f"{name:26s} RMSE of one image {r['rmse_one']:.5f}  noise {r['noise']:.5f}  "
                   f"bias {r['bias']:.5f} (bias² {bias2:.3g})", flush=True)
     accum_noise = results["accum"]["noise"]
-    for name in ("accum demodulated", "hierarchical demodulated"):
+    for name in ("accum demodulated", "hierarchical demodulated", "hierarchical demodulated + edges"):
         ratio = results[name]["bias"] / accum_noise
         print(f"{name}: bias / noise of accum at {args.spp} spp = {ratio:.3f} (target below 0.5)")
     print(json.dumps(results))

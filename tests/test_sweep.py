@@ -141,6 +141,19 @@ def test_a_progress_file_of_another_sweep_is_refused(tmp_path):
     assert "another sweep" in run.stderr
 
 
+def test_a_progress_file_of_another_hab_binary_is_refused(tmp_path):
+    # The same sweep, but rows written by another build: resuming would mix two binaries' rows.
+    write_sweep(tmp_path)
+    assert hab("sweep", "sweep.json", "--out", "first.json", cwd=tmp_path).returncode == 0
+    sweep_hash = json.loads((tmp_path / "first.json").read_text())["sweep"]
+    (tmp_path / "r.json.progress.jsonl").write_text(
+        json.dumps({"index": 0, "sweep": sweep_hash, "hab_binary": "0000000000000000"}) + "\n")
+    run = hab("sweep", "sweep.json", "--out", "r.json", cwd=tmp_path)
+    assert run.returncode == 1
+    assert "another hab binary (0000000000000000" in run.stderr
+    assert not (tmp_path / "r.json").exists()
+
+
 @pytest.mark.parametrize("doc, words", [
     ({"method": "accum", "spp": [2], "colour": 3}, ["colour", "unknown key"]),
     ({"method": [], "spp": [2]}, ["method", "empty list"]),
