@@ -137,6 +137,9 @@ ordered_json summed_counts_json(const std::vector<Reconstruction>& per_light) {
         for (const Reconstruction& r : per_light) predicted += r.surface_predicted;
         out["surface_predicted_points"] = predicted;
     }
+    uint64_t edge_pixels = 0;  // each light's hierarchy finds and samples its own emitters' edges
+    for (const Reconstruction& r : per_light) edge_pixels += r.emitter_edge_pixels;
+    if (edge_pixels > 0) out["emitter_edge_pixels"] = edge_pixels;
     if (!per_light.empty() && per_light.front().shared_zeros) {
         uint64_t exempted = 0;
         for (const Reconstruction& r : per_light) exempted += r.zeros_exempted;

@@ -7,12 +7,15 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <numbers>
 #include <random>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
 #include "cli/exr_io.hpp"
@@ -771,6 +774,27 @@ TEST_CASE("effects: hab render --hierarchy: per light by default with several li
     CHECK(a == b);
     std::filesystem::remove(single);
     std::filesystem::remove(per);
+
+    // Two lights, one hierarchy each: the report's emitter-edge pixels are the lights' summed
+    // (each hierarchy samples its own emitters' edges, on by default).
+    {
+        const std::string scene = std::string(HAB_SOURCE_DIR) + "/scenes/two-lights.json";
+        const std::string report = (temp / "hab-fx-two-lights.json").string(), out = (temp / "hab-fx-two.exr").string();
+        CLI::App app;
+        cli::RenderOptions options;
+        cli::add_render_command(app, options);
+        app.parse(std::vector<std::string>{report, "--report", out, "--out", "2", "--spp", "per-light", "--hierarchy",
+                                           "32", "--height", "40", "--width", scene, "--scene", "render"});
+        REQUIRE(cli::run_render(options) == cli::kExitSuccess);
+        std::ifstream in(report);
+        const nlohmann::json details = nlohmann::json::parse(in).at("details");
+        uint64_t per_light = 0;
+        for (const nlohmann::json& light : details.at("lights")) per_light += light.value("emitter_edge_pixels", uint64_t{0});
+        CHECK(per_light > 0);
+        CHECK(details.value("emitter_edge_pixels", uint64_t{0}) == per_light);
+        std::filesystem::remove(report);
+        std::filesystem::remove(out);
+    }
 
     VulkanRenderer two(cornell_two_lights(), sobol(1, 4), test_options());
     VulkanRenderer one(make_cornell_box(), sobol(1, 4), test_options());
