@@ -480,22 +480,20 @@ Reconstruction reconstruct_hierarchical(Renderer& renderer, const Lattice& latti
                 const PixelGeometry& g = out.geometry[index];
                 const int level_of_p = lattice.level_of(p);
                 const typename EdgeEmission<Real>::Entry* edge = edges.find(index);
-                RgbT<Real> own{};
+                const auto estimated_from = [&](const RgbT<Real>& own) {  // its own samples' mean Ls
+                    out.padded.at(x, y) =
+                        to_rgb(edge != nullptr && edge->corrects ? with_edge_emission(own, edge->own, edge->all) : own);
+                };
                 switch (out.flags[index]) {
-                    case PointFlag::base: own = pyramid.own_radiance(p, level_of_p); break;
+                    case PointFlag::base: estimated_from(pyramid.own_radiance(p, level_of_p)); break;
                     case PointFlag::local:
-                    case PointFlag::failsafe: own = pyramid.localized_radiance(p, level_of_p); break;
+                    case PointFlag::failsafe: estimated_from(pyramid.localized_radiance(p, level_of_p)); break;
                     case PointFlag::hierarchical:
                     case PointFlag::interpolated:
                         out.padded.at(x, y) =
                             to_rgb(edge != nullptr ? remodulated_with_edge(edge->all, g.albedo, value(p))
                                                    : remodulated(g.emission, g.albedo, value(p)));
                         break;
-                }
-                if (out.flags[index] == PointFlag::base || out.flags[index] == PointFlag::local ||
-                    out.flags[index] == PointFlag::failsafe) {
-                    out.padded.at(x, y) =
-                        to_rgb(edge != nullptr && edge->corrects ? with_edge_emission(own, edge->own, edge->all) : own);
                 }
             } else {
                 out.padded.at(x, y) = to_rgb(value(p));
