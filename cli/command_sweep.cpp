@@ -52,16 +52,23 @@ void copy_self_executable(const fs::path& scratch) {
 // The running binary's contents, hashed: a progress file's rows are reused only by the same
 // binary (a rebuild in between would mix two binaries' rows in one result).
 std::string self_executable_hash() {
+    // FNV-1a over 8-byte words (a 100 MB binary with its debug information in well under a
+    // second, sanitizer builds included), the length last.
     std::ifstream in("/proc/self/exe", std::ios::binary);
-    uint64_t h = 0xcbf29ce484222325ULL;
-    std::vector<char> buffer(size_t{1} << 20);
+    uint64_t h = 0xcbf29ce484222325ULL, length = 0;
+    std::vector<uint64_t> buffer(size_t{1} << 17);
     while (in) {
-        in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-        for (std::streamsize k = 0; k < in.gcount(); ++k) {
-            h ^= static_cast<unsigned char>(buffer[static_cast<size_t>(k)]);
+        in.read(reinterpret_cast<char*>(buffer.data()), static_cast<std::streamsize>(buffer.size() * 8));
+        const auto got = static_cast<size_t>(in.gcount());
+        if (got % 8 != 0) std::memset(reinterpret_cast<char*>(buffer.data()) + got, 0, 8 - got % 8);
+        for (size_t k = 0; k < (got + 7) / 8; ++k) {
+            h ^= buffer[k];
             h *= 0x100000001b3ULL;
         }
+        length += got;
     }
+    h ^= length;
+    h *= 0x100000001b3ULL;
     return fmt::format("{:016x}", h);
 }
 
