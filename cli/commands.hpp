@@ -58,7 +58,7 @@ inline constexpr int kDefaultPrimarySppWithoutSurface = 4;
 
 // N_e when --emitter-edge-samples is not given and the hierarchy demodulates (levels > 0, not
 // --paper) on a scene with primary passes: 256 (docs/results.md, "Emitter edges by default":
-// better display RMSE and FLIP than without on every Cornell box row measured, for 2-5% of the
+// better display RMSE and FLIP than without on every Cornell box row measured, for 1-6% of the
 // wall time); else off. The accumulation buffer takes them only when given.
 inline constexpr int kDefaultEmitterEdgeSamples = 256;
 

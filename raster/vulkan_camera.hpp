@@ -13,13 +13,6 @@
 
 namespace hab {
 
-// Where request pixels land in the target. The target is always a whole lattice level: target
-// pixel (a, b) <-> padded pixel (a, b) * stride, over level_width x level_height. A lattice
-// level renders all of it; a pixel list (any padded pixels: stride 1, i.e. level m) renders
-// the region of its bounding box of the full-resolution target, with the very projection,
-// viewport and per-pass constants of the whole level-m pass, the rest scissored away. So the
-// rasterization (coverage, depth, the triangle seen) of a listed pixel is the whole pass's,
-// and its value, computed from the pixel's own view ray (scene.frag), the same bits.
 // A rectangle of a target that a pass reads back, packed at `offset` pixels into the pass's
 // readback (row-major, `width` pixels a row).
 struct ReadbackTile {
@@ -28,6 +21,13 @@ struct ReadbackTile {
     size_t offset = 0;
 };
 
+// Where request pixels land in the target. The target is always a whole lattice level: target
+// pixel (a, b) <-> padded pixel (a, b) * stride, over level_width x level_height. A lattice
+// level renders all of it; a pixel list (any padded pixels: stride 1, i.e. level m) renders
+// the region of its bounding box of the full-resolution target, with the very projection,
+// viewport and per-pass constants of the whole level-m pass, the rest scissored away. So the
+// rasterization (coverage, depth, the triangle seen) of a listed pixel is the whole pass's,
+// and its value, computed from the pixel's own view ray (scene.frag), the same bits.
 struct Target {
     int stride = 1;
     uint32_t width = 0, height = 0;            // the whole level's target
