@@ -383,6 +383,8 @@ const std::vector<Case>& cases() {
         {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 4, false, true, true, nullptr, false, true, true, false, 32},
         {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 8, false, true, true, "lpddr4-3200", true, true, true, false, 6},
         {"noisy-geometry", 33, 17, 4, 0.7, 0.3, 3, false, true, true, nullptr, false, true, false, false, 16},
+        // and without the Z pyramid (the G-buffer streamed for the edge pixels alone)
+        {"noisy-geometry", 41, 23, 3, 4.0, 0.3, 4, false, false, true, nullptr, false, false, false, false, 12},
     };
     return all;
 }
@@ -418,3 +420,36 @@ TEST_CASE("the lockstep comparison catches a corrupted pyramid word", "[controll
     REQUIRE(!d.first.empty());
     CHECK(d.first[0].find("sum") != std::string::npos);
 }
+
+TEST_CASE("emitter edges without the Z pyramid: the G-buffer is streamed once for the edge pixels",
+          "[controller][edges]") {
+    auto renderer = noisy_geometry_renderer();
+    const Lattice lattice(41, 23, 3);
+    HierarchicalParams params;
+    params.levels = 3;
+    params.spp = 4.0;
+    params.n_fail = 4;
+    params.demodulate = true;
+    params.primary_spp = 3;
+    params.radiance_bound = renderer->scene().reflected_bound;
+    const auto run = [&](uint32_t edge_samples) {
+        HierarchicalParams p = params;
+        p.emitter_edge_samples = edge_samples;
+        ControllerConfig config;
+        config.scan_out.enabled = false;
+        Controller controller(*renderer, lattice, p, config);
+        return controller.run();
+    };
+    const ControllerResult without = run(0);
+    const ControllerResult with = run(12);
+    const auto stat = [](const ControllerResult& r, const char* key) { return r.stats.at(key).get<uint64_t>(); };
+    const uint64_t edges = with.reconstruction.emitter_edge_pixels;
+    REQUIRE(edges > 0);
+    // Without edges (and without the Z pyramid) the builder only accumulates; with them it
+    // streams every G-buffer record once, then reads an edge record per edge-pass fragment.
+    CHECK(stat(without, "geometry.build_cycles") == 0);
+    CHECK(stat(with, "geometry.build_cycles") > 0);
+    CHECK(stat(with, "memory.geometry.reads") ==
+          stat(without, "memory.geometry.reads") + static_cast<uint64_t>(lattice.padded_pixels()) + edges * 12);
+}
+

@@ -118,9 +118,13 @@ void GeometryBuilder::accumulate_tick() {
     if (last_seen_ && retired_ == received_ && queue_.empty()) {
         last_seen_ = false;
         received_ = retired_ = 0;
-        if (store_.has_z_pyramid() && lattice_.levels() >= 1 && pass_id_ != edge_pass_id_) {
+        // The stream builds Z_m, and its line buffer holds what the edge pixels are read off
+        // (each pixel's emitter count and its eight neighbours'): with emitter edges it runs
+        // without the Z pyramid too, reading every record once.
+        const bool z_pyramid = store_.has_z_pyramid() && lattice_.levels() >= 1;
+        if ((z_pyramid || edge_pass_id_ != UINT32_MAX) && pass_id_ != edge_pass_id_) {
             phase_ = Phase::stream_finest;
-            points_ = lattice_.new_points(lattice_.levels());
+            points_ = z_pyramid ? lattice_.new_points(lattice_.levels()) : std::vector<Pixel>{};
             row_reads_left_.assign(static_cast<size_t>(lattice_.padded_height()),
                                    static_cast<uint32_t>(lattice_.padded_width()));
             rows_complete_ = 0;
@@ -164,7 +168,7 @@ void GeometryBuilder::stream_tick(uint64_t cycle) {
     }
     if (next_point_ == points_.size() && computing_.empty() && queue_.empty() && writes_in_flight_ == 0 &&
         stream_reads_in_flight_ == 0) {
-        if (m - 1 >= 1) {
+        if (store_.has_z_pyramid() && m - 1 >= 1) {
             start_combine_level(m - 1);
         } else {
             phase_ = Phase::report;

@@ -5,7 +5,9 @@
 //     sample order: a fragment whose pixel has one in flight waits), and at the N_g-th sample
 //     writes the pixel's aggregates (zmin, zmax, 1/z, n̄, id, ρ̄, L̄e) and its 1/z word;
 //  2. builds Z_m(p) for p ∈ Δ_m by streaming the G-buffer in raster order once (a three-row
-//     line buffer holds the support of a row's points), writing one Z record per point;
+//     line buffer holds the support of a row's points), writing one Z record per point; the
+//     same stream gives the emitter-edge pixels (a pixel's and its neighbours' emitter counts
+//     are in the line buffer), so with emitter edges it runs without the Z pyramid too;
 //  3. builds Z_l(p), p ∈ Δ_l, for l = m-1 … 1 from the Z_(l+1) records of its children (reads
 //     of up to four records, one write);
 // then reports the primary pass done. Every record goes through the pyramid memory, so its
@@ -38,8 +40,10 @@ public:
 
     void tick(uint64_t cycle) override;
     std::string waiting_on() const override;
-    // Emitter edges (docs/design.md): the fragments of pass `pass_id` go to the edge pixels'
-    // emission records instead of the G-buffer, and the pass is reported without a Z build.
+    // Emitter edges (docs/design.md): the primary pass's G-buffer is streamed once (the edge
+    // pixels are read off it: the scheduler's list is ready when that pass is reported), and
+    // the fragments of pass `pass_id` go to the edge pixels' emission records instead of the
+    // G-buffer, that pass reported without a stream or a Z build.
     void set_edge_pass(uint32_t pass_id) { edge_pass_id_ = pass_id; }
     bool done() const override {
         return phase_ == Phase::accumulate && free_.size() == slots_.size() && !last_seen_ && queue_.empty();
