@@ -305,8 +305,9 @@ int run_sim(const SimOptions& options) {
     fmt::print("spp shaded: {} ({} samples, {} failsafe extra)\n", format_number(r.spp()), r.shaded_samples,
                r.failsafe_extra_samples);
     if (r.primary_samples > 0) {
-        fmt::print("primary spp: {} ({} primary samples; the G-buffer and the Z pyramid: {} cycles of work)\n",
+        fmt::print("primary spp: {} ({} primary samples; the G-buffer{}: {} cycles of work)\n",
                    format_number(r.primary_spp()), r.primary_samples,
+                   plan.params.geometry_criterion ? " and the Z pyramid" : "",
                    result.stats.at("geometry.accumulate_cycles").get<uint64_t>() +
                        result.stats.at("geometry.build_cycles").get<uint64_t>());
     }
