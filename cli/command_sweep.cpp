@@ -38,28 +38,22 @@ using ordered_json = nlohmann::ordered_json;
 // build/hab while the sweep runs.
 fs::path sweep_executable(const fs::path& scratch) { return scratch / "hab"; }
 
-void copy_self_executable(const fs::path& scratch) {
+// Copies the running binary there, and returns its contents' hash, read once: a progress
+// file's rows are reused only by the same binary (a rebuild in between would mix two binaries'
+// rows in one result).
+std::string copy_self_executable(const fs::path& scratch) {
     // /proc/self/exe reads the running binary's own file even when its path now names another.
     const fs::path copy = sweep_executable(scratch);
     std::ifstream in("/proc/self/exe", std::ios::binary);
     std::ofstream out(copy, std::ios::binary);
-    out << in.rdbuf();
-    out.close();
-    if (!in || !out) throw std::runtime_error("cannot copy hab's binary to " + copy.string());
-    fs::permissions(copy, fs::perms::owner_all, fs::perm_options::replace);
-}
-
-// The running binary's contents, hashed: a progress file's rows are reused only by the same
-// binary (a rebuild in between would mix two binaries' rows in one result).
-std::string self_executable_hash() {
     // FNV-1a over 8-byte words (a 100 MB binary with its debug information in well under a
     // second, sanitizer builds included), the length last.
-    std::ifstream in("/proc/self/exe", std::ios::binary);
     uint64_t h = 0xcbf29ce484222325ULL, length = 0;
     std::vector<uint64_t> buffer(size_t{1} << 17);
-    while (in) {
+    while (in && out) {
         in.read(reinterpret_cast<char*>(buffer.data()), static_cast<std::streamsize>(buffer.size() * 8));
         const auto got = static_cast<size_t>(in.gcount());
+        out.write(reinterpret_cast<const char*>(buffer.data()), static_cast<std::streamsize>(got));
         if (got % 8 != 0) std::memset(reinterpret_cast<char*>(buffer.data()) + got, 0, 8 - got % 8);
         for (size_t k = 0; k < (got + 7) / 8; ++k) {
             h ^= buffer[k];
@@ -67,9 +61,41 @@ std::string self_executable_hash() {
         }
         length += got;
     }
+    out.close();
+    if (!in.eof() || !out) throw std::runtime_error("cannot copy hab's binary to " + copy.string());
+    fs::permissions(copy, fs::perms::owner_all, fs::perm_options::replace);
     h ^= length;
     h *= 0x100000001b3ULL;
     return fmt::format("{:016x}", h);
+}
+
+// The rows an interrupted run of this sweep by this binary finished, by index (none without
+// a progress file).
+std::map<size_t, ordered_json> read_progress(const std::string& progress_path, const std::string& sweep_hash,
+                                             const std::string& binary) {
+    std::map<size_t, ordered_json> done;
+    if (!fs::exists(progress_path)) return done;
+    std::ifstream in(progress_path);
+    for (std::string line; std::getline(in, line);) {
+        ordered_json row;
+        try {
+            row = ordered_json::parse(line);
+        } catch (const std::exception&) {
+            continue;  // a line cut short by the interruption
+        }
+        if (row.value("sweep", "") != sweep_hash) {
+            throw std::runtime_error("progress file '" + progress_path + "' belongs to another sweep: remove it");
+        }
+        if (row.value("hab_binary", "") != binary) {
+            throw std::runtime_error("progress file '" + progress_path + "' was written by another hab binary (" +
+                                     row.value("hab_binary", std::string("unknown")) + ", this one " + binary +
+                                     "): remove it to rerun the sweep, or resume with that binary");
+        }
+        row.erase("sweep");
+        row.erase("hab_binary");
+        done[row.at("index").get<size_t>()] = row;
+    }
+    return done;
 }
 
 // Runs the sweep's copy of this hab binary with `args`; an interrupted child interrupts the
@@ -412,36 +438,14 @@ int run_sweep(const SweepOptions& options) {
 
     // Finished rows survive an interruption in the progress file, one JSON line each.
     const std::string progress_path = options.out + ".progress.jsonl";
-    const std::string binary = self_executable_hash();
-    std::map<size_t, ordered_json> done;
-    if (fs::exists(progress_path)) {
-        std::ifstream in(progress_path);
-        for (std::string line; std::getline(in, line);) {
-            ordered_json row;
-            try {
-                row = ordered_json::parse(line);
-            } catch (const std::exception&) {
-                continue;  // a line cut short by the interruption
-            }
-            if (row.value("sweep", "") != plan.hash) {
-                throw std::runtime_error("progress file '" + progress_path + "' belongs to another sweep: remove it");
-            }
-            if (row.value("hab_binary", "") != binary) {
-                throw std::runtime_error("progress file '" + progress_path + "' was written by another hab binary (" +
-                                         row.value("hab_binary", std::string("unknown")) + ", this one " + binary +
-                                         "): remove it to rerun the sweep, or resume with that binary");
-            }
-            row.erase("sweep");
-            row.erase("hab_binary");
-            done[row.at("index").get<size_t>()] = row;
-        }
-    }
-
     remove_stale_scratch(fs::temp_directory_path());
     const fs::path scratch = fs::temp_directory_path() / fmt::format("hab-sweep-{}", ::getpid());
     fs::create_directories(scratch);
+    std::string binary;
+    std::map<size_t, ordered_json> done;
     try {
-        copy_self_executable(scratch);
+        binary = copy_self_executable(scratch);
+        done = read_progress(progress_path, plan.hash, binary);
     } catch (...) {
         fs::remove_all(scratch, ec);
         throw;
